@@ -1,0 +1,132 @@
+"""Constraint rows: loop-closing ball joints and the drivers a rig applies (rack travel,
+wheel-centre height).
+
+Each constraint gives its residual ``phi`` [m], its Jacobian ``J = d phi / dv`` in the
+tangent space, the Hessian contraction ``sum_i lambda_i d2 phi_i / dv2``, and the
+wrenches its multipliers put on the bodies it joins. In the Lagrangian
+``L = V - W + lambda . phi`` the multiplier of a ball joint is the force [N] the joint
+applies to its first body (the second body takes ``-lambda``). World axes; moments about
+the world origin.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .kinematics import point_hessian, point_jacobian
+
+EZ = np.array([0.0, 0.0, 1.0])
+
+
+class Constraint(ABC):
+    name: str
+    size: int
+    mount: str | None = None
+
+    @abstractmethod
+    def evaluate(self, kin):
+        """``(phi [size], J [size, nv])``."""
+
+    @abstractmethod
+    def hessian(self, kin, lam) -> np.ndarray:
+        ...
+
+    @abstractmethod
+    def wrenches(self, kin, lam):
+        ...
+
+
+class BallJoint(Constraint):
+    """Spherical joint: point of frame 2 (body B) coincides with point of frame 1 (body A).
+    ``phi = p2 - p1`` [m], world axes."""
+
+    size = 3
+
+    def __init__(self, name, *, frame1, frame2, joint_a, joint_b, mount=None):
+        self.name = name
+        self.frame1, self.frame2 = frame1, frame2
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.mount = mount
+
+    def evaluate(self, kin):
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        return p2 - p1, point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1)
+
+    def hessian(self, kin, lam):
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        Ub, Wb = kin.body(self.joint_b)
+        H = point_hessian(Ub, Wb, p2, lam, kin.O)
+        if self.joint_a:
+            Ua, Wa = kin.body(self.joint_a)
+            H -= point_hessian(Ua, Wa, p1, lam, kin.O)
+        return H
+
+    def wrenches(self, kin, lam):
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        return [(self.joint_b, -lam, np.cross(p2, -lam)), (self.joint_a, lam, np.cross(p1, lam))]
+
+    def force_on_second(self, lam):
+        """Force [N] the joint applies to body B (frame 2), world axes."""
+        return -np.asarray(lam)
+
+
+class JointDriver(Constraint):
+    """Prescribes one prismatic joint coordinate: ``phi = q - target`` [m] (rack travel)."""
+
+    size = 1
+
+    def __init__(self, name, *, joint, idx_q, idx_v, axis_world, target=0.0, mount=None):
+        self.name = name
+        self.joint = joint
+        self.idx_q, self.idx_v = idx_q, idx_v
+        self.axis = np.asarray(axis_world, float)
+        self.target = float(target)
+        self.mount = mount
+
+    def evaluate(self, kin):
+        J = np.zeros((1, kin.nv))
+        J[0, self.idx_v] = 1.0
+        return np.array([kin.q[self.idx_q] - self.target]), J
+
+    def hessian(self, kin, lam):
+        return None
+
+    def wrenches(self, kin, lam):
+        f = -lam[0] * self.axis
+        p = kin.oMi[self.joint].translation
+        return [(self.joint, f, np.cross(p, f)), (0, -f, np.cross(p, -f))]
+
+
+class WheelCentreHeight(Constraint):
+    """The rig holds the wheel centre at height ``target`` [m]: ``phi = z_WC - target``.
+
+    Its multiplier is minus the vertical force [N] the rig applies at the wheel centre."""
+
+    size = 1
+
+    def __init__(self, name, *, frame, joint, target):
+        self.name = name
+        self.frame = frame
+        self.joint = joint
+        self.target = float(target)
+
+    def evaluate(self, kin):
+        p = kin.oMf[self.frame].translation
+        U, W = kin.body(self.joint)
+        return np.array([p[2] - self.target]), point_jacobian(U, W, p)[2:3]
+
+    def hessian(self, kin, lam):
+        U, W = kin.body(self.joint)
+        return point_hessian(U, W, kin.oMf[self.frame].translation, lam[0] * EZ, kin.O)
+
+    def wrenches(self, kin, lam):
+        p = kin.oMf[self.frame].translation
+        f = -lam[0] * EZ
+        return [(self.joint, f, np.cross(p, f))]

@@ -1,0 +1,269 @@
+"""Force elements: linear 6-DoF bushings, coil springs, the steering-rack spring.
+
+Each element gives its energy, its gradient and its exact Hessian in the tangent space
+of the configuration (see :mod:`kcsusp.kinematics`), the wrenches it puts on the bodies
+it joins (world axes, moments about the world origin), a report in engineering units,
+and the derivative of its gradient with respect to its own parameters (for adjoint
+sensitivities). The solver loops over elements and never asks which kind it holds.
+Internal units SI.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import (angular_column_derivative, column_derivative, jlog3,
+                         jlog3_transpose_derivative, point_hessian, point_jacobian, skew)
+
+
+class ForceElement(ABC):
+    """An energy-storing element. ``evaluate`` returns ``(V [J], grad [nv], hess [nv, nv])``."""
+
+    name: str
+    #: chassis attachment this element reports its reaction under (None: not on the chassis)
+    mount: str | None = None
+
+    @abstractmethod
+    def evaluate(self, kin, *, hessian: bool = True):
+        ...
+
+    @abstractmethod
+    def wrenches(self, kin):
+        """``[(joint_id, force [N], moment about origin [N*m]), ...]`` on each body joined."""
+
+    @abstractmethod
+    def report(self, kin) -> dict:
+        ...
+
+    @abstractmethod
+    def parameter_names(self) -> tuple:
+        ...
+
+    @abstractmethod
+    def gradient_parameter_jacobian(self, kin) -> np.ndarray:
+        """``d grad / d p`` [nv, len(parameter_names())] at the current state."""
+
+
+def _wrench_about_origin(f, m, p):
+    return f, m + np.cross(p, f)
+
+
+class Bushing(ForceElement):
+    """Linear 6-DoF bushing between frame ``I`` (body A) and frame ``J`` (body B).
+
+    Deflection ``d = R_I^T (p_J - p_I)`` [m] and ``theta = log3(R_I^T R_J)`` [rad] in
+    ``I``; ``V = 1/2 d^T Kt d + 1/2 theta^T Kr theta``, ``Kt = diag(k_trans)`` [N/m],
+    ``Kr = diag(k_rot)`` [N*m/rad] (CONVENTIONS.md, Bushings). The force on B is
+    ``-dV/dp_J``; A takes the reaction.
+    """
+
+    def __init__(self, name, *, frame_i, frame_j, joint_a, joint_b, k_trans, k_rot, mount=None):
+        self.name = name
+        self.frame_i, self.frame_j = frame_i, frame_j
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.k_trans = np.asarray(k_trans, float)
+        self.k_rot = np.asarray(k_rot, float)
+        self.mount = mount
+
+    def deflection(self, kin):
+        oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
+        Ri, Rj = oMi.rotation, oMj.rotation
+        d = Ri.T @ (oMj.translation - oMi.translation)
+        theta = pin.log3(Ri.T @ Rj)
+        return d, theta
+
+    def _forces(self, kin):
+        oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
+        Ri, Rj, pj = oMi.rotation, oMj.rotation, oMj.translation
+        d = Ri.T @ (pj - oMi.translation)
+        theta = pin.log3(Ri.T @ Rj)
+        Jl = jlog3(theta)
+        tau = self.k_rot * theta
+        f = -Ri @ (self.k_trans * d)  # force on B [N], world
+        m = -Rj @ (Jl.T @ tau)  # moment on B [N*m], world
+        return Ri, Rj, pj, d, theta, Jl, tau, f, m
+
+    def evaluate(self, kin, *, hessian=True):
+        Ri, Rj, pj, d, theta, Jl, tau, f, m = self._forces(kin)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        JpB = point_jacobian(Ub, Wb, pj)
+        Gp = JpB - point_jacobian(Ua, Wa, pj)
+        Gw = Wb - Wa
+        V = 0.5 * d @ (self.k_trans * d) + 0.5 * theta @ tau
+        g = -(Gp.T @ f + Gw.T @ m)
+        if not hessian:
+            return V, g, None
+        O = kin.O
+        H = -(column_derivative(Ub, Wb, pj, JpB, f, O) + angular_column_derivative(Wb, m, O))
+        if self.joint_a:
+            H += column_derivative(Ua, Wa, pj, JpB, f, O) + angular_column_derivative(Wa, m, O)
+            H += Gp.T @ (skew(f) @ Wa)
+        Kt_w = (Ri * self.k_trans) @ Ri.T
+        H += Gp.T @ Kt_w @ Gp
+        H += Gw.T @ (skew(m) @ Wb)
+        N = Jl.T * self.k_rot + jlog3_transpose_derivative(theta, tau)
+        H += Gw.T @ (Rj @ N @ Jl @ Rj.T) @ Gw
+        return V, g, H
+
+    def wrenches(self, kin):
+        _, _, pj, _, _, _, _, f, m = self._forces(kin)
+        fb, mb = _wrench_about_origin(f, m, pj)
+        return [(self.joint_b, fb, mb), (self.joint_a, -fb, -mb)]
+
+    def report(self, kin):
+        Ri, _, _, d, theta, _, _, f, m = self._forces(kin)
+        return {
+            "deflection_mm": (d * 1e3).tolist(),
+            "rotation_deg": np.degrees(theta).tolist(),
+            "force_N": (Ri.T @ f).tolist(),
+            "moment_Nm": (Ri.T @ m).tolist(),
+            "rotation_beyond_10deg": bool(np.degrees(np.linalg.norm(theta)) > 10.0),
+        }
+
+    def parameter_names(self):
+        return tuple(f"{self.name}.k_{ax}" for ax in ("x", "y", "z")) + tuple(
+            f"{self.name}.k_r{ax}" for ax in ("x", "y", "z"))
+
+    def gradient_parameter_jacobian(self, kin):
+        oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
+        Ri, Rj, pj = oMi.rotation, oMj.rotation, oMj.translation
+        d = Ri.T @ (pj - oMi.translation)
+        theta = pin.log3(Ri.T @ Rj)
+        Jl = jlog3(theta)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        Gp = point_jacobian(Ub, Wb, pj) - point_jacobian(Ua, Wa, pj)
+        Gw = Wb - Wa
+        # grad = Gp^T Ri Kt d + Gw^T Rj Jl^T Kr theta, linear in the rates
+        trans = Gp.T @ (Ri * d)
+        rot = Gw.T @ (Rj @ (Jl.T * theta))
+        return np.hstack([trans, rot])
+
+
+class CoilSpring(ForceElement):
+    """Linear coil spring between point 1 (body A) and point 2 (body B).
+
+    ``V = 1/2 k (L - L0)^2``, ``k`` [N/m], free length ``L0`` [m]. Its force is reported
+    as compression positive: ``k (L0 - L)`` [N].
+    """
+
+    def __init__(self, name, *, frame1, frame2, joint_a, joint_b, rate, free_length, mount=None, sizing=None):
+        self.name = name
+        #: how the model file sized it: {"design_load": N} | {"free_length": m} | {"preload": N}
+        self.sizing = dict(sizing or {})
+        self.frame1, self.frame2 = frame1, frame2
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.rate = float(rate)
+        self.free_length = float(free_length)
+        self.mount = mount
+
+    def length(self, kin) -> float:
+        return float(np.linalg.norm(kin.oMf[self.frame2].translation - kin.oMf[self.frame1].translation))
+
+    def _geometry(self, kin):
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        r = p2 - p1
+        L = float(np.linalg.norm(r))
+        return p1, p2, r / L, L
+
+    def length_gradient(self, kin):
+        """``dL/dv`` [nv]."""
+        p1, p2, e, _ = self._geometry(kin)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        return e @ (point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1))
+
+    def evaluate(self, kin, *, hessian=True):
+        p1, p2, e, L = self._geometry(kin)
+        S = self.rate * (L - self.free_length)  # tension [N]
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        G = point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1)
+        V = 0.5 * self.rate * (L - self.free_length) ** 2
+        t = S * e
+        g = G.T @ t
+        if not hessian:
+            return V, g, None
+        Ge = e @ G
+        Gperp = G - np.outer(e, Ge)
+        H = self.rate * np.outer(Ge, Ge) + (S / L) * (Gperp.T @ Gperp)
+        H += point_hessian(Ub, Wb, p2, t, kin.O)
+        if self.joint_a:
+            H -= point_hessian(Ua, Wa, p1, t, kin.O)
+        return V, g, H
+
+    def wrenches(self, kin):
+        p1, p2, e, L = self._geometry(kin)
+        f2 = -self.rate * (L - self.free_length) * e  # on B
+        return [(self.joint_b, f2, np.cross(p2, f2)), (self.joint_a, -f2, np.cross(p1, -f2))]
+
+    def force(self, kin) -> float:
+        """Compression force [N], positive when the spring pushes its seats apart."""
+        return self.rate * (self.free_length - self.length(kin))
+
+    def report(self, kin):
+        return {"length_mm": self.length(kin) * 1e3, "force_N": self.force(kin),
+                "free_length_mm": self.free_length * 1e3}
+
+    def parameter_names(self):
+        return (f"{self.name}.rate",)
+
+    def gradient_parameter_jacobian(self, kin):
+        p1, p2, e, L = self._geometry(kin)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        G = point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1)
+        return (G.T @ ((L - self.free_length) * e))[:, None]
+
+
+class JointSpring(ForceElement):
+    """A linear spring on one prismatic joint coordinate (the rack's steering stiffness):
+    ``V = 1/2 k (q - q_ref)^2`` [k in N/m], ``q_ref`` set per solve (commanded travel)."""
+
+    def __init__(self, name, *, joint, idx_q, idx_v, axis_world, rate, mount=None):
+        self.name = name
+        self.joint = joint
+        self.idx_q, self.idx_v = idx_q, idx_v
+        self.axis = np.asarray(axis_world, float)
+        self.rate = float(rate)
+        self.mount = mount
+        self.reference = 0.0
+
+    def with_reference(self, reference: float) -> "JointSpring":
+        other = JointSpring(self.name, joint=self.joint, idx_q=self.idx_q, idx_v=self.idx_v,
+                            axis_world=self.axis, rate=self.rate, mount=self.mount)
+        other.reference = float(reference)
+        return other
+
+    def evaluate(self, kin, *, hessian=True):
+        x = kin.q[self.idx_q] - self.reference
+        g = np.zeros(kin.nv)
+        g[self.idx_v] = self.rate * x
+        if not hessian:
+            return 0.5 * self.rate * x * x, g, None
+        H = np.zeros((kin.nv, kin.nv))
+        H[self.idx_v, self.idx_v] = self.rate
+        return 0.5 * self.rate * x * x, g, H
+
+    def wrenches(self, kin):
+        x = kin.q[self.idx_q] - self.reference
+        f = -self.rate * x * self.axis
+        p = kin.oMi[self.joint].translation
+        return [(self.joint, f, np.cross(p, f)), (0, -f, np.cross(p, -f))]
+
+    def report(self, kin):
+        x = kin.q[self.idx_q] - self.reference
+        return {"deflection_mm": 1e3 * x, "force_N": -self.rate * x}
+
+    def parameter_names(self):
+        return (f"{self.name}.rate",)
+
+    def gradient_parameter_jacobian(self, kin):
+        out = np.zeros((kin.nv, 1))
+        out[self.idx_v, 0] = kin.q[self.idx_q] - self.reference
+        return out

@@ -1,0 +1,113 @@
+"""Wheel loads: force and moment at the contact point, traction force at the wheel centre.
+
+Global axes, SI. ``force`` [N] and ``moment`` [N*m] act on the knuckle at the contact
+point; ``Fz > 0`` pushes the wheel up (bump). ``traction`` [N] is a +x force at the wheel
+centre. ``load_point = "moving"`` applies the force at the contact point of the current
+pose (it slides over the knuckle as camber and toe change, as a rig's wheel pad does);
+``"fixed"`` at the knuckle-fixed point that was the contact point at design (a hub-marker
+load). A moving load is not conservative: its stiffness is not symmetric.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .conventions import contact_point, contact_point_jacobian
+from .errors import InputError
+from .kinematics import angular_column_derivative, column_derivative, point_hessian, point_jacobian, skew
+
+LOAD_POINTS = ("moving", "fixed")
+EX = np.array([1.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class WheelLoad:
+    """Total (not incremental) wheel load; SI, global axes."""
+
+    force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    moment: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    traction: float = 0.0
+    load_point: str = "moving"
+
+    def __post_init__(self):
+        object.__setattr__(self, "force", _finite_vec(self.force, "force"))
+        object.__setattr__(self, "moment", _finite_vec(self.moment, "moment"))
+        if not np.isfinite(self.traction):
+            raise InputError(f"traction must be finite, got {self.traction!r}")
+        if self.load_point not in LOAD_POINTS:
+            raise InputError(f"load_point must be one of {LOAD_POINTS}, got {self.load_point!r}")
+
+    @classmethod
+    def from_engineering(cls, *, fx=0.0, fy=0.0, fz=0.0, mx=0.0, my=0.0, mz=0.0, traction=0.0,
+                         load_point="moving"):
+        """From N and N*m (these are already SI)."""
+        return cls(np.array([fx, fy, fz], float), np.array([mx, my, mz], float), float(traction),
+                   load_point)
+
+    def scaled(self, s: float) -> "WheelLoad":
+        return WheelLoad(self.force * s, self.moment * s, self.traction * s, self.load_point)
+
+    def blend(self, other: "WheelLoad", s: float) -> "WheelLoad":
+        """``(1 - s) self + s other`` (continuation between two loads)."""
+        return WheelLoad((1 - s) * self.force + s * other.force, (1 - s) * self.moment + s * other.moment,
+                         (1 - s) * self.traction + s * other.traction, other.load_point)
+
+    @property
+    def scale(self) -> float:
+        """A force scale [N] for residual tolerances."""
+        return float(max(np.linalg.norm(self.force), abs(self.traction), np.linalg.norm(self.moment) / 0.3))
+
+    def to_dict(self) -> dict:
+        return {"force_N": self.force.tolist(), "moment_Nm": self.moment.tolist(),
+                "traction_N": self.traction, "load_point": self.load_point}
+
+
+def _finite_vec(v, what):
+    a = np.asarray(v, float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise InputError(f"{what} must be 3 finite numbers, got {v!r}")
+    return a
+
+
+def load_application_point(susp, kin, load: WheelLoad):
+    """Where the contact-patch force acts [m, world] and the wheel spin axis."""
+    oMk = kin.oMi[susp.wheel.joint]
+    a = oMk.rotation @ susp.wheel.spin_axis_local
+    if load.load_point == "fixed":
+        return oMk.act(susp.wheel.design_contact_local), a
+    wc = kin.oMf[susp.wheel.centre_frame].translation
+    return contact_point(wc, a, susp.wheel.radius), a
+
+
+def generalized_force(susp, kin, load: WheelLoad, *, hessian=True):
+    """Generalised force ``Q`` [nv] of the load and its derivative ``dQ/dv`` [nv, nv]."""
+    wheel = susp.wheel
+    U, W = kin.body(wheel.joint)
+    wc = kin.oMf[wheel.centre_frame].translation
+    c, a = load_application_point(susp, kin, load)
+    Jc = point_jacobian(U, W, c)
+    Jwc = point_jacobian(U, W, wc)
+    ft = load.traction * EX
+    Q = Jc.T @ load.force + W.T @ load.moment + Jwc.T @ ft
+    if not hessian:
+        return Q, None
+    if load.load_point == "fixed":
+        Vc = Jc
+    else:
+        Vc = Jwc + contact_point_jacobian(a, wheel.radius) @ (-skew(a) @ W)
+    dQ = column_derivative(U, W, c, Vc, load.force, kin.O) + angular_column_derivative(W, load.moment, kin.O)
+    if load.traction:
+        dQ += point_hessian(U, W, wc, ft, kin.O)
+    return Q, dQ
+
+
+def load_wrench(susp, kin, load: WheelLoad):
+    """The load as one wrench on the knuckle: force [N] and moment about origin [N*m]."""
+    c, _ = load_application_point(susp, kin, load)
+    wc = kin.oMf[susp.wheel.centre_frame].translation
+    ft = load.traction * EX
+    f = load.force + ft
+    m = load.moment + np.cross(c, load.force) + np.cross(wc, ft)
+    return f, m, c

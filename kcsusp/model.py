@@ -1,0 +1,411 @@
+"""The suspension model: a frozen :class:`Suspension` built from a URDF with the kcsusp
+extension, and the per-configuration :class:`Kinematics` snapshot algorithms use.
+
+Global frame (ISO: x forward, y left, z up), SI units. The Pinocchio tree has the chassis
+as root (the universe) and one body per link, arm, rack and knuckle; the design pose is
+``q = neutral`` (every body frame sits at its design placement). ``mode="compliant"``
+keeps bushings as 6-DoF spring joints and elements; ``mode="kinematic"`` replaces each by
+its rigid kinematic equivalent (a universal joint at a link's tree mount, a ball joint in
+a loop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .constraints import BallJoint, JointDriver
+from .conventions import SIDES, contact_point
+from .elements import Bushing, CoilSpring, JointSpring
+from .errors import GeometryError, ModelFileError
+from .kinematics import order_matrix
+from .loads import WheelLoad, generalized_force
+from .urdf import (attr_float, attr_str, attr_vec, extension_elements, parse_urdf,
+                   substitute_universal)
+
+MODES = ("compliant", "kinematic")
+
+
+@dataclass(frozen=True)
+class Wheel:
+    joint: int  # knuckle joint id
+    centre_frame: int
+    radius: float  # [m]
+    spin_axis_local: np.ndarray  # unit, outboard, in the knuckle body frame
+    design_contact_local: np.ndarray  # design contact point in the knuckle body frame [m]
+
+
+@dataclass(frozen=True)
+class Rack:
+    joint: int
+    idx_q: int
+    idx_v: int
+    axis_world: np.ndarray
+    travel_limit: float  # [m] each way
+    stiffness: float | None  # [N/m]; None: rigidly driven
+
+
+@dataclass(frozen=True)
+class Mount:
+    """A chassis attachment: the subtree hanging on ``joint`` and the mount point [m]."""
+
+    name: str
+    joint: int
+    point: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Suspension:
+    """One suspension corner, immutable. Algorithms take ``(suspension, state, ...)``."""
+
+    name: str
+    template: str
+    side: str
+    mode: str
+    model: pin.Model
+    frames: dict  # frame name -> frame id
+    hardpoints: dict  # hardpoint name -> frame id of its reporting frame
+    elements: tuple
+    closures: tuple
+    spring: CoilSpring
+    wheel: Wheel
+    rack: Rack
+    mounts: tuple
+    subtree_of: np.ndarray  # joint id -> id of the chassis-attached joint whose subtree holds it
+    order: np.ndarray
+    coordinate_scale: np.ndarray  # 1 for translational tangent coordinates, L_REF for rotational [m]
+    body_names: dict  # joint id -> body name
+    source: str | None = None
+    urdf: str = field(default="", repr=False)
+
+    @property
+    def s(self) -> int:
+        return SIDES[self.side]
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    def neutral(self) -> np.ndarray:
+        return pin.neutral(self.model)
+
+    def kinematics(self, q, data=None) -> "Kinematics":
+        return Kinematics(self, q, data)
+
+    def frame_id(self, name: str) -> int:
+        try:
+            return self.frames[name]
+        except KeyError:
+            raise ModelFileError(f"no frame '{name}' in model '{self.name}' "
+                                 f"(frames: {', '.join(sorted(self.frames))})") from None
+
+    @property
+    def bushings(self) -> tuple:
+        return tuple(e for e in self.elements if isinstance(e, Bushing))
+
+    def describe(self) -> str:
+        return (f"{self.name}: {self.template}, {self.side} side, {self.mode} mode, "
+                f"{self.model.nv} coordinates, {sum(c.size for c in self.closures)} closure rows, "
+                f"{len(self.bushings)} bushings")
+
+
+class Kinematics:
+    """Forward kinematics and WORLD joint Jacobians of one configuration."""
+
+    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero")
+
+    def __init__(self, susp: Suspension, q, data=None):
+        model = susp.model
+        data = data if data is not None else model.createData()
+        self.q = q
+        self.data = data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        self.oMf = data.oMf
+        self.oMi = data.oMi
+        self.O = susp.order
+        self.nv = model.nv
+        self._J = [None] + [pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD)
+                            for j in range(1, model.njoints)]
+        self._zero = np.zeros((3, model.nv))
+
+    def body(self, joint: int):
+        """World twist columns ``(U, W)`` [3, nv] of the body on ``joint`` (0: chassis)."""
+        if joint == 0:
+            return self._zero, self._zero
+        J = self._J[joint]
+        return J[:3], J[3:]
+
+
+L_REF = 0.3  # [m] length that makes rotational residuals comparable to forces
+
+
+def load_model(path, *, mode: str = "compliant", side: str | None = None) -> Suspension:
+    """Load a model file: a hardpoint table (``.toml``) or a kcsusp URDF (``.urdf``)."""
+    path = Path(path)
+    if path.suffix.lower() == ".toml":
+        from .spec import load_spec
+        from .topologies import build_urdf
+
+        spec = load_spec(path, side=side)
+        return suspension_from_urdf(build_urdf(spec), mode=mode, source=str(path))
+    if side is not None:
+        raise ModelFileError("--side applies to hardpoint files; a URDF is already one side",
+                             source=str(path))
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ModelFileError("file not found", source=str(path)) from None
+    return suspension_from_urdf(text, mode=mode, source=str(path))
+
+
+def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | None = None) -> Suspension:
+    """Build a :class:`Suspension` from URDF text with the kcsusp extension."""
+    if mode not in MODES:
+        raise ModelFileError(f"mode must be one of {MODES}, got {mode!r}", source=source)
+    root = parse_urdf(text, source=source)
+    kin_susp = _build(root, "kinematic", source, text)
+    free_length = _resolve_free_length(kin_susp, source)
+    _check_mobility(kin_susp, source)
+    if mode == "kinematic":
+        susp = kin_susp
+    else:
+        susp = _build(parse_urdf(text, source=source), "compliant", source, text)
+    spring = susp.spring
+    spring_resolved = CoilSpring(spring.name, frame1=spring.frame1, frame2=spring.frame2,
+                                 joint_a=spring.joint_a, joint_b=spring.joint_b, rate=spring.rate,
+                                 free_length=free_length, mount=spring.mount, sizing=spring.sizing)
+    elements = tuple(spring_resolved if e is spring else e for e in susp.elements)
+    return _replace(susp, elements=elements, spring=spring_resolved)
+
+
+def _replace(susp, **changes):
+    import dataclasses
+
+    return dataclasses.replace(susp, **changes)
+
+
+def _one(root, tag, source):
+    els = extension_elements(root, tag)
+    if len(els) != 1:
+        raise ModelFileError(f"the URDF must have exactly one <kcsusp:{tag}> element, it has {len(els)}",
+                             source=source)
+    return els[0]
+
+
+def _build(root, mode: str, source, text: str) -> Suspension:
+    import xml.etree.ElementTree as ET
+
+    model_el = _one(root, "model", source)
+    bushing_els = extension_elements(root, "bushing")
+    if mode == "kinematic":
+        for b in bushing_els:
+            if b.get("tree_joint"):
+                if b.get("kinematic") != "universal":
+                    raise ModelFileError(f"bushing '{b.get('name')}': kinematic equivalent "
+                                         f"{b.get('kinematic')!r} of a tree joint is not supported "
+                                         "(use 'universal')", source=source)
+                substitute_universal(root, b.get("tree_joint"), attr_vec(b, "axis1", source=source),
+                                     attr_vec(b, "axis2", source=source), source=source)
+    try:
+        model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelFileError(f"Pinocchio could not build the tree: {exc}", source=source) from None
+    frames = {}
+    for fid, fr in enumerate(model.frames):
+        if fr.type == pin.FrameType.BODY:
+            frames.setdefault(fr.name, fid)
+
+    def frame(name, owner):
+        if name not in frames:
+            raise ModelFileError(f"{owner}: frame '{name}' is not a link of the tree", source=source)
+        return frames[name]
+
+    def joint_of(fid):
+        return model.frames[fid].parentJoint
+
+    elements, closures = [], []
+    for b in bushing_els:
+        name = attr_str(b, "name", source=source)
+        fi, fj = frame(attr_str(b, "frame_i"), f"bushing '{name}'"), frame(attr_str(b, "frame_j"), f"bushing '{name}'")
+        kt, kr = attr_vec(b, "k_trans", source=source), attr_vec(b, "k_rot", source=source)
+        for what, k in (("k_trans", kt), ("k_rot", kr)):
+            if not (np.all(np.isfinite(k)) and np.all(k > 0)):
+                raise ModelFileError(f"bushing '{name}': {what} must be finite and positive, got {k.tolist()}",
+                                     source=source)
+        if mode == "kinematic":
+            if not b.get("tree_joint"):
+                closures.append(BallJoint(name, frame1=fi, frame2=fj, joint_a=joint_of(fi), joint_b=joint_of(fj)))
+            continue
+        ja = joint_of(fi)
+        elements.append(Bushing(name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
+                                k_trans=kt, k_rot=kr, mount=name if ja == 0 else None))
+    for el in extension_elements(root, "ball"):
+        name = attr_str(el, "name", source=source)
+        f1, f2 = frame(attr_str(el, "frame1"), f"ball '{name}'"), frame(attr_str(el, "frame2"), f"ball '{name}'")
+        closures.append(BallJoint(name, frame1=f1, frame2=f2, joint_a=joint_of(f1), joint_b=joint_of(f2)))
+
+    sp = _one(root, "spring", source)
+    s1, s2 = frame(attr_str(sp, "frame1"), "spring"), frame(attr_str(sp, "frame2"), "spring")
+    rate = attr_float(sp, "rate", source=source)
+    if not (np.isfinite(rate) and rate > 0):
+        raise ModelFileError(f"spring: rate must be finite and positive, got {rate}", source=source)
+    spring = CoilSpring(attr_str(sp, "name"), frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
+                        rate=rate, free_length=float("nan"), mount=sp.get("mount"),
+                        sizing={k: float(sp.get(k)) for k in ("design_load", "free_length", "preload")
+                                if sp.get(k) is not None})
+    elements.append(spring)
+
+    rk = _one(root, "rack", source)
+    rname = attr_str(rk, "joint", source=source)
+    if not model.existJointName(rname):
+        raise ModelFileError(f"rack joint '{rname}' is not in the tree", source=source)
+    rj = model.getJointId(rname)
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    axis_local = _prismatic_axis(model, rj)
+    axis_world = data.oMi[rj].rotation @ axis_local
+    stiffness = rk.get("stiffness")
+    rack = Rack(rj, model.idx_qs[rj], model.idx_vs[rj], axis_world, attr_float(rk, "travel_limit", source=source),
+                float(stiffness) if stiffness is not None and mode == "compliant" else None)
+    if rack.stiffness is not None:
+        elements.append(JointSpring("rack", joint=rj, idx_q=rack.idx_q, idx_v=rack.idx_v,
+                                    axis_world=axis_world, rate=rack.stiffness, mount="rack"))
+
+    wh = _one(root, "wheel", source)
+    body = attr_str(wh, "body", source=source)
+    if not model.existBodyName(body):
+        raise ModelFileError(f"wheel body '{body}' is not in the tree", source=source)
+    wc = frame(attr_str(wh, "centre_frame"), "wheel")
+    kj = joint_of(wc)
+    radius = attr_float(wh, "radius", source=source)
+    if not radius > 0:
+        raise ModelFileError(f"wheel radius must be positive, got {radius}", source=source)
+    axis = attr_vec(wh, "spin_axis", source=source)
+    axis = axis / np.linalg.norm(axis)
+    pin.updateFramePlacements(model, data)
+    oMk = data.oMi[kj]
+    a_world = oMk.rotation @ axis
+    cp = contact_point(data.oMf[wc].translation, a_world, radius)
+    wheel = Wheel(kj, wc, radius, axis, oMk.actInv(cp))
+
+    hardpoints = {}
+    for el in extension_elements(root, "hardpoint"):
+        hardpoints[attr_str(el, "name")] = frame(attr_str(el, "frame"), f"hardpoint '{el.get('name')}'")
+
+    subtree_of = np.zeros(model.njoints, dtype=int)
+    for j in range(1, model.njoints):
+        p = j
+        while model.parents[p] != 0:
+            p = model.parents[p]
+        subtree_of[j] = p
+    mounts = []
+    for el in extension_elements(root, "mount"):
+        mname, mbody = attr_str(el, "name"), attr_str(el, "body")
+        if not model.existBodyName(mbody):
+            raise ModelFileError(f"mount '{mname}': body '{mbody}' is not in the tree", source=source)
+        mounts.append(Mount(mname, subtree_of[model.frames[model.getBodyId(mbody)].parentJoint],
+                            attr_vec(el, "point", source=source)))
+    scale = np.ones(model.nv)
+    for j in range(1, model.njoints):
+        i, n, sn = model.idx_vs[j], model.nvs[j], model.joints[j].shortname()
+        if "FreeFlyer" in sn:
+            scale[i + 3:i + 6] = L_REF
+        elif "Revolute" in sn or "RevoluteUnaligned" in sn:
+            scale[i:i + n] = L_REF
+    body_names = {}
+    for fr in model.frames:
+        if fr.type == pin.FrameType.BODY and fr.parentJoint not in body_names and "@" not in fr.name:
+            body_names.setdefault(fr.parentJoint, fr.name)
+    body_names[0] = "chassis"
+    susp = Suspension(
+        name=model_el.get("name", model.name), template=model_el.get("template", "urdf"),
+        side=model_el.get("side", "left"), mode=mode, model=model, frames=frames, hardpoints=hardpoints,
+        elements=tuple(elements), closures=tuple(closures), spring=spring, wheel=wheel, rack=rack,
+        mounts=tuple(mounts), subtree_of=subtree_of, order=order_matrix(model), coordinate_scale=scale,
+        body_names=body_names, source=source, urdf=text)
+    _check_closures_at_design(susp, source)
+    return susp
+
+
+def _prismatic_axis(model, jid):
+    sn = model.joints[jid].shortname()
+    if sn.endswith("PX"):
+        return np.array([1.0, 0.0, 0.0])
+    if sn.endswith("PY"):
+        return np.array([0.0, 1.0, 0.0])
+    if sn.endswith("PZ"):
+        return np.array([0.0, 0.0, 1.0])
+    if "PrismaticUnaligned" in sn:
+        return np.asarray(model.joints[jid].extract().axis).copy()
+    raise ModelFileError(f"the rack joint must be prismatic, it is {sn}")
+
+
+def _check_closures_at_design(susp: Suspension, source):
+    kin = susp.kinematics(susp.neutral())
+    for c in susp.closures:
+        phi, _ = c.evaluate(kin)
+        gap = float(np.linalg.norm(phi))
+        if gap > 1e-9:
+            raise GeometryError(f"joint '{c.name}' cannot close at design: its two frames are "
+                                f"{gap * 1e3:.4g} mm apart", source=source)
+    for e in susp.bushings:
+        d, theta = e.deflection(kin)
+        if np.linalg.norm(d) > 1e-9 or np.linalg.norm(theta) > 1e-9:
+            raise GeometryError(f"bushing '{e.name}' is deflected at design ({np.linalg.norm(d) * 1e3:.4g} mm, "
+                                f"{np.degrees(np.linalg.norm(theta)):.4g} deg): frames I and J must coincide",
+                                source=source)
+
+
+def design_constraint_jacobian(susp: Suspension, kin) -> np.ndarray:
+    """Closure rows plus the rack driver at a configuration (the kinematic mechanism)."""
+    rows = [c.evaluate(kin)[1] for c in susp.closures]
+    driver = JointDriver("rack", joint=susp.rack.joint, idx_q=susp.rack.idx_q, idx_v=susp.rack.idx_v,
+                         axis_world=susp.rack.axis_world)
+    rows.append(driver.evaluate(kin)[1])
+    return np.vstack(rows)
+
+
+def _resolve_free_length(kin_susp: Suspension, source) -> float:
+    """Spring free length [m] from the file's design_load, free_length or preload."""
+    spring = kin_susp.spring
+    given = spring.sizing
+    kin = kin_susp.kinematics(kin_susp.neutral())
+    L = spring.length(kin)
+    if "free_length" in given:
+        L0 = float(given["free_length"])
+    elif "preload" in given:
+        L0 = L + float(given["preload"]) / spring.rate
+    elif "design_load" in given:
+        fz = float(given["design_load"])
+        Q, _ = generalized_force(kin_susp, kin, WheelLoad.from_engineering(fz=fz), hessian=False)
+        J = design_constraint_jacobian(kin_susp, kin)
+        # -S dL/dv - Q + J^T lambda = 0 for the spring compression force S and multipliers
+        A = np.hstack([-spring.length_gradient(kin)[:, None], J.T])
+        if A.shape[0] != A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
+            raise GeometryError("the kinematic mechanism at design does not determine the spring force "
+                                "(check the topology: it must have exactly one free motion, wheel travel)",
+                                source=source)
+        S = np.linalg.solve(A, Q)[0]
+        L0 = L + S / spring.rate
+    else:
+        raise ModelFileError("spring: give one of design_load, free_length or preload", source=source)
+    if not L0 > 0:
+        raise GeometryError(f"spring free length would be {L0 * 1e3:.4g} mm: the design load cannot be "
+                            "held by this spring", source=source)
+    return L0
+
+
+def _check_mobility(kin_susp: Suspension, source):
+    kin = kin_susp.kinematics(kin_susp.neutral())
+    J = design_constraint_jacobian(kin_susp, kin)
+    sv = np.linalg.svd(J * kin_susp.coordinate_scale, compute_uv=False)
+    rank = int(np.sum(sv > 1e-9 * sv[0]))
+    free = kin_susp.nv - rank
+    if free != 1:
+        raise GeometryError(f"the kinematic mechanism has {free} free motions with the rack held "
+                            "(expected 1: wheel travel); a link or the tie rod is missing or redundant",
+                            source=source)

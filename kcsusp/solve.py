@@ -1,0 +1,705 @@
+"""Static equilibrium: Newton-KKT on the configuration Lie group.
+
+Unknowns: ``q`` (integrated on the group with Pinocchio) and the constraint multipliers
+``lambda``. Equations (tangent space, SI, global axes)::
+
+    r = grad V(q) - Q(q) + J(q)^T lambda = 0       V: bushings, springs; Q: wheel load
+    phi(q) = 0                                     closures, rack driver, rig
+
+Each Newton step solves ``[H J^T; J 0] [dv; dlambda] = -[r; phi]`` with the exact tangent
+``H`` (element stiffness, geometric stiffness ``sum lambda_i d2 phi_i``, load stiffness),
+by dense LU, or as a QP (ProxSuite) when inequality rows exist (rack travel limits of a
+compliant steering rack), followed by an exact LU step on the active set. A backtracking
+line search on a merit scaled to consistent units (forces [N]; moments / 0.3 m; lengths
+/ 0.3 m) globalises it. When a direct solve fails the inputs are continued from the start
+point with adaptive steps; a load past the mechanism's travel (a fold) is reported as such
+with the last equilibrium reached. Every converged point carries its residuals and a
+stability check: the smallest eigenvalue of the reduced tangent on the constraint null
+space, and the rank margin of the constraint Jacobian (a lock-up).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg as sla
+
+from .constraints import BallJoint, JointDriver, WheelCentreHeight
+from .conventions import camber as camber_of, contact_point, toe as toe_of
+from .elements import JointSpring
+from .errors import InputError, NoEquilibrium
+from .loads import WheelLoad, generalized_force, load_wrench
+from .model import L_REF, Suspension
+
+F_REF_MIN = 1000.0  # [N] residual force scale floor
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Newton-KKT settings. ``tolerance`` is relative to the force scale of the problem."""
+
+    max_iterations: int = 40
+    tolerance: float = 1e-10
+    min_step: float = 2.0 ** -12
+    continuation: bool = True
+    max_continuation_steps: int = 200
+    min_continuation_step: float = 2.0 ** -14
+    stability_tolerance: float = 1e-7  # relative to the largest reduced stiffness
+    lockup_tolerance: float = 1e-8  # smallest / largest singular value of J
+    max_rotation_step: float = 0.1  # [rad] per Newton step
+    max_translation_step: float = 0.02  # [m] per Newton step
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """What a solve is asked for: the wheel load, rack travel [m], rig wheel travel [m]."""
+
+    load: WheelLoad = field(default_factory=WheelLoad)
+    rack_travel: float = 0.0
+    wheel_travel: float | None = None
+
+    def blend(self, other: "Inputs", s: float) -> "Inputs":
+        if (self.wheel_travel is None) != (other.wheel_travel is None):
+            raise InputError("cannot continue between a rig-held and a free wheel")
+        wt = None if other.wheel_travel is None else (1 - s) * self.wheel_travel + s * other.wheel_travel
+        return Inputs(self.load.blend(other.load, s), (1 - s) * self.rack_travel + s * other.rack_travel, wt)
+
+
+class _Problem:
+    """The elements, constraint rows and bounds of one solve."""
+
+    def __init__(self, susp: Suspension, inputs: Inputs):
+        self.susp = susp
+        self.inputs = inputs
+        rack = susp.rack
+        if abs(inputs.rack_travel) > rack.travel_limit * (1 + 1e-12):
+            raise InputError(f"rack travel {inputs.rack_travel * 1e3:.4g} mm is beyond the rack's travel "
+                             f"limit of +/-{rack.travel_limit * 1e3:.4g} mm")
+        elements = []
+        for e in susp.elements:
+            elements.append(e.with_reference(inputs.rack_travel) if isinstance(e, JointSpring) else e)
+        self.elements = elements
+        cons = list(susp.closures)
+        self.bounds = []
+        if rack.stiffness is None:
+            cons.append(JointDriver("rack", joint=rack.joint, idx_q=rack.idx_q, idx_v=rack.idx_v,
+                                    axis_world=rack.axis_world, target=inputs.rack_travel, mount="rack"))
+        else:
+            self.bounds.append((rack.idx_q, rack.idx_v, -rack.travel_limit, rack.travel_limit))
+        self.rig = None
+        if inputs.wheel_travel is not None:
+            z0 = _design_wheel_centre(susp)[2]
+            self.rig = WheelCentreHeight("rig", frame=susp.wheel.centre_frame, joint=susp.wheel.joint,
+                                         target=z0 + inputs.wheel_travel)
+            cons.append(self.rig)
+        self.constraints = cons
+        self.sizes = [c.size for c in cons]
+        self.m = sum(self.sizes)
+        self.f_ref = max(F_REF_MIN, inputs.load.scale, abs(susp.spring.rate * susp.spring.free_length) * 0.0
+                         + F_REF_MIN)
+        scale = susp.coordinate_scale
+        self.r_weight = 1.0 / (self.f_ref * scale)
+        self.phi_weight = 1.0 / L_REF
+        self.rotational = scale != 1.0
+
+    def assemble(self, kin, lam, *, hessian=True):
+        nv = kin.nv
+        g = np.zeros(nv)
+        H = np.zeros((nv, nv)) if hessian else None
+        V = 0.0
+        for e in self.elements:
+            ve, ge, he = e.evaluate(kin, hessian=hessian)
+            V += ve
+            g += ge
+            if hessian:
+                H += he
+        Q, dQ = generalized_force(self.susp, kin, self.inputs.load, hessian=hessian)
+        g -= Q
+        phis, Js = [], []
+        k = 0
+        for c, n in zip(self.constraints, self.sizes):
+            phi, J = c.evaluate(kin)
+            phis.append(phi)
+            Js.append(J)
+            if hessian:
+                hc = c.hessian(kin, lam[k:k + n])
+                if hc is not None:
+                    H += hc
+            k += n
+        phi = np.concatenate(phis) if phis else np.zeros(0)
+        J = np.vstack(Js) if Js else np.zeros((0, nv))
+        if hessian:
+            H -= dQ
+        return V, g, H, phi, J
+
+    def merit(self, r, phi, bound_violation=0.0):
+        return math.sqrt(float(np.sum((r * self.r_weight) ** 2) + np.sum((phi * self.phi_weight) ** 2))
+                         + (bound_violation * self.phi_weight) ** 2)
+
+
+@dataclass(frozen=True, eq=False)
+class Equilibrium:
+    """Result of a static solve. SI inside; ``to_dict`` gives mm, N, N*m, deg.
+
+    ``converged`` is True only for a converged, stable, non-locked equilibrium of the
+    requested inputs. Otherwise ``status`` says why (``no-convergence``, ``fold``,
+    ``unstable``, ``lock-up``) and ``last_equilibrium`` holds the last one reached.
+    """
+
+    suspension: Suspension
+    inputs: Inputs
+    q: np.ndarray
+    multipliers: np.ndarray
+    converged: bool
+    status: str
+    message: str
+    iterations: int
+    residual: float  # scaled merit at the end (dimensionless)
+    force_residual: float  # [N] (moments / 0.3 m)
+    constraint_residual: float  # [m]
+    stiffness_margin: float  # smallest eigenvalue of the scaled reduced tangent [N/m]
+    rank_margin: float  # smallest / largest singular value of the scaled constraint Jacobian
+    active_bounds: tuple = ()
+    bound_multipliers: tuple = ()
+    kkt: tuple | None = field(default=None, repr=False)  # (lu, piv) of the converged KKT matrix
+    last_equilibrium: "Equilibrium | None" = field(default=None, repr=False)
+    reached_fraction: float = 1.0
+
+    # ------------------------------------------------------------------ geometry
+    def kinematics(self):
+        return self.suspension.kinematics(self.q)
+
+    @property
+    def wheel_centre(self) -> np.ndarray:
+        """Wheel centre [m], global."""
+        return self.kinematics().oMf[self.suspension.wheel.centre_frame].translation.copy()
+
+    @property
+    def spin_axis(self) -> np.ndarray:
+        kin = self.kinematics()
+        return kin.oMi[self.suspension.wheel.joint].rotation @ self.suspension.wheel.spin_axis_local
+
+    @property
+    def contact_point(self) -> np.ndarray:
+        """Contact point [m] of the current pose (CONVENTIONS.md)."""
+        return contact_point(self.wheel_centre, self.spin_axis, self.suspension.wheel.radius)
+
+    @property
+    def toe(self) -> float:
+        """Toe [rad], positive toe-in."""
+        return toe_of(self.spin_axis, self.suspension.s)
+
+    @property
+    def camber(self) -> float:
+        """Camber [rad], positive top outboard."""
+        return camber_of(self.spin_axis)
+
+    @property
+    def spring_length(self) -> float:
+        return self.suspension.spring.length(self.kinematics())
+
+    @property
+    def spring_force(self) -> float:
+        """Spring compression force [N], positive when compressed."""
+        return self.suspension.spring.force(self.kinematics())
+
+    @property
+    def rig_force(self) -> float | None:
+        """Vertical force [N] the rig applies at the wheel centre (None when no rig)."""
+        if self.inputs.wheel_travel is None:
+            return None
+        return -float(self.multipliers[-1])
+
+    def hardpoints(self) -> dict:
+        kin = self.kinematics()
+        return {n: kin.oMf[f].translation.copy() for n, f in self.suspension.hardpoints.items()}
+
+    # ------------------------------------------------------------------ forces
+    def _problem(self):
+        return _Problem(self.suspension, self.inputs)
+
+    def _wrench_list(self):
+        """Every wrench on every body: (joint, force, moment about origin, source mount)."""
+        prob = self._problem()
+        kin = self.kinematics()
+        out = []
+        for e in prob.elements:
+            for j, f, m in e.wrenches(kin):
+                out.append((j, f, m, e.mount if j == 0 else None))
+        k = 0
+        for c, n in zip(prob.constraints, prob.sizes):
+            for j, f, m in c.wrenches(kin, self.multipliers[k:k + n]):
+                out.append((j, f, m, getattr(c, "mount", None) if j == 0 else None))
+            k += n
+        f, m, _ = load_wrench(self.suspension, kin, self.inputs.load)
+        out.append((self.suspension.wheel.joint, f, m, None))
+        rack = self.suspension.rack
+        for (iq, iv, lo, hi), mu in zip(self.active_bounds, self.bound_multipliers):
+            p = kin.oMi[rack.joint].translation
+            fb = -mu * rack.axis_world
+            out.append((rack.joint, fb, np.cross(p, fb), None))
+            out.append((0, -fb, np.cross(p, -fb), "rack"))
+        return out
+
+    def chassis_reactions(self) -> list:
+        """The load the suspension puts on the chassis at every attachment [N, N*m about the
+        attachment point], global axes: each mount (bushing or rigid joint, with every
+        element acting there), the spring seat, the rack."""
+        susp = self.suspension
+        wr = self._wrench_list()
+        out = []
+        for mount in susp.mounts:
+            f = np.zeros(3)
+            n = np.zeros(3)
+            for j, fj, mj, tag in wr:
+                if (j != 0 and susp.subtree_of[j] == mount.joint) or (j == 0 and tag == mount.name):
+                    f += fj
+                    n += mj
+            out.append(_reaction(mount.name, mount.point, f, n))
+        tagged = {m.name for m in susp.mounts}
+        extra = {}
+        for j, fj, mj, tag in wr:
+            if j == 0 and tag not in tagged:
+                acc = extra.setdefault(tag, [np.zeros(3), np.zeros(3)])
+                acc[0] += fj
+                acc[1] += mj
+        kin = self.kinematics()
+        for tag, (f, n) in extra.items():
+            point = kin.oMf[susp.frames[tag]].translation if tag in susp.frames else np.zeros(3)
+            out.append(_reaction(tag, point, f, n))
+        return out
+
+    def joint_reactions(self) -> list:
+        """Force [N] each loop-closing ball joint applies to its second body (the knuckle
+        for link ends), global axes."""
+        prob = self._problem()
+        kin = self.kinematics()
+        out = []
+        k = 0
+        for c, n in zip(prob.constraints, prob.sizes):
+            if isinstance(c, BallJoint):
+                p = kin.oMf[c.frame2].translation
+                out.append({"joint": c.name, "point": p.copy(), "force": c.force_on_second(self.multipliers[k:k + n])})
+            k += n
+        return out
+
+    def applied_wrench(self):
+        """The applied wheel load as one wrench at the contact point: force [N], moment
+        about the load point [N*m], load point [m]."""
+        kin = self.kinematics()
+        f, m, c = load_wrench(self.suspension, kin, self.inputs.load)
+        return f, m - np.cross(c, f), c
+
+    def bushings(self) -> dict:
+        kin = self.kinematics()
+        return {b.name: b.report(kin) for b in self.suspension.bushings}
+
+    # ------------------------------------------------------------------ output
+    def to_dict(self) -> dict:
+        """One JSON-ready dict in mm, N, N*m, deg (CONVENTIONS.md)."""
+        susp = self.suspension
+        wc = self.wheel_centre
+        wc0 = _design_wheel_centre(susp)
+        f, m, c = self.applied_wrench()
+        d = {
+            "converged": bool(self.converged),
+            "status": self.status,
+            "message": self.message,
+            "iterations": int(self.iterations),
+            "model": susp.name,
+            "mode": susp.mode,
+            "side": susp.side,
+            "rack_mm": self.inputs.rack_travel * 1e3,
+            "wheel_travel_mm": None if self.inputs.wheel_travel is None else self.inputs.wheel_travel * 1e3,
+            "wheel_centre_mm": (wc * 1e3).tolist(),
+            "wheel_centre_displacement_mm": ((wc - wc0) * 1e3).tolist(),
+            "contact_point_mm": (self.contact_point * 1e3).tolist(),
+            "toe_deg": math.degrees(self.toe),
+            "camber_deg": math.degrees(self.camber),
+            "spring_length_mm": self.spring_length * 1e3,
+            "spring_force_N": self.spring_force,
+            "rig_force_N": self.rig_force,
+            "hardpoints_mm": {k: (v * 1e3).tolist() for k, v in self.hardpoints().items()},
+            "chassis_reactions": [_reaction_eng(r) for r in self.chassis_reactions()],
+            "joint_reactions": [{"joint": r["joint"], "point_mm": (r["point"] * 1e3).tolist(),
+                                 "force_N": r["force"].tolist()} for r in self.joint_reactions()],
+            "bushings": self.bushings(),
+            "applied_load": {"force_N": f.tolist(), "moment_Nm": m.tolist(), "point_mm": (c * 1e3).tolist(),
+                             "load_point": self.inputs.load.load_point},
+            "residuals": {"force_N": self.force_residual, "constraint_mm": self.constraint_residual * 1e3,
+                          "scaled": self.residual},
+            "stability": {"stiffness_margin_N_per_mm": self.stiffness_margin * 1e-3,
+                          "constraint_rank_margin": self.rank_margin},
+            "reached_fraction": self.reached_fraction,
+        }
+        return d
+
+    def raise_for_status(self) -> "Equilibrium":
+        if not self.converged:
+            raise NoEquilibrium(self.message, self)
+        return self
+
+
+def _reaction(name, point, f, n_origin):
+    return {"joint": name, "point": np.asarray(point, float).copy(), "force": f,
+            "moment": n_origin - np.cross(point, f)}
+
+
+def _reaction_eng(r):
+    return {"joint": r["joint"], "point_mm": (r["point"] * 1e3).tolist(), "force_N": r["force"].tolist(),
+            "moment_Nm": r["moment"].tolist()}
+
+
+_DESIGN_WC = {}
+
+
+def _design_wheel_centre(susp: Suspension) -> np.ndarray:
+    key = id(susp)
+    if key not in _DESIGN_WC:
+        kin = susp.kinematics(susp.neutral())
+        _DESIGN_WC[key] = kin.oMf[susp.wheel.centre_frame].translation.copy()
+    return _DESIGN_WC[key]
+
+
+# ---------------------------------------------------------------------- Newton core
+
+@dataclass
+class _Iterate:
+    q: np.ndarray
+    lam: np.ndarray
+    iterations: int = 0
+
+
+def _kkt_step(prob: _Problem, H, J, r, phi, q, active):
+    """Newton step on the equality rows plus the active bounds. Returns dv, lam_new
+    (constraints), mu (bounds), lu."""
+    nv = H.shape[0]
+    rows = [J]
+    rhs_c = [-phi]
+    for (iq, iv, lo, hi), which in active:
+        e = np.zeros((1, nv))
+        e[0, iv] = 1.0
+        rows.append(e)
+        rhs_c.append(np.array([(lo if which < 0 else hi) - q[iq]]))
+    A = np.vstack(rows)
+    m = A.shape[0]
+    K = np.zeros((nv + m, nv + m))
+    K[:nv, :nv] = H
+    K[:nv, nv:] = A.T
+    K[nv:, :nv] = A
+    rhs = np.concatenate([-r, np.concatenate(rhs_c)])
+    lu = sla.lu_factor(K, check_finite=False)
+    sol = sla.lu_solve(lu, rhs, check_finite=False)
+    return sol[:nv], sol[nv:], lu, K
+
+
+def _qp_active_set(prob: _Problem, H, J, r, phi, q):
+    """ProxSuite QP on the symmetric part of the tangent: which bounds the step hits."""
+    import proxsuite
+
+    nv = H.shape[0]
+    nb = len(prob.bounds)
+    C = np.zeros((nb, nv))
+    lo = np.zeros(nb)
+    hi = np.zeros(nb)
+    for k, (iq, iv, blo, bhi) in enumerate(prob.bounds):
+        C[k, iv] = 1.0
+        lo[k] = blo - q[iq]
+        hi[k] = bhi - q[iq]
+    Hs = 0.5 * (H + H.T)
+    qp = proxsuite.proxqp.dense.QP(nv, J.shape[0], nb)
+    qp.settings.eps_abs = 1e-12
+    qp.settings.max_iter = 1000
+    qp.init(Hs, r, J, -phi, C, lo, hi, compute_preconditioner=False)
+    qp.solve()
+    x = qp.results.x
+    active = []
+    for k, b in enumerate(prob.bounds):
+        z = qp.results.z[k]
+        if x[b[1]] <= lo[k] + 1e-12 and z < 0:
+            active.append((b, -1))
+        elif x[b[1]] >= hi[k] - 1e-12 and z > 0:
+            active.append((b, +1))
+    return active
+
+
+def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
+    """Newton-KKT from ``it``. Returns (converged, message, iterate, diagnostics)."""
+    susp = prob.susp
+    model = susp.model
+    data = model.createData()
+    q, lam = it.q.copy(), it.lam.copy()
+    active = []
+    mu = np.zeros(0)
+    lu = None
+    merit0 = None
+    for k in range(opts.max_iterations + 1):
+        kin = susp.kinematics(q, data)
+        V, g, H, phi, J = prob.assemble(kin, lam)
+        r = g + J.T @ lam
+        for ((iq, iv, lo, hi), which), m_ in zip(active, mu):
+            r[iv] += m_
+        bound_viol = _bound_violation(prob, q)
+        merit = prob.merit(r, phi, bound_viol)
+        if not np.isfinite(merit):
+            return False, "residual became non-finite", _Iterate(q, lam, it.iterations + k), None
+        if merit0 is None:
+            merit0 = merit
+        done = (np.max(np.abs(r * prob.r_weight), initial=0.0) < opts.tolerance
+                and np.max(np.abs(phi), initial=0.0) * prob.phi_weight < opts.tolerance)
+        if done and _multiplier_signs_ok(active, mu):
+            it = _Iterate(q, lam, it.iterations + k)
+            return True, "converged", it, dict(H=H, J=J, r=r, phi=phi, active=active, mu=mu, lu=lu, merit=merit,
+                                                kin=kin)
+        if k == opts.max_iterations:
+            break
+        if prob.bounds:
+            active = _qp_active_set(prob, H, J, r, phi, q)
+        dv, lam_all, lu, _ = _kkt_step(prob, H, J, r - (J.T @ lam) - _bound_force(active, mu, H.shape[0]),
+                                       phi, q, active)
+        if not np.all(np.isfinite(dv)):
+            return False, "singular KKT matrix (a free motion or a lock-up)", _Iterate(q, lam, it.iterations + k), None
+        # step limiter: a Newton step from far away can swing a softly held link (a bushing's
+        # torsion) by radians; cap rotations and translations so the line search starts sane
+        rot = prob.rotational
+        big = max(np.max(np.abs(dv[rot]), initial=0.0) / opts.max_rotation_step,
+                  np.max(np.abs(dv[~rot]), initial=0.0) / opts.max_translation_step)
+        alpha0 = 1.0 / big if big > 1.0 else 1.0
+        lam_new = lam_all[:prob.m]
+        mu_new = lam_all[prob.m:]
+        dlam = lam_new - lam
+        dmu = mu_new - (mu if len(mu) == len(mu_new) else np.zeros_like(mu_new))
+        mu_base = mu if len(mu) == len(mu_new) else np.zeros_like(mu_new)
+        alpha = alpha0
+        while True:
+            q_try = pin.integrate(model, q, alpha * dv)
+            lam_try = lam + alpha * dlam
+            mu_try = mu_base + alpha * dmu
+            kin_t = susp.kinematics(q_try, data)
+            _, g_t, _, phi_t, J_t = prob.assemble(kin_t, lam_try, hessian=False)
+            r_t = g_t + J_t.T @ lam_try
+            for ((iq, iv, lo, hi), which), m_ in zip(active, mu_try):
+                r_t[iv] += m_
+            merit_t = prob.merit(r_t, phi_t, _bound_violation(prob, q_try))
+            if np.isfinite(merit_t) and merit_t <= (1.0 - 1e-4 * alpha) * merit:
+                break
+            alpha *= 0.5
+            if alpha < opts.min_step:
+                return (False, f"line search failed at iteration {k} (scaled residual {merit:.3g})",
+                        _Iterate(q, lam, it.iterations + k), None)
+        q, lam, mu = q_try, lam_try, mu_try
+    return (False, f"no convergence in {opts.max_iterations} iterations (scaled residual {merit:.3g})",
+            _Iterate(q, lam, it.iterations + opts.max_iterations), None)
+
+
+def _bound_force(active, mu, nv):
+    f = np.zeros(nv)
+    for ((iq, iv, lo, hi), which), m_ in zip(active, mu):
+        f[iv] += m_
+    return f
+
+
+def _bound_violation(prob, q):
+    v = 0.0
+    for iq, iv, lo, hi in prob.bounds:
+        v = max(v, lo - q[iq], q[iq] - hi)
+    return max(v, 0.0)
+
+
+def _multiplier_signs_ok(active, mu):
+    # an upper stop can only push down (mu >= 0), a lower stop only up (mu <= 0)
+    return all((m_ >= -1e-9 if which > 0 else m_ <= 1e-9) for (_, which), m_ in zip(active, mu))
+
+
+def _stability(prob: _Problem, diag, opts: SolveOptions):
+    """(stiffness margin [N/m], rank margin, status) of a converged point."""
+    H, J = diag["H"], diag["J"]
+    active = diag["active"]
+    scale = prob.susp.coordinate_scale
+    rows = [J]
+    for (iq, iv, lo, hi), _ in active:
+        e = np.zeros((1, H.shape[0]))
+        e[0, iv] = 1.0
+        rows.append(e)
+    A = np.vstack(rows) * scale[None, :]
+    Hs = H * scale[:, None] * scale[None, :]
+    Hs = 0.5 * (Hs + Hs.T)
+    U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+    rank_margin = float(sv[-1] / sv[0]) if len(sv) else 1.0
+    if rank_margin < opts.lockup_tolerance:
+        return float("nan"), rank_margin, "lock-up"
+    Z = Vt[len(sv):].T
+    if Z.shape[1] == 0:
+        return float("inf"), rank_margin, "ok"
+    ev = np.linalg.eigvalsh(Z.T @ Hs @ Z)
+    margin = float(ev[0])
+    if margin < -opts.stability_tolerance * max(abs(ev[-1]), 1.0):
+        return margin, rank_margin, "unstable"
+    return margin, rank_margin, "ok"
+
+
+def _finish(prob, inputs, it, ok, msg, diag, opts, *, reached=1.0, last=None) -> Equilibrium:
+    susp = prob.susp
+    if ok:
+        margin, rank_margin, status = _stability(prob, diag, opts)
+        r, phi = diag["r"], diag["phi"]
+        converged = status == "ok"
+        if status == "unstable":
+            msg = (f"equilibrium found but unstable: the reduced stiffness has a negative eigenvalue "
+                   f"({margin * 1e-3:.4g} N/mm), the solve is past a fold")
+        elif status == "lock-up":
+            msg = (f"mechanism locked up: the constraint Jacobian lost rank (margin {rank_margin:.3g}); "
+                   "a link is at a dead point")
+        active = tuple(b for b, _ in diag["active"])
+        mu = tuple(float(x) for x in diag["mu"])
+        return Equilibrium(susp, inputs, it.q, it.lam, converged, status, msg, it.iterations,
+                           diag["merit"], float(np.max(np.abs(r * susp.coordinate_scale ** -1 * 0 + r / susp.coordinate_scale), initial=0.0)),
+                           float(np.max(np.abs(phi), initial=0.0)), margin, rank_margin, active, mu,
+                           (diag["lu"],) if diag["lu"] is not None else None, last, reached)
+    return Equilibrium(susp, inputs, it.q, it.lam, False, "no-convergence", msg, it.iterations, float("nan"),
+                       float("nan"), float("nan"), float("nan"), float("nan"), (), (), None, last, reached)
+
+
+def _start_multipliers(prob: _Problem, q) -> np.ndarray:
+    """Least-squares multipliers at ``q``: ``J^T lambda ~ -(grad V - Q)``."""
+    kin = prob.susp.kinematics(q)
+    _, g, _, _, J = prob.assemble(kin, np.zeros(prob.m), hessian=False)
+    if prob.m == 0:
+        return np.zeros(0)
+    # weighted so that moments [N*m] and forces [N] count alike
+    w = 1.0 / prob.susp.coordinate_scale
+    lam, *_ = np.linalg.lstsq(J.T * w[:, None], -g * w, rcond=None)
+    return lam
+
+
+def design_inputs(susp: Suspension) -> Inputs:
+    """The inputs that hold the design pose of the kinematic model: the design corner
+    load at the contact point, rack centred, no rig."""
+    spec = susp.spring.sizing
+    fz = float(spec["design_load"]) if "design_load" in spec else 0.0
+    return Inputs(WheelLoad.from_engineering(fz=fz))
+
+
+def solve(susp: Suspension, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
+          wheel_travel: float | None = None, warm_start: Equilibrium | None = None,
+          options: SolveOptions | None = None) -> Equilibrium:
+    """Static equilibrium of ``susp`` under a wheel load, rack travel [m] and (optionally)
+    a rig holding the wheel centre ``wheel_travel`` [m] above its design height.
+
+    Starts from ``warm_start`` (an earlier equilibrium of the same suspension) or from the
+    design pose. If Newton fails from there, the inputs are continued from the start
+    point's inputs; a request past a fold returns ``converged=False``, ``status='fold'``
+    and the last equilibrium reached. Never raises for a load without equilibrium: check
+    ``result.converged`` or call ``result.raise_for_status()``.
+    """
+    opts = options or SolveOptions()
+    inputs = Inputs(load or WheelLoad(), float(rack_travel), None if wheel_travel is None else float(wheel_travel))
+    prob = _Problem(susp, inputs)
+    if warm_start is not None and warm_start.suspension is susp and warm_start.converged:
+        start = _Iterate(warm_start.q.copy(), _adapt_multipliers(prob, warm_start))
+        start_inputs = warm_start.inputs
+    else:
+        q0 = susp.neutral()
+        start = _Iterate(q0, _start_multipliers(prob, q0))
+        start_inputs = _design_start_inputs(susp, inputs)
+    ok, msg, it, diag = _newton(prob, start, opts)
+    if ok:
+        res = _finish(prob, inputs, it, ok, msg, diag, opts)
+        if res.status != "unstable" or not opts.continuation:
+            return res
+    if not opts.continuation:
+        return _finish(prob, inputs, it, ok, msg, diag, opts)
+    return _continue(susp, start_inputs, inputs, start if warm_start is None else
+                     _Iterate(warm_start.q.copy(), warm_start.multipliers.copy()), opts, warm_start)
+
+
+def _design_start_inputs(susp, inputs: Inputs) -> Inputs:
+    base = design_inputs(susp)
+    wt = None if inputs.wheel_travel is None else 0.0
+    return Inputs(WheelLoad(base.load.force, np.zeros(3), 0.0, inputs.load.load_point), 0.0, wt)
+
+
+def _adapt_multipliers(prob: _Problem, warm: Equilibrium) -> np.ndarray:
+    if len(warm.multipliers) == prob.m:
+        return warm.multipliers.copy()
+    return _start_multipliers(prob, warm.q)
+
+
+def _continue(susp, start_inputs: Inputs, target: Inputs, start_it: _Iterate, opts, warm):
+    """Adaptive continuation from ``start_inputs`` (where ``start_it`` is an equilibrium
+    or close to one) to ``target``."""
+    try:
+        path = lambda s: start_inputs.blend(target, s)  # noqa: E731
+        path(0.5)
+    except InputError:
+        path = lambda s: target  # noqa: E731
+    prob0 = _Problem(susp, path(0.0))
+    ok, msg, it, diag = _newton(prob0, _Iterate(start_it.q, start_it.lam if len(start_it.lam) == prob0.m
+                                                else _start_multipliers(prob0, start_it.q)), opts)
+    if not ok:
+        return _finish(_Problem(susp, target), target, it, False,
+                       f"could not start the continuation from the design pose: {msg}", None, opts)
+    last = _finish(prob0, path(0.0), it, ok, msg, diag, opts)
+    s, ds = 0.0, 0.25
+    steps = 0
+    total_iters = it.iterations
+    while s < 1.0 and steps < opts.max_continuation_steps:
+        steps += 1
+        s_try = min(1.0, s + ds)
+        prob = _Problem(susp, path(s_try))
+        ok, msg, it_new, diag = _newton(prob, _Iterate(last.q.copy(), last.multipliers.copy()), opts)
+        total_iters += it_new.iterations
+        if ok:
+            res = _finish(prob, path(s_try), it_new, ok, msg, diag, opts)
+            if res.status == "ok":
+                last, s = res, s_try
+                ds = min(ds * 2.0, 0.5)
+                continue
+        ds *= 0.5
+        if ds < opts.min_continuation_step:
+            break
+    if s >= 1.0:
+        return replace(last, iterations=total_iters, message="converged (continuation)")
+    reached = _describe_inputs(path(s))
+    margin = last.stiffness_margin
+    return replace(
+        _finish(_Problem(susp, target), target, _Iterate(last.q, last.multipliers, total_iters), False,
+                "", None, opts, reached=s, last=last),
+        status="fold",
+        message=(f"no equilibrium past {100 * s:.1f} % of the way to the requested inputs "
+                 f"(reached {reached}); the reduced stiffness there is {margin * 1e-3:.4g} N/mm: "
+                 "the load is past the mechanism's travel (a fold) or the mechanism locks up; "
+                 "the last equilibrium reached is returned"))
+
+
+def _describe_inputs(inp: Inputs) -> str:
+    f = inp.load.force
+    parts = [f"Fx={f[0]:.0f} N, Fy={f[1]:.0f} N, Fz={f[2]:.0f} N"]
+    if np.any(inp.load.moment):
+        m = inp.load.moment
+        parts.append(f"M=({m[0]:.0f}, {m[1]:.0f}, {m[2]:.0f}) N*m")
+    if inp.load.traction:
+        parts.append(f"traction={inp.load.traction:.0f} N")
+    if inp.rack_travel:
+        parts.append(f"rack={inp.rack_travel * 1e3:.2f} mm")
+    if inp.wheel_travel is not None:
+        parts.append(f"wheel travel={inp.wheel_travel * 1e3:.2f} mm")
+    return ", ".join(parts)
+
+
+def sweep_wheel_travel(susp: Suspension, travels, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
+                       options: SolveOptions | None = None) -> list:
+    """Bounce sweep: the rig holds the wheel centre at each of ``travels`` [m] (in the order
+    given, warm-started from the previous point). A failed point stays in the list with its
+    reason; the next point starts again from the last converged one."""
+    out = []
+    warm = None
+    for t in travels:
+        res = solve(susp, load=load, rack_travel=rack_travel, wheel_travel=float(t), warm_start=warm, options=options)
+        out.append(res)
+        if res.converged:
+            warm = res
+    return out

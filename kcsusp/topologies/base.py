@@ -1,0 +1,155 @@
+"""Building blocks shared by the templates: two-point links with their mounts, the
+knuckle with its wheel, the rack, the coil spring. Global frame, SI, design placements.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..conventions import Z, spin_axis_from_angles
+from ..errors import ModelFileError
+from ..urdf import UrdfBuilder
+
+KNUCKLE = "knuckle"
+CHASSIS = "chassis"
+RACK = "rack"
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def universal_axes(inner: np.ndarray, outer: np.ndarray):
+    """Cross axes of a rigid universal joint at ``inner`` for a link toward ``outer`` [world].
+
+    ``a1 = normalize(e x z)`` (fixed in the parent), ``a2 = normalize(e x a1)`` (fixed in
+    the link), both perpendicular to the link axis ``e``, so the joint locks the link's
+    spin about its own axis and passes no torque about the two cross axes.
+    """
+    e = unit(outer - inner)
+    c = np.cross(e, Z)
+    if np.linalg.norm(c) < 1e-6:  # vertical link
+        c = np.cross(e, np.array([1.0, 0.0, 0.0]))
+    a1 = unit(c)
+    a2 = unit(np.cross(e, a1))
+    return a1, a2
+
+
+def check_known_hardpoints(spec, required, errors_module):
+    hp = spec.hardpoints
+    for name in required:
+        if name not in hp:
+            raise errors_module.MissingHardpoint(name, hp, template=spec.template, source=spec.source)
+    for name in hp:
+        if name not in required:
+            raise errors_module.UnknownHardpoint(name, required, template=spec.template, source=spec.source)
+
+
+def add_knuckle(b: UrdfBuilder, spec):
+    """The knuckle (wheel carrier) on a floating joint, its frame at the wheel centre."""
+    wc = spec.hardpoints["wheel_centre"]
+    b.add_body(KNUCKLE, parent=CHASSIS, joint="knuckle_free", joint_type="floating", position=wc)
+    b.add_frame("wheel_centre", body=KNUCKLE, position=wc)
+    b.extension("hardpoint", name="wheel_centre", frame="wheel_centre")
+    axis = spin_axis_from_angles(spec.wheel.toe, spec.wheel.camber, spec.s)
+    b.extension("wheel", name="wheel", body=KNUCKLE, centre_frame="wheel_centre",
+                radius=spec.wheel.radius, spin_axis=axis)
+
+
+def add_rack(b: UrdfBuilder, spec, at_hardpoint: str):
+    """The steering rack: a body on a prismatic joint along global y at ``at_hardpoint``.
+    Rack travel [m] is the rack's +y displacement."""
+    p = spec.hardpoints[at_hardpoint]
+    lim = spec.rack.travel_limit
+    b.add_body(RACK, parent=CHASSIS, joint="rack_travel", joint_type="prismatic", position=p,
+               axis_world=np.array([0.0, 1.0, 0.0]), limit=(-lim, lim))
+    b.extension("rack", name="rack", joint="rack_travel", body=RACK, travel_limit=lim,
+                stiffness=spec.rack.stiffness)
+    b.extension("mount", name="rack", body=RACK, point=p)
+
+
+def bushing_attrs(bs):
+    return dict(k_trans=bs.k_trans, k_rot=bs.k_rot)
+
+
+def add_two_point_link(b: UrdfBuilder, spec, link: str, inner: str, outer: str, *,
+                       parent: str = CHASSIS, to: str = KNUCKLE):
+    """A two-point link from ``inner`` (on ``parent``) to ``outer`` (on ``to``).
+
+    Each end is a bushing when the spec names one at that hardpoint, else rigid: a
+    universal joint at the inner end (it locks the link's spin), a ball joint at the
+    outer end. A bushing at the inner end is the link's tree joint (floating, so that the
+    joint coordinate is the bushing deflection); at the outer end it is a loop element.
+    In kinematic mode every bushing becomes the rigid joint of its end.
+    """
+    hp = spec.hardpoints
+    p_in, p_out = hp[inner], hp[outer]
+    a1, a2 = universal_axes(p_in, p_out)
+    b_in = spec.bushings.get(inner)
+    b_out = spec.bushings.get(outer)
+    on_parent = f"{inner}@{parent}"
+    if b_in is not None:
+        rot = b_in.rotation
+        joint = f"{inner}_bushing"
+        b.add_body(link, parent=parent, joint=joint, joint_type="floating", position=p_in, rotation=rot)
+        b.add_frame(on_parent, body=parent, position=p_in, rotation=rot)
+        b.add_frame(inner, body=link, position=p_in, rotation=rot)
+        b.extension("bushing", name=inner, frame_i=on_parent, frame_j=inner, tree_joint=joint,
+                    kinematic="universal", axis1=rot.T @ a1, axis2=rot.T @ a2, **bushing_attrs(b_in))
+    else:
+        b.add_body(link, parent=parent, joint=f"{inner}_universal", joint_type="revolute",
+                   position=p_in, axis_world=a1)
+        # the universal joint's second axis through a massless cross: rewrite the joint above
+        _split_universal(b, link, f"{inner}_universal", a1, a2)
+        b.add_frame(on_parent, body=parent, position=p_in)
+        b.add_frame(inner, body=link, position=p_in)
+    if parent == CHASSIS:
+        b.extension("mount", name=inner, body=link, point=p_in)
+    on_link = f"{outer}@{link}"
+    if b_out is not None:
+        rot = b_out.rotation
+        b.add_frame(on_link, body=link, position=p_out, rotation=rot)
+        b.add_frame(outer, body=to, position=p_out, rotation=rot)
+        b.extension("bushing", name=outer, frame_i=on_link, frame_j=outer, kinematic="ball",
+                    **bushing_attrs(b_out))
+    else:
+        b.add_frame(on_link, body=link, position=p_out)
+        b.add_frame(outer, body=to, position=p_out)
+        b.extension("ball", name=outer, frame1=on_link, frame2=outer)
+    b.extension("hardpoint", name=inner, frame=inner)
+    b.extension("hardpoint", name=outer, frame=outer)
+
+
+def _split_universal(b: UrdfBuilder, link: str, joint: str, a1, a2):
+    """Turn the revolute ``joint`` (parent -> ``link``, axis ``a1``) into a universal joint:
+    parent -revolute a1-> ``<link>_cross`` -revolute a2-> ``link``."""
+    j = next(j for j in b.joints if j["name"] == joint)
+    cross = f"{link}_cross"
+    body = b.bodies.pop(link)
+    b.bodies[cross] = body
+    j["child"] = cross
+    b.bodies[link] = body
+    b.joints.append(dict(name=f"{joint}_2", type="revolute", parent=cross, child=link,
+                         xyz=np.zeros(3), rpy=np.zeros(3), axis=body.rotation.T @ a2, limit=None))
+
+
+def add_spring(b: UrdfBuilder, spec):
+    hp = spec.hardpoints
+    sp = spec.spring
+    if sp.body not in b.bodies or sp.body in (CHASSIS,):
+        movable = [n for n in b.bodies if "@" not in n and n in _movable_bodies(b)]
+        raise ModelFileError(
+            f"[spring].body = '{sp.body}' is not a moving body of this suspension "
+            f"(bodies: {', '.join(movable)})", source=spec.source)
+    b.add_frame("spring_upper", body=CHASSIS, position=hp["spring_upper"])
+    b.add_frame("spring_lower", body=sp.body, position=hp["spring_lower"])
+    b.extension("spring", name="spring", frame1="spring_upper", frame2="spring_lower", rate=sp.rate,
+                design_load=sp.design_load, free_length=sp.free_length, preload=sp.preload,
+                mount="spring_upper")
+    b.extension("hardpoint", name="spring_upper", frame="spring_upper")
+    b.extension("hardpoint", name="spring_lower", frame="spring_lower")
+
+
+def _movable_bodies(b: UrdfBuilder):
+    fixed_children = {j["child"] for j in b.joints if j["type"] == "fixed"}
+    return [n for n in b.bodies if n != CHASSIS and n not in fixed_children and not n.endswith("_cross")]
