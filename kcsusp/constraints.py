@@ -15,7 +15,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .kinematics import point_hessian, point_jacobian
+from .kinematics import cross3, point_hessian, point_jacobian
 
 EZ = np.array([0.0, 0.0, 1.0])
 
@@ -24,6 +24,10 @@ class Constraint(ABC):
     name: str
     size: int
     mount: str | None = None
+
+    def support_joints(self):
+        """Joints whose bodies the rows touch (None: the full tangent), see ForceElement."""
+        return None
 
     @abstractmethod
     def evaluate(self, kin):
@@ -50,6 +54,9 @@ class BallJoint(Constraint):
         self.joint_a, self.joint_b = joint_a, joint_b
         self.mount = mount
 
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
+
     def evaluate(self, kin):
         p1 = kin.oMf[self.frame1].translation
         p2 = kin.oMf[self.frame2].translation
@@ -70,7 +77,7 @@ class BallJoint(Constraint):
     def wrenches(self, kin, lam):
         p1 = kin.oMf[self.frame1].translation
         p2 = kin.oMf[self.frame2].translation
-        return [(self.joint_b, -lam, np.cross(p2, -lam)), (self.joint_a, lam, np.cross(p1, lam))]
+        return [(self.joint_b, -lam, cross3(p2, -lam)), (self.joint_a, lam, cross3(p1, lam))]
 
     def force_on_second(self, lam):
         """Force [N] the joint applies to body B (frame 2), world axes."""
@@ -101,7 +108,7 @@ class JointDriver(Constraint):
     def wrenches(self, kin, lam):
         f = -lam[0] * self.axis
         p = kin.oMi[self.joint].translation
-        return [(self.joint, f, np.cross(p, f)), (0, -f, np.cross(p, -f))]
+        return [(self.joint, f, cross3(p, f)), (0, -f, cross3(p, -f))]
 
 
 class WheelCentreHeight(Constraint):
@@ -117,6 +124,9 @@ class WheelCentreHeight(Constraint):
         self.joint = joint
         self.target = float(target)
 
+    def support_joints(self):
+        return (self.joint,)
+
     def evaluate(self, kin):
         p = kin.oMf[self.frame].translation
         U, W = kin.body(self.joint)
@@ -129,4 +139,4 @@ class WheelCentreHeight(Constraint):
     def wrenches(self, kin, lam):
         p = kin.oMf[self.frame].translation
         f = -lam[0] * EZ
-        return [(self.joint, f, np.cross(p, f))]
+        return [(self.joint, f, cross3(p, f))]

@@ -12,19 +12,29 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import (angular_column_derivative, column_derivative, jlog3,
+from .kinematics import (cross3, angular_column_derivative, column_derivative, jlog3,
                          jlog3_transpose_derivative, point_hessian, point_jacobian, skew)
 
 
 class ForceElement(ABC):
-    """An energy-storing element. ``evaluate`` returns ``(V [J], grad [nv], hess [nv, nv])``."""
+    """An energy-storing element. ``evaluate`` returns ``(V [J], grad [nv], hess [nv, nv])``.
+
+    ``support_joints()`` names the joints whose bodies the element touches (``None``: it
+    needs the full tangent); the assembler then evaluates it on a
+    :class:`~kcsusp.model.RestrictedKinematics` over those coordinates only.
+    """
 
     name: str
     #: chassis attachment this element reports its reaction under (None: not on the chassis)
     mount: str | None = None
+
+    def support_joints(self):
+        return None
 
     @abstractmethod
     def evaluate(self, kin, *, hessian: bool = True):
@@ -48,7 +58,7 @@ class ForceElement(ABC):
 
 
 def _wrench_about_origin(f, m, p):
-    return f, m + np.cross(p, f)
+    return f, m + cross3(p, f)
 
 
 class Bushing(ForceElement):
@@ -67,6 +77,9 @@ class Bushing(ForceElement):
         self.k_trans = np.asarray(k_trans, float)
         self.k_rot = np.asarray(k_rot, float)
         self.mount = mount
+
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
 
     def deflection(self, kin):
         oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
@@ -161,6 +174,9 @@ class CoilSpring(ForceElement):
         self.free_length = float(free_length)
         self.mount = mount
 
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
+
     def length(self, kin) -> float:
         return float(np.linalg.norm(kin.oMf[self.frame2].translation - kin.oMf[self.frame1].translation))
 
@@ -168,7 +184,7 @@ class CoilSpring(ForceElement):
         p1 = kin.oMf[self.frame1].translation
         p2 = kin.oMf[self.frame2].translation
         r = p2 - p1
-        L = float(np.linalg.norm(r))
+        L = math.sqrt(float(r @ r))
         return p1, p2, r / L, L
 
     def length_gradient(self, kin):
@@ -190,8 +206,8 @@ class CoilSpring(ForceElement):
         if not hessian:
             return V, g, None
         Ge = e @ G
-        Gperp = G - np.outer(e, Ge)
-        H = self.rate * np.outer(Ge, Ge) + (S / L) * (Gperp.T @ Gperp)
+        Gperp = G - e[:, None] * Ge[None, :]
+        H = self.rate * (Ge[:, None] * Ge[None, :]) + (S / L) * (Gperp.T @ Gperp)
         H += point_hessian(Ub, Wb, p2, t, kin.O)
         if self.joint_a:
             H -= point_hessian(Ua, Wa, p1, t, kin.O)
@@ -200,7 +216,7 @@ class CoilSpring(ForceElement):
     def wrenches(self, kin):
         p1, p2, e, L = self._geometry(kin)
         f2 = -self.rate * (L - self.free_length) * e  # on B
-        return [(self.joint_b, f2, np.cross(p2, f2)), (self.joint_a, -f2, np.cross(p1, -f2))]
+        return [(self.joint_b, f2, cross3(p2, f2)), (self.joint_a, -f2, cross3(p1, -f2))]
 
     def force(self, kin) -> float:
         """Compression force [N], positive when the spring pushes its seats apart."""
@@ -254,7 +270,7 @@ class JointSpring(ForceElement):
         x = kin.q[self.idx_q] - self.reference
         f = -self.rate * x * self.axis
         p = kin.oMi[self.joint].translation
-        return [(self.joint, f, np.cross(p, f)), (0, -f, np.cross(p, -f))]
+        return [(self.joint, f, cross3(p, f)), (0, -f, cross3(p, -f))]
 
     def report(self, kin):
         x = kin.q[self.idx_q] - self.reference

@@ -21,9 +21,19 @@ import math
 import numpy as np
 
 
+I3 = np.eye(3)
+
+
 def skew(v) -> np.ndarray:
     x, y, z = v
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def cross3(a, b) -> np.ndarray:
+    """``a x b`` for 3-vectors (numpy's ``cross`` costs ten times more on tiny arrays)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def point_jacobian(U, W, p):
@@ -85,16 +95,18 @@ def _c_coeff(t: float):
 
 def jlog3(theta) -> np.ndarray:
     """Inverse right Jacobian of SO(3), ``d log(R exp(w)) / dw`` at ``R = exp(theta)``."""
-    c, _ = _c_coeff(float(np.linalg.norm(theta)))
+    c, _ = _c_coeff(math.sqrt(float(theta @ theta)))
     S = skew(theta)
-    return np.eye(3) + 0.5 * S + c * (S @ S)
+    return I3 + 0.5 * S + c * (S @ S)
 
 
 def jlog3_transpose_derivative(theta, tau) -> np.ndarray:
     """``d (jlog3(theta)^T tau) / d theta`` at fixed ``tau``."""
-    t = float(np.linalg.norm(theta))
+    t = math.sqrt(float(theta @ theta))
     c, dc_over_t = _c_coeff(t)
-    w = np.cross(theta, np.cross(theta, tau))
+    w = cross3(theta, cross3(theta, tau))
     td = float(theta @ tau)
-    return (0.5 * skew(tau) + dc_over_t * np.outer(w, theta)
-            + c * (td * np.eye(3) + np.outer(theta, tau) - 2.0 * np.outer(tau, theta)))
+    th = theta[:, None]
+    ta = tau[:, None]
+    return (0.5 * skew(tau) + dc_over_t * (w[:, None] * theta[None, :])
+            + c * (td * I3 + th * tau[None, :] - 2.0 * (ta * theta[None, :])))

@@ -16,7 +16,7 @@ import numpy as np
 
 from .conventions import contact_point, contact_point_jacobian
 from .errors import InputError
-from .kinematics import angular_column_derivative, column_derivative, point_hessian, point_jacobian, skew
+from .kinematics import cross3, angular_column_derivative, column_derivative, point_hessian, point_jacobian, skew
 
 LOAD_POINTS = ("moving", "fixed")
 EX = np.array([1.0, 0.0, 0.0])
@@ -109,5 +109,5 @@ def load_wrench(susp, kin, load: WheelLoad):
     wc = kin.oMf[susp.wheel.centre_frame].translation
     ft = load.traction * EX
     f = load.force + ft
-    m = load.moment + np.cross(c, load.force) + np.cross(wc, ft)
+    m = load.moment + cross3(c, load.force) + cross3(wc, ft)
     return f, m, c

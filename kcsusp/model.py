@@ -80,6 +80,7 @@ class Suspension:
     body_names: dict  # joint id -> body name
     source: str | None = None
     urdf: str = field(default="", repr=False)
+    _support_cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def s(self) -> int:
@@ -94,6 +95,25 @@ class Suspension:
 
     def kinematics(self, q, data=None) -> "Kinematics":
         return Kinematics(self, q, data)
+
+    def support(self, joints):
+        """Sorted tangent indices of every ancestor joint of ``joints`` and the order matrix
+        restricted to them (cached)."""
+        key = tuple(sorted(set(joints)))
+        cache = self._support_cache
+        if key not in cache:
+            idx = []
+            for j in key:
+                if j == 0:
+                    continue
+                for a in self.model.supports[j]:
+                    if a == 0:
+                        continue
+                    i, n = self.model.idx_vs[a], self.model.nvs[a]
+                    idx.extend(range(i, i + n))
+            idx = np.array(sorted(set(idx)), dtype=int)
+            cache[key] = (idx, self.order[np.ix_(idx, idx)])
+        return cache[key]
 
     def frame_id(self, name: str) -> int:
         try:
@@ -115,7 +135,7 @@ class Suspension:
 class Kinematics:
     """Forward kinematics and WORLD joint Jacobians of one configuration."""
 
-    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero")
+    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero", "_susp")
 
     def __init__(self, susp: Suspension, q, data=None):
         model = susp.model
@@ -131,6 +151,12 @@ class Kinematics:
         self._J = [None] + [pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD)
                             for j in range(1, model.njoints)]
         self._zero = np.zeros((3, model.nv))
+        self._susp = susp
+
+    def restricted(self, joints) -> "RestrictedKinematics":
+        """A view on the tangent coordinates that move ``joints`` (their ancestors) only."""
+        idx, O = self._susp.support(joints)
+        return RestrictedKinematics(self, idx, O)
 
     def body(self, joint: int):
         """World twist columns ``(U, W)`` [3, nv] of the body on ``joint`` (0: chassis)."""
@@ -138,6 +164,36 @@ class Kinematics:
             return self._zero, self._zero
         J = self._J[joint]
         return J[:3], J[3:]
+
+
+class RestrictedKinematics:
+    """:class:`Kinematics` seen through a subset ``idx`` of the tangent coordinates: an
+    element touching a few bodies computes its gradient and Hessian on those columns only
+    (the others are zero), which the assembler scatters back."""
+
+    __slots__ = ("q", "oMf", "oMi", "O", "nv", "idx", "_full", "_cache")
+
+    def __init__(self, full: Kinematics, idx, O):
+        self._full = full
+        self.q = full.q
+        self.oMf = full.oMf
+        self.oMi = full.oMi
+        self.idx = idx
+        self.O = O
+        self.nv = len(idx)
+        self._cache = {}
+
+    def body(self, joint: int):
+        out = self._cache.get(joint)
+        if out is None:
+            if joint == 0:
+                z = np.zeros((3, self.nv))
+                out = (z, z)
+            else:
+                J = self._full._J[joint][:, self.idx]
+                out = (J[:3], J[3:])
+            self._cache[joint] = out
+        return out
 
 
 L_REF = 0.3  # [m] length that makes rotational residuals comparable to forces

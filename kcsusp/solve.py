@@ -31,6 +31,7 @@ from .constraints import BallJoint, JointDriver, WheelCentreHeight
 from .conventions import camber as camber_of, contact_point, toe as toe_of
 from .elements import JointSpring
 from .errors import InputError, NoEquilibrium
+from .kinematics import cross3
 from .loads import WheelLoad, generalized_force, load_wrench
 from .model import L_REF, Suspension
 
@@ -111,28 +112,45 @@ class _Problem:
         H = np.zeros((nv, nv)) if hessian else None
         V = 0.0
         for e in self.elements:
-            ve, ge, he = e.evaluate(kin, hessian=hessian)
+            sj = e.support_joints()
+            if sj is None:
+                ve, ge, he = e.evaluate(kin, hessian=hessian)
+                g += ge
+                if hessian:
+                    H += he
+            else:
+                rk = kin.restricted(sj)
+                ve, ge, he = e.evaluate(rk, hessian=hessian)
+                g[rk.idx] += ge
+                if hessian:
+                    H[np.ix_(rk.idx, rk.idx)] += he
             V += ve
-            g += ge
-            if hessian:
-                H += he
-        Q, dQ = generalized_force(self.susp, kin, self.inputs.load, hessian=hessian)
-        g -= Q
-        phis, Js = [], []
+        rk = kin.restricted((self.susp.wheel.joint,))
+        Q, dQ = generalized_force(self.susp, rk, self.inputs.load, hessian=hessian)
+        g[rk.idx] -= Q
+        if hessian:
+            H[np.ix_(rk.idx, rk.idx)] -= dQ
+        phi = np.empty(self.m)
+        J = np.zeros((self.m, nv))
         k = 0
         for c, n in zip(self.constraints, self.sizes):
-            phi, J = c.evaluate(kin)
-            phis.append(phi)
-            Js.append(J)
-            if hessian:
-                hc = c.hessian(kin, lam[k:k + n])
-                if hc is not None:
-                    H += hc
+            sj = c.support_joints()
+            if sj is None:
+                phi[k:k + n], J[k:k + n] = c.evaluate(kin)
+                if hessian:
+                    hc = c.hessian(kin, lam[k:k + n])
+                    if hc is not None:
+                        H += hc
+            else:
+                rk = kin.restricted(sj)
+                phi_c, J_c = c.evaluate(rk)
+                phi[k:k + n] = phi_c
+                J[k:k + n, rk.idx] = J_c
+                if hessian:
+                    hc = c.hessian(rk, lam[k:k + n])
+                    if hc is not None:
+                        H[np.ix_(rk.idx, rk.idx)] += hc
             k += n
-        phi = np.concatenate(phis) if phis else np.zeros(0)
-        J = np.vstack(Js) if Js else np.zeros((0, nv))
-        if hessian:
-            H -= dQ
         return V, g, H, phi, J
 
     def merit(self, r, phi, bound_violation=0.0):
@@ -240,8 +258,8 @@ class Equilibrium:
         for (iq, iv, lo, hi), mu in zip(self.active_bounds, self.bound_multipliers):
             p = kin.oMi[rack.joint].translation
             fb = -mu * rack.axis_world
-            out.append((rack.joint, fb, np.cross(p, fb), None))
-            out.append((0, -fb, np.cross(p, -fb), "rack"))
+            out.append((rack.joint, fb, cross3(p, fb), None))
+            out.append((0, -fb, cross3(p, -fb), "rack"))
         return out
 
     def chassis_reactions(self) -> list:
@@ -291,7 +309,7 @@ class Equilibrium:
         about the load point [N*m], load point [m]."""
         kin = self.kinematics()
         f, m, c = load_wrench(self.suspension, kin, self.inputs.load)
-        return f, m - np.cross(c, f), c
+        return f, m - cross3(c, f), c
 
     def bushings(self) -> dict:
         kin = self.kinematics()
@@ -345,7 +363,7 @@ class Equilibrium:
 
 def _reaction(name, point, f, n_origin):
     return {"joint": name, "point": np.asarray(point, float).copy(), "force": f,
-            "moment": n_origin - np.cross(point, f)}
+            "moment": n_origin - cross3(point, f)}
 
 
 def _reaction_eng(r):
@@ -436,9 +454,13 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
     mu = np.zeros(0)
     lu = None
     merit0 = None
+    cached = None  # the accepted line-search point, assembled with its Hessian
     for k in range(opts.max_iterations + 1):
-        kin = susp.kinematics(q, data)
-        V, g, H, phi, J = prob.assemble(kin, lam)
+        if cached is None:
+            kin = susp.kinematics(q, data)
+            V, g, H, phi, J = prob.assemble(kin, lam)
+        else:
+            kin, (V, g, H, phi, J) = cached
         r = g + J.T @ lam
         for ((iq, iv, lo, hi), which), m_ in zip(active, mu):
             r[iv] += m_
@@ -479,7 +501,8 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
             lam_try = lam + alpha * dlam
             mu_try = mu_base + alpha * dmu
             kin_t = susp.kinematics(q_try, data)
-            _, g_t, _, phi_t, J_t = prob.assemble(kin_t, lam_try, hessian=False)
+            asm = prob.assemble(kin_t, lam_try, hessian=alpha == 1.0)
+            _, g_t, _, phi_t, J_t = asm
             r_t = g_t + J_t.T @ lam_try
             for ((iq, iv, lo, hi), which), m_ in zip(active, mu_try):
                 r_t[iv] += m_
@@ -491,6 +514,7 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
                 return (False, f"line search failed at iteration {k} (scaled residual {merit:.3g})",
                         _Iterate(q, lam, it.iterations + k), None)
         q, lam, mu = q_try, lam_try, mu_try
+        cached = (kin_t, asm) if asm[2] is not None else None
     return (False, f"no convergence in {opts.max_iterations} iterations (scaled residual {merit:.3g})",
             _Iterate(q, lam, it.iterations + opts.max_iterations), None)
 
@@ -612,8 +636,11 @@ def solve(susp: Suspension, *, load: WheelLoad | None = None, rack_travel: float
             return res
     if not opts.continuation:
         return _finish(prob, inputs, it, ok, msg, diag, opts)
-    return _continue(susp, start_inputs, inputs, start if warm_start is None else
-                     _Iterate(warm_start.q.copy(), warm_start.multipliers.copy()), opts, warm_start)
+    # continue from where the start point is an equilibrium (warm start) or nearly one
+    # (design pose under the design load); its multipliers belong to those inputs
+    start_q = susp.neutral() if warm_start is None else warm_start.q.copy()
+    start_lam = None if warm_start is None else warm_start.multipliers.copy()
+    return _continue(susp, start_inputs, inputs, start_q, start_lam, opts)
 
 
 def _design_start_inputs(susp, inputs: Inputs) -> Inputs:
@@ -628,17 +655,17 @@ def _adapt_multipliers(prob: _Problem, warm: Equilibrium) -> np.ndarray:
     return _start_multipliers(prob, warm.q)
 
 
-def _continue(susp, start_inputs: Inputs, target: Inputs, start_it: _Iterate, opts, warm):
-    """Adaptive continuation from ``start_inputs`` (where ``start_it`` is an equilibrium
-    or close to one) to ``target``."""
+def _continue(susp, start_inputs: Inputs, target: Inputs, start_q, start_lam, opts):
+    """Adaptive continuation from ``start_inputs`` (where ``start_q`` is an equilibrium or
+    close to one) to ``target``."""
     try:
         path = lambda s: start_inputs.blend(target, s)  # noqa: E731
         path(0.5)
     except InputError:
         path = lambda s: target  # noqa: E731
     prob0 = _Problem(susp, path(0.0))
-    ok, msg, it, diag = _newton(prob0, _Iterate(start_it.q, start_it.lam if len(start_it.lam) == prob0.m
-                                                else _start_multipliers(prob0, start_it.q)), opts)
+    lam0 = start_lam if start_lam is not None and len(start_lam) == prob0.m else _start_multipliers(prob0, start_q)
+    ok, msg, it, diag = _newton(prob0, _Iterate(start_q, lam0), opts)
     if not ok:
         return _finish(_Problem(susp, target), target, it, False,
                        f"could not start the continuation from the design pose: {msg}", None, opts)

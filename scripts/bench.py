@@ -1,0 +1,104 @@
+"""Benchmarks of the equilibrium solver on the shipped five-link corner (prints figures).
+
+Run: python scripts/bench.py [--repeat N]
+
+Medians on this machine for: a cold compliant solve (design pose to Fz = 6000 N), a warm
+solve (one 250 N step from an equilibrium), a 41-point compliant and a 41-point kinematic
+bounce sweep (-100..+100 mm, rig holds the wheel centre), each next to a naive baseline:
+scipy.optimize.root on the same residual (r, phi) with a finite-difference Jacobian, in
+the same tangent chart, from the same start.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import scipy.optimize
+
+import kcsusp
+from kcsusp.solve import Inputs, _Problem, _start_multipliers, solve, sweep_wheel_travel
+
+MODEL = Path(__file__).resolve().parents[1] / "models" / "five_link.toml"
+
+
+def median_time(fun, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fun()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def naive_root(susp, inputs: Inputs, q0, lam0):
+    """scipy root (hybr, finite-difference Jacobian) on [r; phi] in the chart at q0."""
+    prob = _Problem(susp, inputs)
+    nv = susp.nv
+
+    def residual(x):
+        q = pin.integrate(susp.model, q0, x[:nv])
+        lam = x[nv:]
+        _, g, _, phi, J = prob.assemble(susp.kinematics(q), lam, hessian=False)
+        return np.concatenate([(g + J.T @ lam) * prob.r_weight, phi * prob.phi_weight])
+
+    sol = scipy.optimize.root(residual, np.concatenate([np.zeros(nv), lam0]), method="hybr",
+                              options={"xtol": 1e-12})
+    return sol
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=15)
+    args = ap.parse_args(argv)
+    R = args.repeat
+    comp = kcsusp.load_model(MODEL, mode="compliant")
+    kin = kcsusp.load_model(MODEL, mode="kinematic")
+    W = kcsusp.WheelLoad.from_engineering
+    rows = []
+
+    t_cold, res = median_time(lambda: solve(comp, load=W(fz=6000.0)), R)
+    assert res.converged, res.message
+    rows.append(("cold compliant solve, design -> Fz 6000 N", t_cold, f"{res.iterations} Newton iterations"))
+
+    base = solve(comp, load=W(fz=4000.0))
+    t_warm, res = median_time(lambda: solve(comp, load=W(fz=4250.0), warm_start=base), R)
+    assert res.converged, res.message
+    rows.append(("warm compliant solve, one 250 N step", t_warm, f"{res.iterations} Newton iterations"))
+
+    travels = np.linspace(-0.1, 0.1, 41)
+    t_sc, sw = median_time(lambda: sweep_wheel_travel(comp, travels), max(3, R // 3))
+    ok = sum(r.converged for r in sw)
+    rows.append(("41-point compliant bounce sweep", t_sc, f"{ok}/41 converged"))
+    t_sk, sw = median_time(lambda: sweep_wheel_travel(kin, travels), max(3, R // 3))
+    ok = sum(r.converged for r in sw)
+    rows.append(("41-point kinematic bounce sweep", t_sk, f"{ok}/41 converged"))
+
+    # naive baselines: scipy root with finite-difference Jacobian, same residual
+    inputs = Inputs(W(fz=6000.0))
+    prob = _Problem(comp, inputs)
+    q0 = comp.neutral()
+    lam0 = _start_multipliers(prob, q0)
+    t_naive_cold, sol = median_time(lambda: naive_root(comp, inputs, q0, lam0), max(3, R // 5))
+    rows.append(("  baseline scipy root, cold Fz 6000 N", t_naive_cold,
+                 f"success={sol.success}, {sol.nfev} residual calls"))
+    inputs_w = Inputs(W(fz=4250.0))
+    t_naive_warm, sol = median_time(lambda: naive_root(comp, inputs_w, base.q, base.multipliers), max(3, R // 5))
+    rows.append(("  baseline scipy root, warm 250 N step", t_naive_warm,
+                 f"success={sol.success}, {sol.nfev} residual calls"))
+
+    print(f"kcsusp {kcsusp.__version__} benchmark, five-link corner ({comp.nv} coordinates compliant, "
+          f"{kin.nv} kinematic); medians of {R} runs")
+    for name, t, note in rows:
+        print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
+    print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
+    print("targets (issue 2): warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms")
+
+
+if __name__ == "__main__":
+    main()
