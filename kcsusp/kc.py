@@ -14,8 +14,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .conventions import contact_point
 from .loads import WheelLoad
 from .model import Suspension, load_model
@@ -123,16 +121,17 @@ def _ticking(values, bar):
         bar.update(1)
 
 
-def bounce(susp: Suspension, travels_mm=BOUNCE_TRAVELS_MM, *, bar=None) -> list:
+def bounce(susp: Suspension, travels_mm=None, *, bar=None) -> list:
     """Bounce test: the rig holds the wheel centre at each travel [mm], other loads zero.
 
     Swept outward from design in both directions (each half warm-started point to point
     by :func:`~kcsusp.solve.sweep_wheel_travel`), so every point is reached along the
-    branch that passes through the design pose. Rows in ascending travel.
+    branch that passes through the design pose. Rows in ascending travel. Default travels:
+    :data:`BOUNCE_TRAVELS_MM`.
     """
     from .solve import sweep_wheel_travel
 
-    travels = sorted(float(t) for t in travels_mm)
+    travels = sorted(float(t) for t in (BOUNCE_TRAVELS_MM if travels_mm is None else travels_mm))
     up = [t for t in travels if t >= 0.0]
     down = [t for t in reversed(travels) if t < 0.0]
     design = _Design(susp)
@@ -303,7 +302,7 @@ def summary_text(model_path, models: dict, bounce_df, cases_df, gradients) -> st
     h = GRADIENT_HALF_STEP_MM
     lines += ["Gradients at design (bounce test: rig holds the wheel-centre height, other loads zero)",
               f"  finite-difference estimates: central difference of the sweep points at +/-{h:g} mm,",
-              "  not the exact tangent derivative (expect an error of the order of 0.1-1 %)"]
+              "  not the exact tangent derivative (its error grows with the curvature of the curve, as h^2)"]
     g = gradients.set_index("mode")
     hdr = f"  {'':<11}{'bump steer':>15}{'camber gain':>15}{'track change':>15}{'wheel rate':>13}{'rig force @0':>15}"
     units = f"  {'':<11}{'[deg/m]':>15}{'[deg/m]':>15}{'[mm/m]':>15}{'[N/mm]':>13}{'[N]':>15}"
@@ -350,10 +349,15 @@ def _case_table(cases_df) -> str:
     import pandas as pd
 
     table = pd.DataFrame(rows)
-    fmt = {c: "{:.4f}".format for c in ("toe_deg", "camber_deg", "d_toe_deg", "d_camber_deg")}
-    fmt.update({c: "{:.3f}".format for c in ("wc_dx_mm", "wc_dy_mm", "wc_dz_mm", "track_change_mm")})
-    fmt["spring_force_N"] = "{:.1f}".format
+    fmt = {c: _fixed(4) for c in ("toe_deg", "camber_deg", "d_toe_deg", "d_camber_deg")}
+    fmt.update({c: _fixed(3) for c in ("wc_dx_mm", "wc_dy_mm", "wc_dz_mm", "track_change_mm")})
+    fmt["spring_force_N"] = _fixed(1)
     return table.to_string(index=False, formatters=fmt, na_rep="nan")
+
+
+def _fixed(digits: int):
+    """Fixed-point formatter that prints a value rounding to zero as 0, not -0."""
+    return lambda x: "nan" if not math.isfinite(x) else f"{round(x, digits) + 0.0:.{digits}f}"
 
 
 def _indent(text: str, n: int = 2) -> str:

@@ -182,7 +182,9 @@ class Equilibrium:
     rank_margin: float  # smallest / largest singular value of the scaled constraint Jacobian
     active_bounds: tuple = ()
     bound_multipliers: tuple = ()
-    kkt: tuple | None = field(default=None, repr=False)  # (lu, piv) of the converged KKT matrix
+    #: (H, J): exact tangent [nv, nv] and constraint Jacobian [m, nv] at the converged point,
+    #: the linearised governing equations (see kcsusp.linearize)
+    tangent: tuple | None = field(default=None, repr=False)
     last_equilibrium: "Equilibrium | None" = field(default=None, repr=False)
     reached_fraction: float = 1.0
 
@@ -580,9 +582,9 @@ def _finish(prob, inputs, it, ok, msg, diag, opts, *, reached=1.0, last=None) ->
         active = tuple(b for b, _ in diag["active"])
         mu = tuple(float(x) for x in diag["mu"])
         return Equilibrium(susp, inputs, it.q, it.lam, converged, status, msg, it.iterations,
-                           diag["merit"], float(np.max(np.abs(r * susp.coordinate_scale ** -1 * 0 + r / susp.coordinate_scale), initial=0.0)),
+                           diag["merit"], float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
                            float(np.max(np.abs(phi), initial=0.0)), margin, rank_margin, active, mu,
-                           (diag["lu"],) if diag["lu"] is not None else None, last, reached)
+                           (diag["H"], diag["J"]), last, reached)
     return Equilibrium(susp, inputs, it.q, it.lam, False, "no-convergence", msg, it.iterations, float("nan"),
                        float("nan"), float("nan"), float("nan"), float("nan"), (), (), None, last, reached)
 

@@ -1,0 +1,246 @@
+"""The ``kcsusp`` command line: ``solve``, ``build`` and ``kc``.
+
+Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
+units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
+contact point, traction at the wheel centre (CONVENTIONS.md).
+
+Exit codes: 0 success (a converged equilibrium); 2 a solve that did not converge (its
+result is still printed, with ``converged = false`` and the reason); 1 bad input: a
+one-line message on stderr that names the culprit, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 1
+EXIT_NOT_CONVERGED = 2
+
+PROG = "kcsusp"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error in one line and exits with the bad-input code
+    (argparse's own code 2 is taken by "did not converge")."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Suspension kinematics and compliance (K&C) on Pinocchio.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    s = sub.add_parser("solve", help="static equilibrium of one corner under a wheel load",
+                       description="Static equilibrium of one corner. Loads are total loads in global axes "
+                                   "at the contact point (Fz > 0 pushes the wheel up); traction at the wheel "
+                                   "centre. Exit 0 converged, 2 not converged, 1 bad input.")
+    s.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
+    for name, unit, what in (("fx", "N", "longitudinal force"), ("fy", "N", "lateral force"),
+                             ("fz", "N", "vertical force (> 0 pushes the wheel up)"),
+                             ("mx", "N*m", "moment about x"), ("my", "N*m", "moment about y"),
+                             ("mz", "N*m", "moment about z (aligning torque)")):
+        s.add_argument(f"--{name}", type=float, default=0.0, metavar=unit,
+                       help=f"{what} at the contact point [{unit}] (default 0)")
+    s.add_argument("--traction", type=float, default=0.0, metavar="N",
+                   help="traction force +x at the wheel centre [N] (default 0)")
+    s.add_argument("--rack", type=float, default=0.0, metavar="mm",
+                   help="rack travel [mm], the rack's +y displacement (default 0)")
+    s.add_argument("--wheel-travel", type=float, default=None, metavar="mm",
+                   help="rig holds the wheel centre this far above design [mm] (default: no rig)")
+    s.add_argument("--mode", choices=("kinematic", "compliant"), default="compliant",
+                   help="rigid joints or bushings (default compliant)")
+    s.add_argument("--load-point", choices=("moving", "fixed"), default="moving",
+                   help="load at the current contact point (moving, a rig's pad) or at the knuckle "
+                        "point that was the contact point at design (fixed) (default moving)")
+    s.add_argument("--side", choices=("left", "right"), default=None,
+                   help="build this side from a hardpoint file (default: the file's side)")
+    s.add_argument("--json", action="store_true", help="print one JSON object (mm, N, N*m, deg)")
+    s.set_defaults(func=_cmd_solve)
+
+    b = sub.add_parser("build", help="write the URDF of a hardpoint file",
+                       description="Turn a hardpoint file into a kcsusp URDF (SI units).")
+    b.add_argument("spec", metavar="HARDPOINTS.toml", help="hardpoint file")
+    b.add_argument("-o", "--output", metavar="OUT.urdf", default=None, help="output file (default stdout)")
+    b.add_argument("--side", choices=("left", "right"), default=None,
+                   help="build this side (default: the file's side)")
+    b.set_defaults(func=_cmd_build)
+
+    k = sub.add_parser("kc", help="K&C report: bounce sweeps and load cases, both modes",
+                       description="Kinematic and compliant bounce sweeps (-80..+80 mm) and static load "
+                                   "cases; writes CSV, Parquet, PNG plots and summary.txt.")
+    k.add_argument("model", metavar="MODEL", nargs="?", default=None,
+                   help="hardpoint file (.toml) or .urdf (default: the shipped models/five_link.toml)")
+    k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
+    k.add_argument("--quiet", action="store_true", help="no progress bar")
+    k.set_defaults(func=_cmd_kc)
+    return p
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+# ---------------------------------------------------------------------- solve
+
+def _cmd_solve(args) -> int:
+    from .loads import WheelLoad
+    from .model import load_model
+    from .solve import solve
+
+    susp = load_model(args.model, mode=args.mode, side=args.side)
+    load = WheelLoad.from_engineering(fx=args.fx, fy=args.fy, fz=args.fz, mx=args.mx, my=args.my, mz=args.mz,
+                                      traction=args.traction, load_point=args.load_point)
+    res = solve(susp, load=load, rack_travel=args.rack * 1e-3,
+                wheel_travel=None if args.wheel_travel is None else args.wheel_travel * 1e-3)
+    d = res.to_dict()
+    if args.json:
+        print(json.dumps(json_safe(d), indent=2, allow_nan=False))
+    else:
+        print(format_equilibrium(d))
+    if not res.converged:
+        print(f"{PROG}: not converged ({res.status}): {res.message}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
+def json_safe(obj):
+    """``obj`` with numpy scalars and arrays made plain and non-finite floats made ``None``
+    (strict JSON has no NaN or Infinity)."""
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return x if math.isfinite(x) else None
+    return obj
+
+
+def format_equilibrium(d: dict) -> str:
+    """A readable summary of ``Equilibrium.to_dict()``."""
+
+    def vec(v, fmt="{:10.3f}"):
+        return " ".join(fmt.format(x) for x in v)
+
+    state = "converged" if d["converged"] else f"NOT CONVERGED ({d['status']})"
+    lines = [f"{d['model']} ({d['mode']} mode, {d['side']} side): {state}, {d['iterations']} iterations",
+             f"  {d['message']}"]
+    al = d["applied_load"]
+    lines.append(f"load             F [N]   {vec(al['force_N'], '{:10.1f}')}   at {al['load_point']} point "
+                 f"[mm] {vec(al['point_mm'], '{:.3f}')}")
+    lines.append(f"                 M [N*m] {vec(al['moment_Nm'], '{:10.2f}')}")
+    lines.append(f"rack travel      {d['rack_mm']:.3f} mm" +
+                 ("" if d["wheel_travel_mm"] is None else
+                  f";  rig holds the wheel centre at {d['wheel_travel_mm']:+.3f} mm, rig force "
+                  f"{d['rig_force_N']:.1f} N"))
+    lines += ["",
+              f"{'':17}{'x':>10} {'y':>10} {'z':>10}",
+              f"wheel centre [mm]{vec(d['wheel_centre_mm'])}",
+              f"  from design    {vec(d['wheel_centre_displacement_mm'])}",
+              f"contact pt   [mm]{vec(d['contact_point_mm'])}",
+              "",
+              f"toe            {d['toe_deg']:+.4f} deg  (+ toe-in)",
+              f"camber         {d['camber_deg']:+.4f} deg  (+ top outboard)",
+              f"spring         length {d['spring_length_mm']:.3f} mm, force {d['spring_force_N']:.1f} N "
+              "(+ compression)",
+              "",
+              "chassis reactions: load on the chassis, global axes, moment about the attachment point"]
+    hdr = f"  {'joint':<20}{'Fx [N]':>11}{'Fy [N]':>11}{'Fz [N]':>11}{'Mx [N*m]':>11}{'My [N*m]':>11}{'Mz [N*m]':>11}"
+    lines.append(hdr)
+    total = [0.0, 0.0, 0.0]
+    for r in d["chassis_reactions"]:
+        f, m = r["force_N"], r["moment_Nm"]
+        total = [a + b for a, b in zip(total, f)]
+        lines.append(f"  {r['joint']:<20}" + "".join(f"{x:11.1f}" for x in f) + "".join(f"{x:11.2f}" for x in m))
+    lines.append(f"  {'sum':<20}" + "".join(f"{x:11.1f}" for x in total))
+    if d["bushings"]:
+        lines += ["", "bushings: deflection in the bushing frame I"]
+        lines.append(f"  {'bushing':<20}{'|d| [mm]':>10}{'|theta| [deg]':>15}{'|F| [N]':>10}")
+        for name, b in d["bushings"].items():
+            flag = "  ROTATION > 10 deg (beyond the linear range)" if b.get("rotation_beyond_10deg") else ""
+            lines.append(f"  {name:<20}{_norm(b['deflection_mm']):10.3f}{_norm(b['rotation_deg']):15.3f}"
+                         f"{_norm(b['force_N']):10.1f}{flag}")
+    return "\n".join(lines)
+
+
+def _norm(v) -> float:
+    return math.sqrt(sum(x * x for x in v))
+
+
+# ---------------------------------------------------------------------- build, kc
+
+def _cmd_build(args) -> int:
+    from .spec import load_spec
+    from .topologies import build_urdf
+
+    urdf = build_urdf(load_spec(args.spec, side=args.side))
+    if args.output is None:
+        sys.stdout.write(urdf if urdf.endswith("\n") else urdf + "\n")
+    else:
+        out = Path(args.output)
+        out.write_text(urdf)
+        print(f"{PROG}: wrote {out}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_kc(args) -> int:
+    from .kc import default_model_path, run_kc
+
+    model = Path(args.model) if args.model is not None else default_model_path()
+    out = Path(args.out)
+    frames = run_kc(model, out, quiet=args.quiet)
+    n_failed = sum(int((~df["converged"]).sum()) for key, df in frames.items() if key != "gradients")
+    note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
+    print(f"K&C report of {model} written to {out.resolve()}{note}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- entry
+
+def main(argv=None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    from .errors import KcsuspError
+
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    try:
+        return args.func(args)
+    except KcsuspError as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{PROG}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+if __name__ == "__main__":
+    sys.exit(main())
