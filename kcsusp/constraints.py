@@ -15,7 +15,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .kinematics import cross3, point_hessian, point_jacobian
+from .kinematics import cross3, point_hessian, point_jacobian, skew
 
 EZ = np.array([0.0, 0.0, 1.0])
 
@@ -140,3 +140,56 @@ class WheelCentreHeight(Constraint):
         p = kin.oMf[self.frame].translation
         f = -lam[0] * EZ
         return [(self.joint, f, cross3(p, f))]
+
+
+class PointOnLine(Constraint):
+    """A point of body A stays on a line of body B (a strut sliding and turning in its top
+    mount): ``phi_i = n_i . (p - c)``, i = 1, 2, with ``c`` the origin of the line frame and
+    ``n_1, n_2`` its x and y axes (the line runs along its z axis), world axes [m]. The
+    multipliers are the two components [N] of the force the line applies to the point's
+    body, along ``-n_1`` and ``-n_2``."""
+
+    size = 2
+
+    def __init__(self, name, *, point_frame, line_frame, joint_a, joint_b, mount=None):
+        self.name = name
+        self.point_frame, self.line_frame = point_frame, line_frame
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.mount = mount
+
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
+
+    def _geometry(self, kin):
+        p = kin.oMf[self.point_frame].translation
+        L = kin.oMf[self.line_frame]
+        R = L.rotation
+        return p, L.translation, R[:, 0], R[:, 1]
+
+    def evaluate(self, kin):
+        p, c, n1, n2 = self._geometry(kin)
+        r = p - c
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        Dr = point_jacobian(Ua, Wa, p) - point_jacobian(Ub, Wb, c)
+        J = np.vstack([n1 @ Dr + cross3(n1, r) @ Wb, n2 @ Dr + cross3(n2, r) @ Wb])
+        return np.array([n1 @ r, n2 @ r]), J
+
+    def hessian(self, kin, lam):
+        p, c, n1, n2 = self._geometry(kin)
+        f = lam[0] * n1 + lam[1] * n2
+        r = p - c
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        O = kin.O
+        Dr = point_jacobian(Ua, Wa, p) - point_jacobian(Ub, Wb, c)
+        X = Wb.T @ (skew(f) @ Dr)  # X[a, b] = (w_a x f) . dr_b
+        H = X + X.T - point_hessian(Ub, Wb, c, f, O) + point_hessian(np.zeros_like(Wb), Wb, f, r, O)
+        if self.joint_a:
+            H += point_hessian(Ua, Wa, p, f, O)
+        return H
+
+    def wrenches(self, kin, lam):
+        p, c, n1, n2 = self._geometry(kin)
+        f = lam[0] * n1 + lam[1] * n2  # dL/dp: the point's body takes -f, the line's body +f at p
+        return [(self.joint_a, -f, cross3(p, -f)), (self.joint_b, f, cross3(p, f))]

@@ -17,16 +17,19 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .constraints import BallJoint, JointDriver
+from .constraints import BallJoint, JointDriver, PointOnLine
 from .conventions import SIDES, contact_point
 from .elements import Bushing, CoilSpring, JointSpring
 from .errors import GeometryError, ModelFileError
 from .kinematics import order_matrix
 from .loads import WheelLoad, generalized_force
 from .urdf import (attr_float, attr_str, attr_vec, extension_elements, parse_urdf,
-                   substitute_universal)
+                   substitute_fixed, substitute_revolute, substitute_universal)
 
 MODES = ("compliant", "kinematic")
+#: what a bushing becomes in kinematic mode: at a tree joint, and in a loop
+TREE_SUBSTITUTES = ("universal", "revolute", "fixed")
+LOOP_SUBSTITUTES = ("ball", "none")
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,7 @@ class Suspension:
     closures: tuple
     spring: CoilSpring
     wheel: Wheel
-    rack: Rack
+    rack: Rack | None  # None: no steering rack (e.g. a trailing arm)
     mounts: tuple
     subtree_of: np.ndarray  # joint id -> id of the chassis-attached joint whose subtree holds it
     order: np.ndarray
@@ -257,15 +260,22 @@ def _build(root, mode: str, source, text: str) -> Suspension:
 
     model_el = _one(root, "model", source)
     bushing_els = extension_elements(root, "bushing")
-    if mode == "kinematic":
-        for b in bushing_els:
-            if b.get("tree_joint"):
-                if b.get("kinematic") != "universal":
-                    raise ModelFileError(f"bushing '{b.get('name')}': kinematic equivalent "
-                                         f"{b.get('kinematic')!r} of a tree joint is not supported "
-                                         "(use 'universal')", source=source)
-                substitute_universal(root, b.get("tree_joint"), attr_vec(b, "axis1", source=source),
+    for b in bushing_els:
+        kind = b.get("kinematic")
+        allowed = TREE_SUBSTITUTES if b.get("tree_joint") else LOOP_SUBSTITUTES
+        if kind not in allowed:
+            raise ModelFileError(f"bushing '{b.get('name')}': kinematic equivalent {kind!r} is not one of "
+                                 f"{', '.join(allowed)} for a {'tree' if b.get('tree_joint') else 'loop'} "
+                                 "bushing", source=source)
+        if mode == "kinematic" and b.get("tree_joint"):
+            joint = b.get("tree_joint")
+            if kind == "universal":
+                substitute_universal(root, joint, attr_vec(b, "axis1", source=source),
                                      attr_vec(b, "axis2", source=source), source=source)
+            elif kind == "revolute":
+                substitute_revolute(root, joint, attr_vec(b, "axis1", source=source), source=source)
+            else:
+                substitute_fixed(root, joint, source=source)
     try:
         model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
     except (RuntimeError, ValueError) as exc:
@@ -293,7 +303,7 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                 raise ModelFileError(f"bushing '{name}': {what} must be finite and positive, got {k.tolist()}",
                                      source=source)
         if mode == "kinematic":
-            if not b.get("tree_joint"):
+            if not b.get("tree_joint") and b.get("kinematic") == "ball":
                 closures.append(BallJoint(name, frame1=fi, frame2=fj, joint_a=joint_of(fi), joint_b=joint_of(fj)))
             continue
         ja = joint_of(fi)
@@ -303,6 +313,14 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         name = attr_str(el, "name", source=source)
         f1, f2 = frame(attr_str(el, "frame1"), f"ball '{name}'"), frame(attr_str(el, "frame2"), f"ball '{name}'")
         closures.append(BallJoint(name, frame1=f1, frame2=f2, joint_a=joint_of(f1), joint_b=joint_of(f2)))
+
+    for el in extension_elements(root, "point_on_line"):
+        name = attr_str(el, "name", source=source)
+        fp = frame(attr_str(el, "point_frame"), f"point_on_line '{name}'")
+        fl = frame(attr_str(el, "line_frame"), f"point_on_line '{name}'")
+        ja = joint_of(fp)
+        closures.append(PointOnLine(name, point_frame=fp, line_frame=fl, joint_a=ja, joint_b=joint_of(fl),
+                                    mount=name if ja == 0 else None))
 
     sp = _one(root, "spring", source)
     s1, s2 = frame(attr_str(sp, "frame1"), "spring"), frame(attr_str(sp, "frame2"), "spring")
@@ -315,21 +333,26 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                                 if sp.get(k) is not None})
     elements.append(spring)
 
-    rk = _one(root, "rack", source)
-    rname = attr_str(rk, "joint", source=source)
-    if not model.existJointName(rname):
-        raise ModelFileError(f"rack joint '{rname}' is not in the tree", source=source)
-    rj = model.getJointId(rname)
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
-    axis_local = _prismatic_axis(model, rj)
-    axis_world = data.oMi[rj].rotation @ axis_local
-    stiffness = rk.get("stiffness")
-    rack = Rack(rj, model.idx_qs[rj], model.idx_vs[rj], axis_world, attr_float(rk, "travel_limit", source=source),
-                float(stiffness) if stiffness is not None and mode == "compliant" else None)
-    if rack.stiffness is not None:
-        elements.append(JointSpring("rack", joint=rj, idx_q=rack.idx_q, idx_v=rack.idx_v,
-                                    axis_world=axis_world, rate=rack.stiffness, mount="rack"))
+    rack_els = extension_elements(root, "rack")
+    if len(rack_els) > 1:
+        raise ModelFileError("the URDF has more than one <kcsusp:rack>", source=source)
+    rack = None
+    if rack_els:
+        rk = rack_els[0]
+        rname = attr_str(rk, "joint", source=source)
+        if not model.existJointName(rname):
+            raise ModelFileError(f"rack joint '{rname}' is not in the tree", source=source)
+        rj = model.getJointId(rname)
+        axis_world = data.oMi[rj].rotation @ _prismatic_axis(model, rj)
+        stiffness = rk.get("stiffness")
+        rack = Rack(rj, model.idx_qs[rj], model.idx_vs[rj], axis_world,
+                    attr_float(rk, "travel_limit", source=source),
+                    float(stiffness) if stiffness is not None and mode == "compliant" else None)
+        if rack.stiffness is not None:
+            elements.append(JointSpring("rack", joint=rj, idx_q=rack.idx_q, idx_v=rack.idx_v,
+                                        axis_world=axis_world, rate=rack.stiffness, mount="rack"))
 
     wh = _one(root, "wheel", source)
     body = attr_str(wh, "body", source=source)
@@ -419,10 +442,11 @@ def _check_closures_at_design(susp: Suspension, source):
 def design_constraint_jacobian(susp: Suspension, kin) -> np.ndarray:
     """Closure rows plus the rack driver at a configuration (the kinematic mechanism)."""
     rows = [c.evaluate(kin)[1] for c in susp.closures]
-    driver = JointDriver("rack", joint=susp.rack.joint, idx_q=susp.rack.idx_q, idx_v=susp.rack.idx_v,
-                         axis_world=susp.rack.axis_world)
-    rows.append(driver.evaluate(kin)[1])
-    return np.vstack(rows)
+    if susp.rack is not None:
+        driver = JointDriver("rack", joint=susp.rack.joint, idx_q=susp.rack.idx_q, idx_v=susp.rack.idx_v,
+                             axis_world=susp.rack.axis_world)
+        rows.append(driver.evaluate(kin)[1])
+    return np.vstack(rows) if rows else np.zeros((0, susp.nv))
 
 
 def _resolve_free_length(kin_susp: Suspension, source) -> float:
@@ -455,13 +479,61 @@ def _resolve_free_length(kin_susp: Suspension, source) -> float:
     return L0
 
 
+def mobility(susp: Suspension) -> dict:
+    """Degrees of freedom of the kinematic mechanism at design with the rack held.
+
+    Returns ``free`` (free motions), ``rank`` (constraint rank), ``rows`` and, when ``free``
+    is not 1, ``problems``: sentences saying what is wrong, body by body."""
+    kin = susp.kinematics(susp.neutral())
+    J = design_constraint_jacobian(susp, kin) * susp.coordinate_scale
+    if J.shape[0]:
+        _, sv, Vt = np.linalg.svd(J, full_matrices=True)
+        rank = int(np.sum(sv > 1e-9 * sv[0]))
+    else:
+        Vt, rank = np.eye(susp.nv), 0
+    N = Vt[rank:].T
+    free = N.shape[1]
+    out = {"free": free, "rank": rank, "rows": J.shape[0], "coordinates": susp.nv, "problems": []}
+    if free == 1:
+        return out
+    if free == 0:
+        out["problems"].append("the mechanism cannot move with the rack held (no wheel travel): a link "
+                               "or joint is redundant, or two links are aligned")
+        return out
+
+    def motion(joint, basis):
+        U, W = kin.body(joint)
+        M = np.vstack([U, W]) @ (basis / susp.coordinate_scale[:, None])
+        sv_m = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
+        return M, int(np.sum(sv_m > 1e-9))
+
+    Mk, rk = motion(susp.wheel.joint, N)
+    if rk > 1:
+        out["problems"].append(f"the knuckle has {rk} free motions with the rack held (expected 1: wheel "
+                               "travel): a link, the tie rod or a pivot is missing"
+                               + (" (this model has no steering rack: the knuckle has a free steer motion "
+                                  "unless a toe link holds it)" if susp.rack is None else ""))
+    # motions that leave the knuckle still: a body spinning on its own
+    if Mk.size:
+        _, svk, Vk = np.linalg.svd(Mk, full_matrices=True)
+        internal = N @ Vk[int(np.sum(svk > 1e-9)):].T
+    else:
+        internal = N
+    if internal.shape[1]:
+        for j in range(1, susp.model.njoints):
+            name = susp.body_names.get(j, susp.model.names[j])
+            if j == susp.wheel.joint or name.endswith("_cross"):
+                continue
+            _, r = motion(j, internal)
+            if r:
+                out["problems"].append(f"body '{name}' has a free motion that does not move the knuckle "
+                                       "(a spin about its own axis: give it a universal joint or a bushing "
+                                       "at one end)")
+    return out
+
+
 def _check_mobility(kin_susp: Suspension, source):
-    kin = kin_susp.kinematics(kin_susp.neutral())
-    J = design_constraint_jacobian(kin_susp, kin)
-    sv = np.linalg.svd(J * kin_susp.coordinate_scale, compute_uv=False)
-    rank = int(np.sum(sv > 1e-9 * sv[0]))
-    free = kin_susp.nv - rank
-    if free != 1:
-        raise GeometryError(f"the kinematic mechanism has {free} free motions with the rack held "
-                            "(expected 1: wheel travel); a link or the tie rod is missing or redundant",
-                            source=source)
+    info = mobility(kin_susp)
+    if info["free"] != 1:
+        raise GeometryError(f"the kinematic mechanism has {info['free']} free motions with the rack held "
+                            f"(expected 1: wheel travel): " + "; ".join(info["problems"]), source=source)

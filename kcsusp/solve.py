@@ -76,7 +76,9 @@ class _Problem:
         self.susp = susp
         self.inputs = inputs
         rack = susp.rack
-        if abs(inputs.rack_travel) > rack.travel_limit * (1 + 1e-12):
+        if rack is None and inputs.rack_travel != 0.0:
+            raise InputError(f"model '{susp.name}' has no steering rack: rack travel must be 0")
+        if rack is not None and abs(inputs.rack_travel) > rack.travel_limit * (1 + 1e-12):
             raise InputError(f"rack travel {inputs.rack_travel * 1e3:.4g} mm is beyond the rack's travel "
                              f"limit of +/-{rack.travel_limit * 1e3:.4g} mm")
         elements = []
@@ -85,7 +87,9 @@ class _Problem:
         self.elements = elements
         cons = list(susp.closures)
         self.bounds = []
-        if rack.stiffness is None:
+        if rack is None:
+            pass
+        elif rack.stiffness is None:
             cons.append(JointDriver("rack", joint=rack.joint, idx_q=rack.idx_q, idx_v=rack.idx_v,
                                     axis_world=rack.axis_world, target=inputs.rack_travel, mount="rack"))
         else:

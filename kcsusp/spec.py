@@ -205,9 +205,15 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         stiffness=_number(rk["stiffness"], "[rack].stiffness", source, positive=True) * units.stiffness
         if "stiffness" in rk else None,
     )
+    known_tables = {"model", "hardpoints", "wheel", "spring", "bushings", "rack", "layout", "vehicle"}
+    for key in raw:
+        if key not in known_tables:
+            raise ModelFileError(f"unknown table [{key}] (known: {', '.join(sorted(known_tables))})",
+                                 source=source)
+    extra = {k: raw[k] for k in ("layout", "vehicle") if k in raw}
     return SuspensionSpec(
         template=template, name=str(model.get("name", template)), side=side, hardpoints=hardpoints,
-        wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source,
+        wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source, extra=extra,
     )
 
 

@@ -215,3 +215,29 @@ def substitute_universal(root, joint_name: str, axis1, axis2, *, source=None):
     ET.SubElement(j2, "origin", xyz="0 0 0", rpy="0 0 0")
     ET.SubElement(j2, "axis", xyz=fmt_vec(axis2))
     ET.SubElement(j2, "limit", lower=fmt(-math.pi), upper=fmt(math.pi), effort="0", velocity="0")
+
+
+def substitute_revolute(root, joint_name: str, axis, *, source=None):
+    """Replace the floating joint ``joint_name`` by a revolute joint about ``axis`` (in the
+    joint frame): an A-arm's two pivot bushings become its rigid pivot axis."""
+    import xml.etree.ElementTree as ET
+
+    joint = _find_joint(root, joint_name, source)
+    joint.set("type", "revolute")
+    el = joint.find("axis")
+    if el is None:
+        el = ET.SubElement(joint, "axis")
+    el.set("xyz", fmt_vec(axis))
+    ET.SubElement(joint, "limit", lower=fmt(-math.pi), upper=fmt(math.pi), effort="0", velocity="0")
+
+
+def substitute_fixed(root, joint_name: str, *, source=None):
+    """Replace the floating joint ``joint_name`` by a fixed joint (a rigid top mount)."""
+    _find_joint(root, joint_name, source).set("type", "fixed")
+
+
+def _find_joint(root, joint_name, source):
+    joint = next((j for j in root.findall("joint") if j.get("name") == joint_name), None)
+    if joint is None:
+        raise ModelFileError(f"joint '{joint_name}' named by a bushing is not in the tree", source=source)
+    return joint

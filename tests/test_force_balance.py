@@ -32,7 +32,7 @@ from load_cases import CASES, MAIN, MODES, kcsusp_inputs  # noqa: E402
 from reference import force_balance as fb  # noqa: E402
 
 import kcsusp  # noqa: E402
-from kcsusp.solve import solve  # noqa: E402
+from kcsusp.solve import SolveOptions, solve  # noqa: E402
 
 EX = np.array([1.0, 0.0, 0.0])
 EZ = np.array([0.0, 0.0, 1.0])
@@ -204,6 +204,13 @@ INCREMENTS = [
 ]
 WORK_CASES = list(MAIN) + ["rack+10"]
 WORK_TOL = 1e-6
+# The stored energy is not stationary at an equilibrium (only V - W is), so an energy
+# carries a pose error dq to first order, ~|F| |dq|. The default stopping tolerance (force
+# residual ~1e-10 of the load) leaves dq ~1e-11 m, which is 2e-6 of the ~4 um that a 1 N
+# increment moves the load point sideways under Fz = 6000 N (observed: kinematic Fz6000,
+# dFx). Converging further (residual ~1e-12 of the load, still ~100 eps) makes the
+# noise ~1e-9, so the check resolves the mechanics, not the stopping rule.
+TIGHT = SolveOptions(tolerance=1e-12)
 
 
 @pytest.mark.parametrize("case", WORK_CASES)
@@ -217,7 +224,7 @@ def test_virtual_work_equals_energy_change(models, mode, case):
     susp = models[mode]
     base_kw = kcsusp_inputs({**CASES[case], "load_point": "fixed"})
     base = base_kw["load"]
-    r0 = solve(susp, **base_kw)
+    r0 = solve(susp, **base_kw, options=TIGHT)
     assert r0.converged
     V0 = stored_energy(r0)
     _, _, c0, _ = external_load(r0)
@@ -226,7 +233,7 @@ def test_virtual_work_equals_energy_change(models, mode, case):
     for name, df, dm, dt in INCREMENTS:
         df, dm = np.array(df), np.array(dm)
         load = kcsusp.WheelLoad(base.force + df, base.moment + dm, base.traction + dt, "fixed")
-        r1 = solve(susp, load=load, rack_travel=base_kw["rack_travel"], warm_start=r0)
+        r1 = solve(susp, load=load, rack_travel=base_kw["rack_travel"], warm_start=r0, options=TIGHT)
         assert r1.converged, name
         _, _, c1, _ = external_load(r1)
         dc = c1 - c0
@@ -240,8 +247,8 @@ def test_virtual_work_equals_energy_change(models, mode, case):
                 + abs(T_mean * dx))
         err2 = abs(dV - work) / size
         err1 = abs(dV - (base.force @ dc + base.moment @ dtheta + base.traction * dx)) / size
-        # WORK_TOL: the trapezoidal rule errs by ~(dF/F)^2 ~ 1e-7 for 1 N on ~4000 N, and
-        # the energies (~300 J) carry ~1e-8 J of solver noise against dV ~ 1e-3..1e-1 J
+        # WORK_TOL: the trapezoidal rule errs by ~(dF/F)^2 ~ 1e-7 for 1 N on ~4000 N and the
+        # tightly converged energies carry ~1e-9 relative noise (see TIGHT); observed <= 5e-8
         assert err2 < WORK_TOL, (name, dV, work, err2)
         worst_second = max(worst_second, err2)
         worst_first = max(worst_first, err1)

@@ -86,7 +86,6 @@ def add_two_point_link(b: UrdfBuilder, spec, link: str, inner: str, outer: str, 
     p_in, p_out = hp[inner], hp[outer]
     a1, a2 = universal_axes(p_in, p_out)
     b_in = spec.bushings.get(inner)
-    b_out = spec.bushings.get(outer)
     on_parent = f"{inner}@{parent}"
     if b_in is not None:
         rot = b_in.rotation
@@ -105,19 +104,8 @@ def add_two_point_link(b: UrdfBuilder, spec, link: str, inner: str, outer: str, 
         b.add_frame(inner, body=link, position=p_in)
     if parent == CHASSIS:
         b.extension("mount", name=inner, body=link, point=p_in)
-    on_link = f"{outer}@{link}"
-    if b_out is not None:
-        rot = b_out.rotation
-        b.add_frame(on_link, body=link, position=p_out, rotation=rot)
-        b.add_frame(outer, body=to, position=p_out, rotation=rot)
-        b.extension("bushing", name=outer, frame_i=on_link, frame_j=outer, kinematic="ball",
-                    **bushing_attrs(b_out))
-    else:
-        b.add_frame(on_link, body=link, position=p_out)
-        b.add_frame(outer, body=to, position=p_out)
-        b.extension("ball", name=outer, frame1=on_link, frame2=outer)
     b.extension("hardpoint", name=inner, frame=inner)
-    b.extension("hardpoint", name=outer, frame=outer)
+    _add_outer_end(b, spec, link, outer, to)
 
 
 def _split_universal(b: UrdfBuilder, link: str, joint: str, a1, a2):
@@ -133,7 +121,110 @@ def _split_universal(b: UrdfBuilder, link: str, joint: str, a1, a2):
                          xyz=np.zeros(3), rpy=np.zeros(3), axis=body.rotation.T @ a2, limit=None))
 
 
-def add_spring(b: UrdfBuilder, spec):
+def add_point(b: UrdfBuilder, name: str, body: str, spec):
+    """An extra hardpoint frame (damper mount, spring seat, ...) on ``body``."""
+    b.add_frame(name, body=body, position=spec.hardpoints[name])
+    b.extension("hardpoint", name=name, frame=name)
+
+
+def frame_with_z(e: np.ndarray) -> np.ndarray:
+    """A rotation whose z axis is ``e`` (x horizontal where possible)."""
+    z = unit(e)
+    x = np.cross(np.array([0.0, 1.0, 0.0]), z)
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(np.array([1.0, 0.0, 0.0]), z)
+    x = unit(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def add_arm(b: UrdfBuilder, spec, body: str, front: str, rear: str, outer: str | None, *,
+            parent: str = CHASSIS, to: str = KNUCKLE):
+    """An A-arm (or platform) pivoting on ``front`` and ``rear`` of ``parent``, with a ball
+    joint (or bushing) at ``outer`` on ``to``.
+
+    Compliant mode with bushings at both pivots: the arm hangs on a floating joint at the
+    front bushing (its coordinate is that bushing's deflection) and the rear bushing is a
+    loop element. Kinematic mode, or no bushings: a revolute joint about front -> rear.
+    """
+    hp = spec.hardpoints
+    pf, pr = hp[front], hp[rear]
+    e = unit(pr - pf)
+    bf, br = spec.bushings.get(front), spec.bushings.get(rear)
+    if (bf is None) != (br is None):
+        raise ModelFileError(f"arm '{body}': give bushings at both pivots ('{front}' and '{rear}') or at "
+                             "neither (one bushing alone leaves the pivot axis undefined)", source=spec.source)
+    on_f, on_r = f"{front}@{parent}", f"{rear}@{parent}"
+    if bf is not None:
+        rot = bf.rotation
+        joint = f"{front}_bushing"
+        b.add_body(body, parent=parent, joint=joint, joint_type="floating", position=pf, rotation=rot)
+        b.add_frame(on_f, body=parent, position=pf, rotation=rot)
+        b.add_frame(front, body=body, position=pf, rotation=rot)
+        b.extension("bushing", name=front, frame_i=on_f, frame_j=front, tree_joint=joint,
+                    kinematic="revolute", axis1=rot.T @ e, **bushing_attrs(bf))
+        rr = br.rotation
+        b.add_frame(on_r, body=parent, position=pr, rotation=rr)
+        b.add_frame(rear, body=body, position=pr, rotation=rr)
+        b.extension("bushing", name=rear, frame_i=on_r, frame_j=rear, kinematic="none", **bushing_attrs(br))
+    else:
+        b.add_body(body, parent=parent, joint=f"{body}_pivot", joint_type="revolute", position=pf, axis_world=e)
+        b.add_frame(on_f, body=parent, position=pf)
+        b.add_frame(front, body=body, position=pf)
+        b.add_frame(on_r, body=parent, position=pr)
+        b.add_frame(rear, body=body, position=pr)
+    if parent == CHASSIS:
+        b.extension("mount", name=front, body=body, point=pf)
+    b.extension("hardpoint", name=front, frame=front)
+    b.extension("hardpoint", name=rear, frame=rear)
+    if outer is not None:
+        _add_outer_end(b, spec, body, outer, to)
+
+
+def _add_outer_end(b: UrdfBuilder, spec, body: str, outer: str, to: str):
+    p_out = spec.hardpoints[outer]
+    on_body = f"{outer}@{body}"
+    b_out = spec.bushings.get(outer)
+    if b_out is not None:
+        rot = b_out.rotation
+        b.add_frame(on_body, body=body, position=p_out, rotation=rot)
+        b.add_frame(outer, body=to, position=p_out, rotation=rot)
+        b.extension("bushing", name=outer, frame_i=on_body, frame_j=outer, kinematic="ball",
+                    **bushing_attrs(b_out))
+    else:
+        b.add_frame(on_body, body=body, position=p_out)
+        b.add_frame(outer, body=to, position=p_out)
+        b.extension("ball", name=outer, frame1=on_body, frame2=outer)
+    b.extension("hardpoint", name=outer, frame=outer)
+
+
+TOP_MOUNT = "top_mount"
+
+
+def add_strut(b: UrdfBuilder, spec, top: str, lower: str):
+    """MacPherson strut: the strut axis ``lower -> top`` is fixed in the knuckle and slides and
+    turns through the top mount at ``top`` (a point-on-line joint). With a bushing at ``top``
+    (compliant mode) the top mount is a body on that bushing; kinematic mode fixes it."""
+    hp = spec.hardpoints
+    pt, pl = hp[top], hp[lower]
+    b.add_frame(lower, body=KNUCKLE, position=pl, rotation=frame_with_z(pt - pl))
+    bt = spec.bushings.get(top)
+    if bt is not None:
+        rot = bt.rotation
+        joint = f"{top}_bushing"
+        b.add_body(TOP_MOUNT, parent=CHASSIS, joint=joint, joint_type="floating", position=pt, rotation=rot)
+        b.add_frame(f"{top}@{CHASSIS}", body=CHASSIS, position=pt, rotation=rot)
+        b.add_frame(top, body=TOP_MOUNT, position=pt, rotation=rot)
+        b.extension("bushing", name=top, frame_i=f"{top}@{CHASSIS}", frame_j=top, tree_joint=joint,
+                    kinematic="fixed", **bushing_attrs(bt))
+        b.extension("mount", name=top, body=TOP_MOUNT, point=pt)
+    else:
+        b.add_frame(top, body=CHASSIS, position=pt)
+    b.extension("point_on_line", name=top, point_frame=top, line_frame=lower)
+    b.extension("hardpoint", name=top, frame=top)
+    b.extension("hardpoint", name=lower, frame=lower)
+
+
+def add_spring(b: UrdfBuilder, spec, *, upper_body: str = CHASSIS):
     hp = spec.hardpoints
     sp = spec.spring
     if sp.body not in b.bodies or sp.body in (CHASSIS,):
@@ -141,7 +232,9 @@ def add_spring(b: UrdfBuilder, spec):
         raise ModelFileError(
             f"[spring].body = '{sp.body}' is not a moving body of this suspension "
             f"(bodies: {', '.join(movable)})", source=spec.source)
-    b.add_frame("spring_upper", body=CHASSIS, position=hp["spring_upper"])
+    if upper_body not in b.bodies:
+        upper_body = CHASSIS
+    b.add_frame("spring_upper", body=upper_body, position=hp["spring_upper"])
     b.add_frame("spring_lower", body=sp.body, position=hp["spring_lower"])
     b.extension("spring", name="spring", frame1="spring_upper", frame2="spring_lower", rate=sp.rate,
                 design_load=sp.design_load, free_length=sp.free_length, preload=sp.preload,

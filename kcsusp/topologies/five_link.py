@@ -9,10 +9,7 @@ CONVENTIONS.md; global ISO frame.
 
 from __future__ import annotations
 
-from .. import errors
-from ..spec import check_distinct
-from ..urdf import UrdfBuilder
-from . import base
+from .generic import Layout, Link, build as build_layout
 
 NAME = "five_link"
 
@@ -24,30 +21,15 @@ LINKS = {
     "lower_rear": ("lower_rear_inner", "lower_rear_outer"),
     "tierod": ("tierod_inner", "tierod_outer"),
 }
-HARDPOINTS = tuple(p for pair in LINKS.values() for p in pair) + (
-    "spring_upper", "spring_lower", "wheel_centre")
-BUSHING_SITES = tuple(p for pair in LINKS.values() for p in pair)
+
+LAYOUT = Layout(
+    links=tuple(Link(body, inner, outer, parent="rack" if body == "tierod" else "chassis")
+                for body, (inner, outer) in LINKS.items()),
+    rack_at="tierod_inner",
+)
+HARDPOINTS = LAYOUT.required_hardpoints()
 
 
 def build(spec) -> str:
     """URDF text of a five-link corner from its hardpoint spec."""
-    base.check_known_hardpoints(spec, HARDPOINTS, errors)
-    for name in spec.bushings:
-        if name not in BUSHING_SITES:
-            raise errors.ModelFileError(
-                f"bushing '{name}' is not at a link end of template '{NAME}' "
-                f"(bushing sites: {', '.join(BUSHING_SITES)})", source=spec.source)
-    check_distinct(spec.hardpoints, [(link, a, b) for link, (a, b) in LINKS.items()],
-                   what="link", source=spec.source)
-    check_distinct(spec.hardpoints, [("spring", "spring_upper", "spring_lower")],
-                   what="spring", source=spec.source)
-    b = UrdfBuilder(spec.name)
-    b.extension("model", name=spec.name, template=NAME, side=spec.side)
-    base.add_knuckle(b, spec)
-    base.add_rack(b, spec, "tierod_inner")
-    for link, (inner, outer) in LINKS.items():
-        parent = base.RACK if link == "tierod" else base.CHASSIS
-        base.add_two_point_link(b, spec, link, inner, outer, parent=parent)
-    base.add_spring(b, spec)
-    return b.to_xml(comment=f"kcsusp {NAME} model '{spec.name}' ({spec.side}), generated from "
-                            f"{spec.source or 'a hardpoint spec'}; SI units")
+    return build_layout(spec, LAYOUT, template=NAME)

@@ -201,26 +201,26 @@
   <kcsusp:mount name="rack" body="rack" point="-0.15 0.33 0.02"/>
   <kcsusp:bushing name="upper_front_inner" frame_i="upper_front_inner@chassis" frame_j="upper_front_inner" tree_joint="upper_front_inner_bushing" kinematic="universal" axis1="0.9917778666340251 0.12797133763019675 0" axis2="0.012226312914303096 -0.09475392508584903 -0.9954256431061774" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>
   <kcsusp:mount name="upper_front_inner" body="upper_front" point="0.06 0.38 0.23"/>
-  <kcsusp:ball name="upper_front_outer" frame1="upper_front_outer@upper_front" frame2="upper_front_outer"/>
   <kcsusp:hardpoint name="upper_front_inner" frame="upper_front_inner"/>
+  <kcsusp:ball name="upper_front_outer" frame1="upper_front_outer@upper_front" frame2="upper_front_outer"/>
   <kcsusp:hardpoint name="upper_front_outer" frame="upper_front_outer"/>
   <kcsusp:bushing name="upper_rear_inner" frame_i="upper_rear_inner@chassis" frame_j="upper_rear_inner" tree_joint="upper_rear_inner_bushing" kinematic="universal" axis1="0.8814799700287821 -0.47222141251541894 0" axis2="-0.029673648567395815 -0.05539081065913886 -0.9980237134834132" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>
   <kcsusp:mount name="upper_rear_inner" body="upper_rear" point="-0.18 0.4 0.21"/>
-  <kcsusp:ball name="upper_rear_outer" frame1="upper_rear_outer@upper_rear" frame2="upper_rear_outer"/>
   <kcsusp:hardpoint name="upper_rear_inner" frame="upper_rear_inner"/>
+  <kcsusp:ball name="upper_rear_outer" frame1="upper_rear_outer@upper_rear" frame2="upper_rear_outer"/>
   <kcsusp:hardpoint name="upper_rear_outer" frame="upper_rear_outer"/>
   <kcsusp:bushing name="lower_front_inner" frame_i="lower_front_inner@chassis" frame_j="lower_front_inner" tree_joint="lower_front_inner_bushing" kinematic="universal" axis1="0.9624496759864039 0.2714601650218062 0" axis2="0.020042589280465054 -0.07106008926710337 -0.9972706545007157" k_trans="30000000.0 35000000.0 2500000.0" k_rot="16.0 3.0 3.0"/>
   <kcsusp:mount name="lower_front_inner" body="lower_front" point="0.12 0.33 -0.09"/>
-  <kcsusp:ball name="lower_front_outer" frame1="lower_front_outer@lower_front" frame2="lower_front_outer"/>
   <kcsusp:hardpoint name="lower_front_inner" frame="lower_front_inner"/>
+  <kcsusp:ball name="lower_front_outer" frame1="lower_front_outer@lower_front" frame2="lower_front_outer"/>
   <kcsusp:hardpoint name="lower_front_outer" frame="lower_front_outer"/>
   <kcsusp:bushing name="lower_rear_inner" frame_i="lower_rear_inner@chassis" frame_j="lower_rear_inner" tree_joint="lower_rear_inner_bushing" kinematic="universal" axis1="0.7974063856023162 -0.6034426701855364 0" axis2="-0.06465127335538033 -0.08543203979103832 -0.9942442252438132" k_trans="3200000.0 420000.0 250000.0" k_rot="16.0 3.0 3.0"/>
   <kcsusp:mount name="lower_rear_inner" body="lower_rear" point="-0.3 0.36 -0.08"/>
-  <kcsusp:ball name="lower_rear_outer" frame1="lower_rear_outer@lower_rear" frame2="lower_rear_outer"/>
   <kcsusp:hardpoint name="lower_rear_inner" frame="lower_rear_inner"/>
+  <kcsusp:ball name="lower_rear_outer" frame1="lower_rear_outer@lower_rear" frame2="lower_rear_outer"/>
   <kcsusp:hardpoint name="lower_rear_outer" frame="lower_rear_outer"/>
-  <kcsusp:ball name="tierod_outer" frame1="tierod_outer@tierod" frame2="tierod_outer"/>
   <kcsusp:hardpoint name="tierod_inner" frame="tierod_inner"/>
+  <kcsusp:ball name="tierod_outer" frame1="tierod_outer@tierod" frame2="tierod_outer"/>
   <kcsusp:hardpoint name="tierod_outer" frame="tierod_outer"/>
   <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="90000.0" design_load="4000.0" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>

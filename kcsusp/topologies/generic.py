@@ -1,0 +1,219 @@
+"""The generic suspension description that every template is a thin layer over.
+
+A layout names the moving bodies and how they join: two-point **links** (a universal joint
+or bushing at the inner end, a ball joint or bushing at the outer end), **arms** (A-arms or
+platforms pivoting on two chassis points, with a ball joint or bushing at an outer point),
+an optional **strut** (MacPherson: a knuckle-fixed axis that slides and turns through a top
+mount), the **spring**, the optional steering **rack**, and extra points on any body. The
+``generic`` template reads a layout from the model file, so that a topology nobody coded
+(a trailing arm, a different multi-link) runs with no Python. Global frame, SI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import errors
+from ..errors import GeometryError, ModelFileError
+from ..spec import check_distinct
+from ..urdf import UrdfBuilder
+from . import base
+
+
+@dataclass(frozen=True)
+class Link:
+    body: str
+    inner: str
+    outer: str
+    parent: str = base.CHASSIS
+    to: str = base.KNUCKLE
+    points: tuple = ()
+
+
+@dataclass(frozen=True)
+class Arm:
+    body: str
+    front: str
+    rear: str
+    outer: str | None = None
+    parent: str = base.CHASSIS
+    to: str = base.KNUCKLE
+    points: tuple = ()
+
+
+@dataclass(frozen=True)
+class Strut:
+    top: str
+    lower: str
+
+
+@dataclass(frozen=True)
+class Layout:
+    links: tuple = ()
+    arms: tuple = ()
+    strut: Strut | None = None
+    knuckle_points: tuple = ()
+    chassis_points: tuple = ()
+    rack_at: str | None = None
+    spring_upper_body: str = base.CHASSIS
+    hardpoints: tuple = field(default=())
+
+    def required_hardpoints(self) -> tuple:
+        names = ["wheel_centre", "spring_upper", "spring_lower"]
+        for l in self.links:
+            names += [l.inner, l.outer, *l.points]
+        for a in self.arms:
+            names += [a.front, a.rear, *( [a.outer] if a.outer else []), *a.points]
+        if self.strut:
+            names += [self.strut.top, self.strut.lower]
+        names += list(self.knuckle_points) + list(self.chassis_points)
+        seen = []
+        for n in names:
+            if n not in seen:
+                seen.append(n)
+        return tuple(seen)
+
+    def bodies(self) -> tuple:
+        return tuple([l.body for l in self.links] + [a.body for a in self.arms])
+
+
+def build(spec, layout: Layout, *, template: str) -> str:
+    """URDF text of ``spec`` laid out as ``layout``."""
+    required = layout.required_hardpoints()
+    base.check_known_hardpoints(spec, required, errors)
+    _check_bodies(spec, layout)
+    sites = set()
+    for l in layout.links:
+        sites |= {l.inner, l.outer}
+    for a in layout.arms:
+        sites |= {a.front, a.rear} | ({a.outer} if a.outer else set())
+    if layout.strut:
+        sites.add(layout.strut.top)
+    for name in spec.bushings:
+        if name not in sites:
+            raise ModelFileError(f"bushing '{name}' is not at a joint of template '{template}' "
+                                 f"(bushing sites: {', '.join(sorted(sites))})", source=spec.source)
+    check_distinct(spec.hardpoints, [(l.body, l.inner, l.outer) for l in layout.links], what="link",
+                   source=spec.source)
+    for a in layout.arms:
+        if _distance(spec, a.front, a.rear) < 1e-3:
+            raise GeometryError(f"arm '{a.body}': two coincident chassis points '{a.front}' and '{a.rear}': "
+                                "the arm's pivot axis is undefined", source=spec.source)
+    check_distinct(spec.hardpoints, [("spring", "spring_upper", "spring_lower")], what="spring",
+                   source=spec.source)
+    if layout.strut:
+        check_distinct(spec.hardpoints, [("strut", layout.strut.top, layout.strut.lower)], what="strut",
+                       source=spec.source)
+
+    b = UrdfBuilder(spec.name)
+    b.extension("model", name=spec.name, template=template, side=spec.side)
+    base.add_knuckle(b, spec)
+    for name in layout.knuckle_points:
+        base.add_point(b, name, base.KNUCKLE, spec)
+    for name in layout.chassis_points:
+        base.add_point(b, name, base.CHASSIS, spec)
+    if layout.rack_at:
+        base.add_rack(b, spec, layout.rack_at)
+    pending_links = list(layout.links)
+    pending_arms = list(layout.arms)
+    # bodies hang on bodies that already exist: chassis, rack, knuckle, then whatever was added
+    for _ in range(len(pending_links) + len(pending_arms) + 1):
+        for a in list(pending_arms):
+            if a.parent in b.bodies and (a.to in b.bodies or a.outer is None):
+                base.add_arm(b, spec, a.body, a.front, a.rear, a.outer, parent=a.parent, to=a.to)
+                for p in a.points:
+                    base.add_point(b, p, a.body, spec)
+                pending_arms.remove(a)
+        for l in list(pending_links):
+            if l.parent in b.bodies and l.to in b.bodies:
+                base.add_two_point_link(b, spec, l.body, l.inner, l.outer, parent=l.parent, to=l.to)
+                for p in l.points:
+                    base.add_point(b, p, l.body, spec)
+                pending_links.remove(l)
+    if pending_links or pending_arms:
+        names = [x.body for x in pending_links + pending_arms]
+        raise ModelFileError(f"bodies {names} hang on bodies that do not exist or on each other in a "
+                             "loop; every body's parent must be the chassis, the rack or a body "
+                             "defined before it", source=spec.source)
+    if layout.strut:
+        base.add_strut(b, spec, layout.strut.top, layout.strut.lower)
+    base.add_spring(b, spec, upper_body=layout.spring_upper_body)
+    return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from "
+                            f"{spec.source or 'a hardpoint spec'}; SI units")
+
+
+def _distance(spec, a, b):
+    return float(np.linalg.norm(spec.hardpoints[a] - spec.hardpoints[b]))
+
+
+def _check_bodies(spec, layout):
+    names = [base.CHASSIS, base.KNUCKLE] + ([base.RACK] if layout.rack_at else [])
+    for body in layout.bodies():
+        if body in names:
+            raise ModelFileError(f"body '{body}' is defined twice (or reuses a reserved name: "
+                                 f"{', '.join(names[:3])})", source=spec.source)
+        names.append(body)
+    for x in list(layout.links) + list(layout.arms):
+        for role in ("parent", "to"):
+            other = getattr(x, role)
+            if other not in names and not (role == "to" and getattr(x, "outer", True) is None):
+                raise ModelFileError(f"body '{x.body}': {role} = '{other}' is not a body "
+                                     f"(bodies: {', '.join(names)})", source=spec.source)
+
+
+# ------------------------------------------------------------------ the generic template
+
+NAME = "generic"
+
+
+def layout_from_dict(raw: dict, *, source=None) -> Layout:
+    """A :class:`Layout` from the ``[layout]`` table of a generic model file."""
+    if not isinstance(raw, dict):
+        raise ModelFileError("template 'generic' needs a [layout] table (links, arms, strut, rack_at)",
+                             source=source)
+    known = {"links", "arms", "strut", "knuckle_points", "chassis_points", "rack_at", "spring_upper_body"}
+    for key in raw:
+        if key not in known:
+            raise ModelFileError(f"[layout]: unknown key '{key}' (known: {', '.join(sorted(known))})",
+                                 source=source)
+
+    def make(cls, items, what, required):
+        out = []
+        for i, item in enumerate(items or []):
+            if not isinstance(item, dict):
+                raise ModelFileError(f"[[layout.{what}]] entry {i + 1} must be a table", source=source)
+            missing = [k for k in required if k not in item]
+            if missing:
+                raise ModelFileError(f"[[layout.{what}]] entry {i + 1}: missing {', '.join(missing)}",
+                                     source=source)
+            fields = set(cls.__dataclass_fields__)
+            extra = [k for k in item if k not in fields]
+            if extra:
+                raise ModelFileError(f"[[layout.{what}]] '{item.get('body')}': unknown key(s) {extra} "
+                                     f"(known: {', '.join(sorted(fields))})", source=source)
+            kw = dict(item)
+            if "points" in kw:
+                kw["points"] = tuple(kw["points"])
+            out.append(cls(**kw))
+        return tuple(out)
+
+    strut = raw.get("strut")
+    if strut is not None:
+        if not isinstance(strut, dict) or set(strut) != {"top", "lower"}:
+            raise ModelFileError("[layout.strut] must give exactly top and lower", source=source)
+        strut = Strut(strut["top"], strut["lower"])
+    return Layout(
+        links=make(Link, raw.get("links"), "links", ("body", "inner", "outer")),
+        arms=make(Arm, raw.get("arms"), "arms", ("body", "front", "rear")),
+        strut=strut,
+        knuckle_points=tuple(raw.get("knuckle_points", ())),
+        chassis_points=tuple(raw.get("chassis_points", ())),
+        rack_at=raw.get("rack_at"),
+        spring_upper_body=raw.get("spring_upper_body", base.CHASSIS),
+    )
+
+
+def build_generic(spec) -> str:
+    return build(spec, layout_from_dict(spec.extra.get("layout"), source=spec.source), template=NAME)
