@@ -227,8 +227,8 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
         raise ModelFileError(f"mode must be one of {MODES}, got {mode!r}", source=source)
     root = parse_urdf(text, source=source)
     kin_susp = _build(root, "kinematic", source, text)
-    free_length = _resolve_free_length(kin_susp, source)
     _check_mobility(kin_susp, source)
+    free_length = _resolve_free_length(kin_susp, source)
     if mode == "kinematic":
         susp = kin_susp
     else:

@@ -122,6 +122,16 @@ class ChartState:
         self.nv = susp.nv
         self.rng = np.random.default_rng(1000 + seed)
         self.elements = [e.with_reference(0.004) if isinstance(e, JointSpring) else e for e in susp.elements]
+        # A bushing's rotational rates (N*m/rad) are ~1e-5 of its translational ones times
+        # a lever squared, so in the full Hessian an error in the rotational terms (e.g. the
+        # jlog3 curvature part) would hide below the relative tolerance. The energy is
+        # linear in the rates, so each part is also checked on its own, at its own scale.
+        self.parts = []
+        for e in self.elements:
+            self.parts.append((e.name, e))
+            if isinstance(e, Bushing):
+                self.parts.append((f"{e.name}[rotational part]", _with_rates(e, k_trans=np.zeros(3))))
+                self.parts.append((f"{e.name}[translational part]", _with_rates(e, k_rot=np.zeros(3))))
         rack = susp.rack
         z0 = susp.kinematics(susp.neutral()).oMf[susp.wheel.centre_frame].translation[2]
         self.constraints = list(susp.closures) + [
@@ -141,7 +151,7 @@ class ChartState:
         rec = self._cache.get(key)
         if rec is None:
             kin = self.kin(v)
-            rec = {"V": np.array([e.evaluate(kin, hessian=False)[0] for e in self.elements]),
+            rec = {"V": np.array([e.evaluate(kin, hessian=False)[0] for _, e in self.parts]),
                    "phi": [c.evaluate(kin)[0].copy() for c in self.constraints]}
             self._cache[key] = rec
         return rec
@@ -176,18 +186,18 @@ def test_element_gradient_and_hessian(state):
     first and second derivatives of its energy along the chart q (+) v."""
     kin0 = state.kin()
     assert state.elements, "no elements"
-    for i, e in enumerate(state.elements):
+    for i, (name, e) in enumerate(state.parts):
         V, g, H = e.evaluate(kin0)
         V2, g2, H2 = e.evaluate(kin0, hessian=False)
         assert V2 == V and H2 is None
         np.testing.assert_array_equal(g2, g)
         f = lambda v, i=i: state.at(v)["V"][i]  # noqa: E731
         assert f(np.zeros(state.nv)) == pytest.approx(V, rel=1e-14)
-        assert V > 0.0, e.name  # a random state deflects every element
+        assert V > 0.0, name  # a random state deflects every element
         err_g = relative_error(g, fd_gradient(f, state.nv))
         err_h = relative_error(H, fd_hessian(f, state.nv))
-        assert err_g < TOL, (e.name, err_g)
-        assert err_h < TOL, (e.name, err_h)
+        assert err_g < TOL, (name, err_g)
+        assert err_h < TOL, (name, err_h)
 
 
 @pytest.mark.parametrize("state", STATES, ids=STATE_IDS, indirect=True)
@@ -212,6 +222,13 @@ def test_element_gradient_parameter_jacobian(state):
                    - _with_param(e, k, p - h).evaluate(kin0, hessian=False)[1]) / (2 * h)
             err = relative_error(G[:, k], col)
             assert err < TOL, (names[k], err)
+
+
+def _with_rates(e, *, k_trans=None, k_rot=None):
+    other = copy.copy(e)
+    other.k_trans = e.k_trans.copy() if k_trans is None else np.asarray(k_trans, float)
+    other.k_rot = e.k_rot.copy() if k_rot is None else np.asarray(k_rot, float)
+    return other
 
 
 def _with_param(e, k, value):
