@@ -136,7 +136,7 @@ def test_unit_unknown_and_unit_kind_missing(tmp_path):
 
 def test_unknown_template(tmp_path):
     p = _variant(tmp_path, lambda t: t.replace('template = "five_link"', 'template = "six_link"'))
-    with pytest.raises(kcsusp.UnknownTemplate, match="'six_link'.*known: five_link"):
+    with pytest.raises(kcsusp.UnknownTemplate, match="'six_link'.*known: double_wishbone, five_link, four_link, generic, integral_link, macpherson"):
         kcsusp.load_model(p)
 
 
@@ -148,7 +148,7 @@ def test_spring_on_unknown_body(tmp_path):
 
 def test_bushing_at_unknown_site(tmp_path):
     p = _variant(tmp_path, lambda t: t + "\n[bushings.spring_upper]\nk_trans = [1.0, 1.0, 1.0]\nk_rot = [1.0, 1.0, 1.0]\n")
-    with pytest.raises(kcsusp.ModelFileError, match="bushing 'spring_upper' is not at a link end"):
+    with pytest.raises(kcsusp.ModelFileError, match="bushing 'spring_upper' is not at a joint of template 'five_link'"):
         kcsusp.load_model(p)
 
 

@@ -1,0 +1,333 @@
+"""Clearance between the bodies of a suspension over its wheel envelope (coal, imported lazily).
+
+Global frame ISO 8855 (x forward, y left, z up); SI inside, mm at the edges. Collision
+geometry comes from the model's hardpoints (:mod:`kcsusp.bodies`), never from a topology's
+names:
+
+- every link or arm: a capsule of radius ``link_radius`` on each segment between its points;
+- the knuckle: capsules of radius ``knuckle_radius`` from the wheel centre to each of its points;
+- the tyre envelope: a cylinder of the wheel radius and width ``tyre_width`` on the spin axis,
+  centred at the wheel centre (it rides on the knuckle);
+- the coil spring: a cylinder of radius ``spring_radius`` between its seats;
+- optional :class:`Obstacle` s fixed to the chassis (a body panel, a brake line, a test probe).
+
+A pair of bodies that share a point at design (a ball joint, bushing, tree joint or spring
+seat joins them; the tyre shares the knuckle's points) is never checked: such bodies touch by
+construction. Distances are signed: coal returns the penetration depth as a negative distance
+when two shapes overlap, so ``distance <= 0`` is a contact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bodies import CHASSIS, KNUCKLE, share_a_point, suspension_bodies
+from .errors import InputError
+
+DEFAULT_LINK_RADIUS = 0.012  # [m]
+DEFAULT_KNUCKLE_RADIUS = 0.020  # [m]
+DEFAULT_TYRE_WIDTH = 0.225  # [m]
+DEFAULT_SPRING_RADIUS = 0.060  # [m]
+
+TYRE, SPRING, OBSTACLE = "tyre", "spring", "obstacle"
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A capsule or cylinder of ``radius`` [m] between two endpoints, each a point fixed in a
+    frame: ``oMf[frame].act(offset)`` (offsets [m] in the frame's axes)."""
+
+    shape: str  # "capsule" | "cylinder"
+    radius: float
+    frame_a: int
+    frame_b: int
+    offset_a: tuple = (0.0, 0.0, 0.0)
+    offset_b: tuple = (0.0, 0.0, 0.0)
+
+    def endpoints(self, kin):
+        a = kin.oMf[self.frame_a].act(np.asarray(self.offset_a, float))
+        b = kin.oMf[self.frame_b].act(np.asarray(self.offset_b, float))
+        return a, b
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """A shape fixed to the chassis: a coal geometry (``coal.Sphere``, ``coal.Box``, ...)
+    placed by a 4x4 homogeneous transform [m] in the global frame."""
+
+    name: str
+    geometry: object
+    placement: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionBody:
+    """One body's collision shapes and the design points it is joined at (global) [m]."""
+
+    name: str
+    kind: str  # "link", "knuckle", "tyre", "spring", "obstacle"
+    segments: tuple = ()
+    anchors: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    obstacle: Obstacle | None = None
+
+
+def collision_bodies(susp, *, link_radius: float = DEFAULT_LINK_RADIUS,
+                     knuckle_radius: float = DEFAULT_KNUCKLE_RADIUS, tyre_width: float = DEFAULT_TYRE_WIDTH,
+                     spring_radius: float = DEFAULT_SPRING_RADIUS, obstacles=()) -> tuple:
+    """The :class:`CollisionBody` s of ``susp`` (radii and width [m]) plus ``obstacles``."""
+    for what, v in (("link_radius", link_radius), ("knuckle_radius", knuckle_radius),
+                    ("tyre_width", tyre_width), ("spring_radius", spring_radius)):
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"{what} must be a positive length, got {v!r} m")
+    kin0 = susp.kinematics(susp.neutral())
+    out = []
+    knuckle_anchors = None
+    for body in suspension_bodies(susp).values():
+        if body.kind == CHASSIS or not body.segments:
+            continue
+        r = knuckle_radius if body.kind == KNUCKLE else link_radius
+        segs = tuple(Segment("capsule", r, fa, fb) for fa, fb in body.segment_frames())
+        anchors = body.points_world(kin0)
+        if body.kind == KNUCKLE:
+            knuckle_anchors = anchors
+        out.append(CollisionBody(body.name, "knuckle" if body.kind == KNUCKLE else "link", segs, anchors))
+    wheel = susp.wheel
+    wc = wheel.centre_frame
+    axis_world = kin0.oMi[wheel.joint].rotation @ wheel.spin_axis_local
+    axis_in_wc = kin0.oMf[wc].rotation.T @ axis_world
+    half = 0.5 * tyre_width * axis_in_wc
+    tyre = Segment("cylinder", wheel.radius, wc, wc, tuple(-half), tuple(half))
+    if knuckle_anchors is None:
+        knuckle_anchors = kin0.oMf[wc].translation[None, :]
+    out.append(CollisionBody(TYRE, TYRE, (tyre,), knuckle_anchors))
+    sp = susp.spring
+    seats = np.array([kin0.oMf[sp.frame1].translation, kin0.oMf[sp.frame2].translation])
+    out.append(CollisionBody(SPRING, SPRING, (Segment("cylinder", spring_radius, sp.frame1, sp.frame2),), seats))
+    names = {b.name for b in out}
+    for ob in obstacles:
+        if ob.name in names:
+            raise InputError(f"obstacle name '{ob.name}' is already a body of the suspension "
+                             f"(bodies: {', '.join(sorted(names))})")
+        names.add(ob.name)
+        out.append(CollisionBody(ob.name, OBSTACLE, (), np.zeros((0, 3)), ob))
+    return tuple(out)
+
+
+def body_pairs(bodies) -> list:
+    """Pairs ``(a, b)`` of body names to check: every pair that does not share a point at
+    design (obstacles share none), in the order of ``bodies``."""
+    pairs = []
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1:]:
+            if a.kind == OBSTACLE or b.kind == OBSTACLE or not share_a_point(a.anchors, b.anchors):
+                pairs.append((a.name, b.name))
+    return pairs
+
+
+# ---------------------------------------------------------------------- coal
+
+def _coal():
+    try:
+        import coal
+    except ImportError as exc:  # pragma: no cover - coal is a dependency
+        raise InputError(f"clearance needs the 'coal' package ({exc}); pip install coal") from None
+    return coal
+
+
+def _rotation_z_to(e):
+    """A rotation matrix whose z axis is the unit vector ``e``."""
+    import pinocchio as pin
+
+    return pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), e).matrix()
+
+
+def _placed_shapes(body: CollisionBody, kin, coal):
+    """``[(coal geometry, coal.Transform3s), ...]`` of a body at a configuration."""
+    if body.obstacle is not None:
+        M = np.asarray(body.obstacle.placement, float)
+        return [(body.obstacle.geometry, coal.Transform3s(M[:3, :3].copy(), M[:3, 3].copy()))]
+    out = []
+    for s in body.segments:
+        a, b = s.endpoints(kin)
+        d = b - a
+        L = float(np.linalg.norm(d))
+        centre = 0.5 * (a + b)
+        if L < 1e-12:
+            geom = coal.Sphere(s.radius) if s.shape == "capsule" else coal.Cylinder(s.radius, 1e-9)
+            R = np.eye(3)
+        else:
+            geom = coal.Capsule(s.radius, L) if s.shape == "capsule" else coal.Cylinder(s.radius, L)
+            R = _rotation_z_to(d / L)
+        out.append((geom, coal.Transform3s(R, centre)))
+    return out
+
+
+def pair_distances(susp, bodies, pairs, q) -> dict:
+    """Signed minimum distance of each pair at configuration ``q`` (or an Equilibrium):
+    ``{(a, b): (distance [m], nearest point on a, nearest point on b)}`` (points global [m];
+    negative distance: penetration depth)."""
+    coal = _coal()
+    q = getattr(q, "q", q)
+    kin = susp.kinematics(q)
+    by_name = {b.name: b for b in bodies}
+    placed = {}
+    req = coal.DistanceRequest()
+    out = {}
+    for a, b in pairs:
+        for n in (a, b):
+            if n not in placed:
+                placed[n] = _placed_shapes(by_name[n], kin, coal)
+        best = (math.inf, None, None)
+        for ga, ta in placed[a]:
+            for gb, tb in placed[b]:
+                res = coal.DistanceResult()
+                d = coal.distance(ga, ta, gb, tb, req, res)
+                if d < best[0]:
+                    best = (float(d), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
+        out[(a, b)] = best
+    return out
+
+
+# ---------------------------------------------------------------------- sweep
+
+@dataclass(frozen=True, eq=False)
+class ClearanceResult:
+    """A clearance sweep over a wheel-travel x rack-travel grid.
+
+    ``table``: one row per checked pair (``body_a``, ``body_b``, ``min_distance_mm``,
+    ``wheel_travel_mm``, ``rack_mm`` where the minimum occurs, ``contact`` when
+    ``min_distance_mm <= 0``), closest pair first. ``points``: one row per grid point
+    (``wheel_travel_mm``, ``rack_mm``, ``converged``, ``status``, ``message``).
+    ``distances``: one row per converged grid point and pair (``distance_mm``).
+    """
+
+    suspension: object
+    table: object
+    points: object
+    distances: object
+    bodies: tuple
+
+    @property
+    def failed(self):
+        return self.points[~self.points["converged"]]
+
+    @property
+    def closest(self):
+        """The closest pair ``(a, b)`` over the sweep (None when no point converged)."""
+        t = self.table.dropna(subset=["min_distance_mm"])
+        if t.empty:
+            return None
+        r = t.iloc[0]
+        return (r["body_a"], r["body_b"])
+
+
+def grid_equilibria(susp, travels_m, racks_m) -> dict:
+    """``{(wheel travel [m], rack travel [m]): Equilibrium}`` over the grid: for each rack
+    travel, the rig holds the wheel centre at each travel, swept from the travel nearest
+    design outwards both ways (warm-started; a failed point is kept with its reason)."""
+    from .solve import sweep_wheel_travel
+
+    travels = sorted(float(t) for t in travels_m)
+    limit = susp.rack.travel_limit
+    for r in racks_m:
+        if abs(r) > limit * (1 + 1e-12):
+            raise InputError(f"rack travel {r * 1e3:.4g} mm is beyond the rack's travel limit of "
+                             f"+/-{limit * 1e3:.4g} mm")
+    out = {}
+    if not travels:
+        return out
+    i0 = int(np.argmin(np.abs(travels)))
+    up, down = travels[i0:], travels[i0::-1]
+    for r in racks_m:
+        for seq in (up, down):
+            for t, res in zip(seq, sweep_wheel_travel(susp, seq, rack_travel=float(r))):
+                out[(t, float(r))] = res
+    return out
+
+
+def sweep(susp, *, travels_m, racks_m, obstacles=(), link_radius: float = DEFAULT_LINK_RADIUS,
+          knuckle_radius: float = DEFAULT_KNUCKLE_RADIUS, tyre_width: float = DEFAULT_TYRE_WIDTH,
+          spring_radius: float = DEFAULT_SPRING_RADIUS) -> ClearanceResult:
+    """Minimum distance of every pair of bodies not joined directly over the grid of wheel
+    travels [m] (rig holds the wheel centre, + bump) and rack travels [m] (+ the rack's +y
+    displacement). A grid point without an equilibrium is recorded with its reason and
+    skipped."""
+    import pandas as pd
+
+    bodies = collision_bodies(susp, link_radius=link_radius, knuckle_radius=knuckle_radius,
+                              tyre_width=tyre_width, spring_radius=spring_radius, obstacles=obstacles)
+    pairs = body_pairs(bodies)
+    sols = grid_equilibria(susp, travels_m, racks_m)
+    point_rows, dist_rows = [], []
+    best = {p: (math.inf, math.nan, math.nan) for p in pairs}
+    for r in racks_m:
+        for t in sorted(float(x) for x in travels_m):
+            res = sols[(t, float(r))]
+            t_mm, r_mm = t * 1e3, float(r) * 1e3
+            point_rows.append({"wheel_travel_mm": t_mm, "rack_mm": r_mm, "converged": bool(res.converged),
+                               "status": res.status, "message": res.message})
+            if not res.converged:
+                continue
+            for p, (d, _, _) in pair_distances(susp, bodies, pairs, res.q).items():
+                dist_rows.append({"wheel_travel_mm": t_mm, "rack_mm": r_mm, "body_a": p[0], "body_b": p[1],
+                                  "distance_mm": d * 1e3})
+                if d < best[p][0]:
+                    best[p] = (d, t_mm, r_mm)
+    rows = []
+    for (a, b), (d, t_mm, r_mm) in best.items():
+        finite = math.isfinite(d)
+        rows.append({"body_a": a, "body_b": b, "min_distance_mm": d * 1e3 if finite else math.nan,
+                     "wheel_travel_mm": t_mm, "rack_mm": r_mm, "contact": bool(finite and d <= 0.0)})
+    table = pd.DataFrame(rows, columns=["body_a", "body_b", "min_distance_mm", "wheel_travel_mm", "rack_mm",
+                                        "contact"])
+    table = table.sort_values("min_distance_mm", kind="stable", na_position="last").reset_index(drop=True)
+    points = pd.DataFrame(point_rows, columns=["wheel_travel_mm", "rack_mm", "converged", "status", "message"])
+    distances = pd.DataFrame(dist_rows, columns=["wheel_travel_mm", "rack_mm", "body_a", "body_b", "distance_mm"])
+    return ClearanceResult(susp, table, points, distances, bodies)
+
+
+def format_table(result: ClearanceResult) -> str:
+    """The pair table as text (mm), contacts flagged, failed grid points listed."""
+    t = result.table
+    lines = [f"{'body a':<16}{'body b':<16}{'min distance [mm]':>19}{'at travel [mm]':>16}{'rack [mm]':>11}  contact"]
+    for _, r in t.iterrows():
+        d = r["min_distance_mm"]
+        ds = "no equilibrium" if not math.isfinite(d) else f"{d:.2f}"
+        flag = "CONTACT" if r["contact"] else "-"
+        lines.append(f"{r['body_a']:<16}{r['body_b']:<16}{ds:>19}{r['wheel_travel_mm']:>16.1f}"
+                     f"{r['rack_mm']:>11.1f}  {flag}")
+    n, failed = len(result.points), result.failed
+    lines.append("")
+    lines.append(f"{n - len(failed)} of {n} grid points solved; {int(t['contact'].sum())} pairs in contact "
+                 "(distance <= 0: the shapes overlap by that depth)")
+    for _, r in failed.iterrows():
+        lines.append(f"  no equilibrium at travel {r['wheel_travel_mm']:+g} mm, rack {r['rack_mm']:+g} mm: "
+                     f"{r['status']}: {r['message']}")
+    return "\n".join(lines)
+
+
+def parse_range_mm(text: str, *, what: str) -> list:
+    """``"start:stop:step"`` (stop included), ``"a,b,c"`` or one value, in mm -> metres."""
+    text = text.strip()
+    try:
+        if ":" in text:
+            parts = [float(x) for x in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if not (step > 0 and stop >= start):
+                raise InputError(f"{what} range '{text}': need start <= stop and a positive step [mm]")
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            if n > 10000:
+                raise InputError(f"{what} range '{text}' has {n} points (at most 10000)")
+            values = [start + i * step for i in range(n)]
+        else:
+            values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise InputError(f"{what} '{text}' is not a range start:stop:step or a list a,b,c in mm") from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{what} '{text}' gives no finite values")
+    return [round(v, 9) * 1e-3 for v in values]
