@@ -55,6 +55,35 @@ class Body:
         return tuple((self.point_frames[i], self.point_frames[k]) for i, k in self.segments)
 
 
+@dataclass(frozen=True)
+class CornerParts:
+    """One wheel of a model: the names the viewer and clearance give its tyre and spring."""
+
+    name: str
+    wheel: object  # kcsusp.model.Wheel
+    spring: object  # kcsusp.elements.CoilSpring
+    tyre_name: str
+    spring_name: str
+
+
+def corner_parts(susp) -> tuple:
+    """The wheels and springs of ``susp``: one for a corner model, one per wheel for an axle
+    (``susp.corners`` where the model has them). ``spring`` may be None (no coil spring)."""
+    corners = getattr(susp, "corners", None)
+    if not corners:
+        spring = getattr(susp, "spring", None)
+        return (CornerParts("", susp.wheel, spring, "tyre", spring.name if spring is not None else "spring"),)
+    many = len(corners) > 1
+    names = [c.spring.name for c in corners if c.spring is not None]
+    out = []
+    for c in corners:
+        sname = "spring" if c.spring is None else c.spring.name
+        if many and names.count(sname) > 1:
+            sname = f"{sname}_{c.name}"
+        out.append(CornerParts(c.name, c.wheel, c.spring, f"tyre_{c.name}" if many else "tyre", sname))
+    return tuple(out)
+
+
 def suspension_bodies(susp) -> dict:
     """Every body of ``susp`` with at least one frame: name -> :class:`Body`, in joint order
     (the chassis first)."""
@@ -63,6 +92,7 @@ def suspension_bodies(susp) -> dict:
     q0 = susp.neutral()
     pin.framesForwardKinematics(model, data, q0)
     hardpoint_of = {f: n for n, f in susp.hardpoints.items()}
+    wheel_of_joint = {c.wheel.joint: c.wheel for c in corner_parts(susp)}
     by_joint: dict = {}
     for fid, fr in enumerate(model.frames):
         if fr.type == pin.FrameType.BODY:
@@ -83,12 +113,12 @@ def suspension_bodies(susp) -> dict:
         pts = np.array(pts).reshape(-1, 3)
         if j == 0:
             kind = CHASSIS
-        elif j == susp.wheel.joint:
+        elif j in wheel_of_joint:
             kind = KNUCKLE
         else:
             kind = MOVING
         if kind == KNUCKLE:
-            centre = susp.wheel.centre_frame
+            centre = wheel_of_joint[j].centre_frame
             wc = data.oMf[centre].translation
             i0 = next((i for i, f in enumerate(frames)
                        if np.linalg.norm(data.oMf[f].translation - wc) < COINCIDENT), None)

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .bodies import CHASSIS, KNUCKLE, share_a_point, suspension_bodies
+from .bodies import CHASSIS, KNUCKLE, corner_parts, share_a_point, suspension_bodies
 from .errors import InputError
 
 DEFAULT_LINK_RADIUS = 0.012  # [m]
@@ -84,28 +84,30 @@ def collision_bodies(susp, *, link_radius: float = DEFAULT_LINK_RADIUS,
             raise InputError(f"{what} must be a positive length, got {v!r} m")
     kin0 = susp.kinematics(susp.neutral())
     out = []
-    knuckle_anchors = None
+    anchors_of_joint = {}
     for body in suspension_bodies(susp).values():
+        anchors_of_joint[body.joint] = body.points_world(kin0)
         if body.kind == CHASSIS or not body.segments:
             continue
         r = knuckle_radius if body.kind == KNUCKLE else link_radius
         segs = tuple(Segment("capsule", r, fa, fb) for fa, fb in body.segment_frames())
-        anchors = body.points_world(kin0)
-        if body.kind == KNUCKLE:
-            knuckle_anchors = anchors
-        out.append(CollisionBody(body.name, "knuckle" if body.kind == KNUCKLE else "link", segs, anchors))
-    wheel = susp.wheel
-    wc = wheel.centre_frame
-    axis_world = kin0.oMi[wheel.joint].rotation @ wheel.spin_axis_local
-    axis_in_wc = kin0.oMf[wc].rotation.T @ axis_world
-    half = 0.5 * tyre_width * axis_in_wc
-    tyre = Segment("cylinder", wheel.radius, wc, wc, tuple(-half), tuple(half))
-    if knuckle_anchors is None:
-        knuckle_anchors = kin0.oMf[wc].translation[None, :]
-    out.append(CollisionBody(TYRE, TYRE, (tyre,), knuckle_anchors))
-    sp = susp.spring
-    seats = np.array([kin0.oMf[sp.frame1].translation, kin0.oMf[sp.frame2].translation])
-    out.append(CollisionBody(SPRING, SPRING, (Segment("cylinder", spring_radius, sp.frame1, sp.frame2),), seats))
+        out.append(CollisionBody(body.name, "knuckle" if body.kind == KNUCKLE else "link", segs,
+                                 anchors_of_joint[body.joint]))
+    for corner in corner_parts(susp):
+        wheel = corner.wheel
+        wc = wheel.centre_frame
+        axis_world = kin0.oMi[wheel.joint].rotation @ wheel.spin_axis_local
+        axis_in_wc = kin0.oMf[wc].rotation.T @ axis_world
+        half = 0.5 * tyre_width * axis_in_wc
+        tyre = Segment("cylinder", wheel.radius, wc, wc, tuple(-half), tuple(half))
+        # the tyre rides on the knuckle: it is joined to whatever the knuckle is joined to
+        out.append(CollisionBody(corner.tyre_name, TYRE, (tyre,), anchors_of_joint.get(
+            wheel.joint, kin0.oMf[wc].translation[None, :])))
+        sp = corner.spring
+        if sp is not None:
+            seats = np.array([kin0.oMf[sp.frame1].translation, kin0.oMf[sp.frame2].translation])
+            out.append(CollisionBody(corner.spring_name, SPRING,
+                                     (Segment("cylinder", spring_radius, sp.frame1, sp.frame2),), seats))
     names = {b.name for b in out}
     for ob in obstacles:
         if ob.name in names:
@@ -231,7 +233,10 @@ def grid_equilibria(susp, travels_m, racks_m) -> dict:
     from .solve import sweep_wheel_travel
 
     travels = sorted(float(t) for t in travels_m)
-    limit = susp.rack.travel_limit
+    if susp.rack is None:
+        if any(r != 0.0 for r in racks_m):
+            raise InputError(f"model '{susp.name}' has no steering rack: give rack travel 0 only")
+    limit = math.inf if susp.rack is None else susp.rack.travel_limit
     for r in racks_m:
         if abs(r) > limit * (1 + 1e-12):
             raise InputError(f"rack travel {r * 1e3:.4g} mm is beyond the rack's travel limit of "

@@ -283,3 +283,75 @@ class JointSpring(ForceElement):
         out = np.zeros((kin.nv, 1))
         out[self.idx_v, 0] = kin.q[self.idx_q] - self.reference
         return out
+
+
+class AntiRollBar(ForceElement):
+    """Anti-roll bar as a torsion spring between the two sides of an axle.
+
+    Its drop links act vertically at a point on each side (normally on the spring bodies);
+    the bar twists by ``theta = (dz_left - dz_right) / lever`` [rad] (``dz`` the vertical
+    displacement of each attachment from design [m], ``lever`` the arm length [m]) and
+    stores ``V = 1/2 rate theta^2`` (``rate`` [N*m/rad]). The chassis takes the couple of the
+    two vertical drop-link forces through the bar's mounts.
+    """
+
+    mount = "anti_roll_bar"
+
+    def __init__(self, name, *, frame_left, frame_right, joint_left, joint_right, rate, lever, z0_left, z0_right):
+        self.name = name
+        self.frame_left, self.frame_right = frame_left, frame_right
+        self.joint_left, self.joint_right = joint_left, joint_right
+        self.rate, self.lever = float(rate), float(lever)
+        self.z0_left, self.z0_right = z0_left, z0_right
+
+    def support_joints(self):
+        return (self.joint_left, self.joint_right)
+
+    def twist(self, kin) -> float:
+        """Bar twist [rad], positive when the left attachment rises relative to the right."""
+        zl = kin.oMf[self.frame_left].translation[2] - self.z0_left
+        zr = kin.oMf[self.frame_right].translation[2] - self.z0_right
+        return (zl - zr) / self.lever
+
+    def evaluate(self, kin, *, hessian=True):
+        th = self.twist(kin)
+        pl, pr = kin.oMf[self.frame_left].translation, kin.oMf[self.frame_right].translation
+        Ul, Wl = kin.body(self.joint_left)
+        Ur, Wr = kin.body(self.joint_right)
+        G = (point_jacobian(Ul, Wl, pl)[2] - point_jacobian(Ur, Wr, pr)[2]) / self.lever
+        torque = self.rate * th
+        g = torque * G
+        V = 0.5 * self.rate * th * th
+        if not hessian:
+            return V, g, None
+        ez = np.array([0.0, 0.0, torque / self.lever])
+        H = self.rate * (G[:, None] * G[None, :]) + point_hessian(Ul, Wl, pl, ez, kin.O) - point_hessian(Ur, Wr, pr, ez, kin.O)
+        return V, g, H
+
+    def _forces(self, kin):
+        F = self.rate * self.twist(kin) / self.lever
+        pl, pr = kin.oMf[self.frame_left].translation, kin.oMf[self.frame_right].translation
+        fl = np.array([0.0, 0.0, -F])
+        return pl, pr, fl
+
+    def wrenches(self, kin):
+        pl, pr, fl = self._forces(kin)
+        fr = -fl
+        ml, mr = cross3(pl, fl), cross3(pr, fr)
+        return [(self.joint_left, fl, ml), (self.joint_right, fr, mr), (0, -(fl + fr), -(ml + mr))]
+
+    def report(self, kin):
+        pl, pr, fl = self._forces(kin)
+        return {"twist_deg": float(np.degrees(self.twist(kin))), "torque_Nm": self.rate * self.twist(kin),
+                "drop_link_force_left_N": float(fl[2]), "drop_link_force_right_N": float(-fl[2])}
+
+    def parameter_names(self):
+        return (f"{self.name}.rate",)
+
+    def gradient_parameter_jacobian(self, kin):
+        th = self.twist(kin)
+        pl, pr = kin.oMf[self.frame_left].translation, kin.oMf[self.frame_right].translation
+        Ul, Wl = kin.body(self.joint_left)
+        Ur, Wr = kin.body(self.joint_right)
+        G = (point_jacobian(Ul, Wl, pl)[2] - point_jacobian(Ur, Wr, pr)[2]) / self.lever
+        return (th * G)[:, None]

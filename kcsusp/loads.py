@@ -71,22 +71,24 @@ def _finite_vec(v, what):
     return a
 
 
-def load_application_point(susp, kin, load: WheelLoad):
+def load_application_point(susp, kin, load: WheelLoad, *, wheel=None):
     """Where the contact-patch force acts [m, world] and the wheel spin axis."""
-    oMk = kin.oMi[susp.wheel.joint]
-    a = oMk.rotation @ susp.wheel.spin_axis_local
+    wheel = wheel or susp.wheel
+    oMk = kin.oMi[wheel.joint]
+    a = oMk.rotation @ wheel.spin_axis_local
     if load.load_point == "fixed":
-        return oMk.act(susp.wheel.design_contact_local), a
-    wc = kin.oMf[susp.wheel.centre_frame].translation
-    return contact_point(wc, a, susp.wheel.radius), a
+        return oMk.act(wheel.design_contact_local), a
+    wc = kin.oMf[wheel.centre_frame].translation
+    return contact_point(wc, a, wheel.radius), a
 
 
-def generalized_force(susp, kin, load: WheelLoad, *, hessian=True):
-    """Generalised force ``Q`` [nv] of the load and its derivative ``dQ/dv`` [nv, nv]."""
-    wheel = susp.wheel
+def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):
+    """Generalised force ``Q`` [nv] of the load on ``wheel`` (default: the model's only
+    wheel) and its derivative ``dQ/dv`` [nv, nv]."""
+    wheel = wheel or susp.wheel
     U, W = kin.body(wheel.joint)
     wc = kin.oMf[wheel.centre_frame].translation
-    c, a = load_application_point(susp, kin, load)
+    c, a = load_application_point(susp, kin, load, wheel=wheel)
     Jc = point_jacobian(U, W, c)
     Jwc = point_jacobian(U, W, wc)
     ft = load.traction * EX
@@ -103,10 +105,11 @@ def generalized_force(susp, kin, load: WheelLoad, *, hessian=True):
     return Q, dQ
 
 
-def load_wrench(susp, kin, load: WheelLoad):
-    """The load as one wrench on the knuckle: force [N] and moment about origin [N*m]."""
-    c, _ = load_application_point(susp, kin, load)
-    wc = kin.oMf[susp.wheel.centre_frame].translation
+def load_wrench(susp, kin, load: WheelLoad, *, wheel=None):
+    """The load as one wrench on the knuckle: force [N], moment about origin [N*m], point."""
+    wheel = wheel or susp.wheel
+    c, _ = load_application_point(susp, kin, load, wheel=wheel)
+    wc = kin.oMf[wheel.centre_frame].translation
     ft = load.traction * EX
     f = load.force + ft
     m = load.moment + cross3(c, load.force) + cross3(wc, ft)

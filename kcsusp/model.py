@@ -51,6 +51,20 @@ class Rack:
     stiffness: float | None  # [N/m]; None: rigidly driven
 
 
+@dataclass(frozen=True, eq=False)
+class Corner:
+    """One wheel of the model: its name (``left``/``right``), side sign, wheel and spring."""
+
+    name: str
+    side: str
+    wheel: Wheel
+    spring: CoilSpring
+
+    @property
+    def s(self) -> int:
+        return SIDES[self.side]
+
+
 @dataclass(frozen=True)
 class Mount:
     """A chassis attachment: the subtree hanging on ``joint`` and the mount point [m]."""
@@ -73,8 +87,7 @@ class Suspension:
     hardpoints: dict  # hardpoint name -> frame id of its reporting frame
     elements: tuple
     closures: tuple
-    spring: CoilSpring
-    wheel: Wheel
+    corners: tuple  # of Corner: one for a corner model, left and right for an axle
     rack: Rack | None  # None: no steering rack (e.g. a trailing arm)
     mounts: tuple
     subtree_of: np.ndarray  # joint id -> id of the chassis-attached joint whose subtree holds it
@@ -87,7 +100,34 @@ class Suspension:
 
     @property
     def s(self) -> int:
-        return SIDES[self.side]
+        return self._single().s
+
+    @property
+    def is_axle(self) -> bool:
+        return len(self.corners) > 1
+
+    def _single(self) -> Corner:
+        if len(self.corners) != 1:
+            raise ModelFileError(f"model '{self.name}' has {len(self.corners)} corners "
+                                 f"({', '.join(c.name for c in self.corners)}): use suspension.corner(name)")
+        return self.corners[0]
+
+    @property
+    def wheel(self) -> Wheel:
+        """The wheel of a single-corner model."""
+        return self._single().wheel
+
+    @property
+    def spring(self) -> CoilSpring:
+        """The spring of a single-corner model."""
+        return self._single().spring
+
+    def corner(self, name: str) -> Corner:
+        for c in self.corners:
+            if c.name == name:
+                return c
+        raise ModelFileError(f"model '{self.name}' has no corner '{name}' "
+                             f"(corners: {', '.join(c.name for c in self.corners)})")
 
     @property
     def nv(self) -> int:
@@ -130,7 +170,8 @@ class Suspension:
         return tuple(e for e in self.elements if isinstance(e, Bushing))
 
     def describe(self) -> str:
-        return (f"{self.name}: {self.template}, {self.side} side, {self.mode} mode, "
+        where = f"{self.side} side" if not self.is_axle else f"axle ({', '.join(c.name for c in self.corners)})"
+        return (f"{self.name}: {self.template}, {where}, {self.mode} mode, "
                 f"{self.model.nv} coordinates, {sum(c.size for c in self.closures)} closure rows, "
                 f"{len(self.bushings)} bushings")
 
@@ -233,12 +274,14 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
         susp = kin_susp
     else:
         susp = _build(parse_urdf(text, source=source), "compliant", source, text)
-    spring = susp.spring
-    spring_resolved = CoilSpring(spring.name, frame1=spring.frame1, frame2=spring.frame2,
-                                 joint_a=spring.joint_a, joint_b=spring.joint_b, rate=spring.rate,
-                                 free_length=free_length, mount=spring.mount, sizing=spring.sizing)
-    elements = tuple(spring_resolved if e is spring else e for e in susp.elements)
-    return _replace(susp, elements=elements, spring=spring_resolved)
+    corners, elements = [], list(susp.elements)
+    for corner, L0 in zip(susp.corners, free_length):
+        sp = corner.spring
+        resolved = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
+                              rate=sp.rate, free_length=L0, mount=sp.mount, sizing=sp.sizing)
+        elements = [resolved if e is sp else e for e in elements]
+        corners.append(Corner(corner.name, corner.side, corner.wheel, resolved))
+    return _replace(susp, elements=tuple(elements), corners=tuple(corners))
 
 
 def _replace(susp, **changes):
@@ -322,16 +365,34 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         closures.append(PointOnLine(name, point_frame=fp, line_frame=fl, joint_a=ja, joint_b=joint_of(fl),
                                     mount=name if ja == 0 else None))
 
-    sp = _one(root, "spring", source)
-    s1, s2 = frame(attr_str(sp, "frame1"), "spring"), frame(attr_str(sp, "frame2"), "spring")
-    rate = attr_float(sp, "rate", source=source)
-    if not (np.isfinite(rate) and rate > 0):
-        raise ModelFileError(f"spring: rate must be finite and positive, got {rate}", source=source)
-    spring = CoilSpring(attr_str(sp, "name"), frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
-                        rate=rate, free_length=float("nan"), mount=sp.get("mount"),
-                        sizing={k: float(sp.get(k)) for k in ("design_load", "free_length", "preload")
-                                if sp.get(k) is not None})
-    elements.append(spring)
+    model_side = model_el.get("side", "left")
+    springs = {}
+    for sp in extension_elements(root, "spring"):
+        sname = attr_str(sp, "name", source=source)
+        s1, s2 = frame(attr_str(sp, "frame1"), f"spring '{sname}'"), frame(attr_str(sp, "frame2"), f"spring '{sname}'")
+        rate = attr_float(sp, "rate", source=source)
+        if not (np.isfinite(rate) and rate > 0):
+            raise ModelFileError(f"spring '{sname}': rate must be finite and positive, got {rate}", source=source)
+        spring = CoilSpring(sname, frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
+                            rate=rate, free_length=float("nan"), mount=sp.get("mount"),
+                            sizing={k: float(sp.get(k)) for k in ("design_load", "free_length", "preload")
+                                    if sp.get(k) is not None})
+        springs[sp.get("corner", model_side)] = spring
+        elements.append(spring)
+    for el in extension_elements(root, "anti_roll_bar"):
+        from .elements import AntiRollBar
+
+        name = attr_str(el, "name", source=source)
+        fl, fr = frame(attr_str(el, "frame_left"), name), frame(attr_str(el, "frame_right"), name)
+        rate, lever = attr_float(el, "rate", source=source), attr_float(el, "lever", source=source)
+        if not (rate > 0 and lever > 0 and np.isfinite(rate) and np.isfinite(lever)):
+            raise ModelFileError(f"{name}: rate and lever must be positive, got {rate}, {lever}", source=source)
+        d0 = model.createData()
+        pin.framesForwardKinematics(model, d0, pin.neutral(model))
+        elements.append(AntiRollBar(name, frame_left=fl, frame_right=fr, joint_left=joint_of(fl),
+                                    joint_right=joint_of(fr), rate=rate, lever=lever,
+                                    z0_left=float(d0.oMf[fl].translation[2]),
+                                    z0_right=float(d0.oMf[fr].translation[2])))
 
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
@@ -354,22 +415,30 @@ def _build(root, mode: str, source, text: str) -> Suspension:
             elements.append(JointSpring("rack", joint=rj, idx_q=rack.idx_q, idx_v=rack.idx_v,
                                         axis_world=axis_world, rate=rack.stiffness, mount="rack"))
 
-    wh = _one(root, "wheel", source)
-    body = attr_str(wh, "body", source=source)
-    if not model.existBodyName(body):
-        raise ModelFileError(f"wheel body '{body}' is not in the tree", source=source)
-    wc = frame(attr_str(wh, "centre_frame"), "wheel")
-    kj = joint_of(wc)
-    radius = attr_float(wh, "radius", source=source)
-    if not radius > 0:
-        raise ModelFileError(f"wheel radius must be positive, got {radius}", source=source)
-    axis = attr_vec(wh, "spin_axis", source=source)
-    axis = axis / np.linalg.norm(axis)
     pin.updateFramePlacements(model, data)
-    oMk = data.oMi[kj]
-    a_world = oMk.rotation @ axis
-    cp = contact_point(data.oMf[wc].translation, a_world, radius)
-    wheel = Wheel(kj, wc, radius, axis, oMk.actInv(cp))
+    corners = []
+    wheel_els = extension_elements(root, "wheel")
+    if not wheel_els:
+        raise ModelFileError("the URDF has no <kcsusp:wheel>", source=source)
+    for wh in wheel_els:
+        body = attr_str(wh, "body", source=source)
+        if not model.existBodyName(body):
+            raise ModelFileError(f"wheel body '{body}' is not in the tree", source=source)
+        wc = frame(attr_str(wh, "centre_frame"), "wheel")
+        kj = joint_of(wc)
+        radius = attr_float(wh, "radius", source=source)
+        if not radius > 0:
+            raise ModelFileError(f"wheel radius must be positive, got {radius}", source=source)
+        axis = attr_vec(wh, "spin_axis", source=source)
+        axis = axis / np.linalg.norm(axis)
+        oMk = data.oMi[kj]
+        a_world = oMk.rotation @ axis
+        cp = contact_point(data.oMf[wc].translation, a_world, radius)
+        cname = wh.get("corner", model_side)
+        if cname not in springs:
+            raise ModelFileError(f"corner '{cname}' has a wheel but no spring", source=source)
+        corners.append(Corner(cname, wh.get("side", model_side), Wheel(kj, wc, radius, axis, oMk.actInv(cp)),
+                              springs[cname]))
 
     hardpoints = {}
     for el in extension_elements(root, "hardpoint"):
@@ -403,7 +472,7 @@ def _build(root, mode: str, source, text: str) -> Suspension:
     susp = Suspension(
         name=model_el.get("name", model.name), template=model_el.get("template", "urdf"),
         side=model_el.get("side", "left"), mode=mode, model=model, frames=frames, hardpoints=hardpoints,
-        elements=tuple(elements), closures=tuple(closures), spring=spring, wheel=wheel, rack=rack,
+        elements=tuple(elements), closures=tuple(closures), corners=tuple(corners), rack=rack,
         mounts=tuple(mounts), subtree_of=subtree_of, order=order_matrix(model), coordinate_scale=scale,
         body_names=body_names, source=source, urdf=text)
     _check_closures_at_design(susp, source)
@@ -449,34 +518,52 @@ def design_constraint_jacobian(susp: Suspension, kin) -> np.ndarray:
     return np.vstack(rows) if rows else np.zeros((0, susp.nv))
 
 
-def _resolve_free_length(kin_susp: Suspension, source) -> float:
-    """Spring free length [m] from the file's design_load, free_length or preload."""
-    spring = kin_susp.spring
-    given = spring.sizing
+def _resolve_free_length(kin_susp: Suspension, source) -> list:
+    """Spring free lengths [m], one per corner, from the file's design_load, free_length or
+    preload. Design loads: one linear statics solve of the kinematic model at design for the
+    compression forces of every design-load-sized spring at once (each corner's design load
+    vertical at its contact point)."""
     kin = kin_susp.kinematics(kin_susp.neutral())
-    L = spring.length(kin)
-    if "free_length" in given:
-        L0 = float(given["free_length"])
-    elif "preload" in given:
-        L0 = L + float(given["preload"]) / spring.rate
-    elif "design_load" in given:
-        fz = float(given["design_load"])
-        Q, _ = generalized_force(kin_susp, kin, WheelLoad.from_engineering(fz=fz), hessian=False)
+    L0 = {}
+    unknown = []
+    Q = np.zeros(kin_susp.nv)
+    for corner in kin_susp.corners:
+        spring = corner.spring
+        given = spring.sizing
+        L = spring.length(kin)
+        if "free_length" in given:
+            L0[corner.name] = float(given["free_length"])
+        elif "preload" in given:
+            L0[corner.name] = L + float(given["preload"]) / spring.rate
+        elif "design_load" in given:
+            unknown.append(corner)
+            q_c, _ = generalized_force(kin_susp, kin, WheelLoad.from_engineering(fz=float(given["design_load"])),
+                                       hessian=False, wheel=corner.wheel)
+            Q += q_c
+        else:
+            raise ModelFileError(f"spring '{spring.name}': give one of design_load, free_length or preload",
+                                 source=source)
+    if unknown:
+        for corner in kin_susp.corners:
+            if corner.name in L0:  # a sized spring's known force is a load on the rest
+                sp = corner.spring
+                Q -= sp.rate * (sp.length(kin) - L0[corner.name]) * sp.length_gradient(kin)
         J = design_constraint_jacobian(kin_susp, kin)
-        # -S dL/dv - Q + J^T lambda = 0 for the spring compression force S and multipliers
-        A = np.hstack([-spring.length_gradient(kin)[:, None], J.T])
+        A = np.hstack([-np.column_stack([c.spring.length_gradient(kin) for c in unknown]), J.T])
         if A.shape[0] != A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
             raise GeometryError("the kinematic mechanism at design does not determine the spring force "
-                                "(check the topology: it must have exactly one free motion, wheel travel)",
-                                source=source)
-        S = np.linalg.solve(A, Q)[0]
-        L0 = L + S / spring.rate
-    else:
-        raise ModelFileError("spring: give one of design_load, free_length or preload", source=source)
-    if not L0 > 0:
-        raise GeometryError(f"spring free length would be {L0 * 1e3:.4g} mm: the design load cannot be "
-                            "held by this spring", source=source)
-    return L0
+                                "(check the topology: each corner must have exactly one free motion, wheel "
+                                "travel)", source=source)
+        S = np.linalg.solve(A, Q)[:len(unknown)]
+        for corner, force in zip(unknown, S):
+            L0[corner.name] = corner.spring.length(kin) + force / corner.spring.rate
+    out = []
+    for corner in kin_susp.corners:
+        if not L0[corner.name] > 0:
+            raise GeometryError(f"spring '{corner.spring.name}' free length would be {L0[corner.name] * 1e3:.4g} mm: "
+                                "the design load cannot be held by this spring", source=source)
+        out.append(L0[corner.name])
+    return out
 
 
 def mobility(susp: Suspension) -> dict:
@@ -493,8 +580,10 @@ def mobility(susp: Suspension) -> dict:
         Vt, rank = np.eye(susp.nv), 0
     N = Vt[rank:].T
     free = N.shape[1]
-    out = {"free": free, "rank": rank, "rows": J.shape[0], "coordinates": susp.nv, "problems": []}
-    if free == 1:
+    expected = len(susp.corners)
+    out = {"free": free, "expected": expected, "rank": rank, "rows": J.shape[0], "coordinates": susp.nv,
+           "problems": []}
+    if free == expected:
         return out
     if free == 0:
         out["problems"].append("the mechanism cannot move with the rack held (no wheel travel): a link "
@@ -507,13 +596,19 @@ def mobility(susp: Suspension) -> dict:
         sv_m = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
         return M, int(np.sum(sv_m > 1e-9))
 
-    Mk, rk = motion(susp.wheel.joint, N)
-    if rk > 1:
-        out["problems"].append(f"the knuckle has {rk} free motions with the rack held (expected 1: wheel "
-                               "travel): a link, the tie rod or a pivot is missing"
-                               + (" (this model has no steering rack: the knuckle has a free steer motion "
-                                  "unless a toe link holds it)" if susp.rack is None else ""))
-    # motions that leave the knuckle still: a body spinning on its own
+    knuckles = [c.wheel.joint for c in susp.corners]
+    Mks = []
+    for corner in susp.corners:
+        Mk, rk = motion(corner.wheel.joint, N)
+        Mks.append(Mk)
+        if rk > 1:
+            who = "the knuckle" if len(susp.corners) == 1 else f"the {corner.name} knuckle"
+            out["problems"].append(f"{who} has {rk} free motions with the rack held (expected 1: wheel "
+                                   "travel): a link, the tie rod or a pivot is missing"
+                                   + (" (this model has no steering rack: the knuckle has a free steer motion "
+                                      "unless a toe link holds it)" if susp.rack is None else ""))
+    Mk = np.vstack(Mks)
+    # motions that leave the knuckles still: a body spinning on its own
     if Mk.size:
         _, svk, Vk = np.linalg.svd(Mk, full_matrices=True)
         internal = N @ Vk[int(np.sum(svk > 1e-9)):].T
@@ -522,7 +617,7 @@ def mobility(susp: Suspension) -> dict:
     if internal.shape[1]:
         for j in range(1, susp.model.njoints):
             name = susp.body_names.get(j, susp.model.names[j])
-            if j == susp.wheel.joint or name.endswith("_cross"):
+            if j in knuckles or name.endswith("_cross"):
                 continue
             _, r = motion(j, internal)
             if r:
@@ -534,6 +629,7 @@ def mobility(susp: Suspension) -> dict:
 
 def _check_mobility(kin_susp: Suspension, source):
     info = mobility(kin_susp)
-    if info["free"] != 1:
+    if info["free"] != info["expected"]:
         raise GeometryError(f"the kinematic mechanism has {info['free']} free motions with the rack held "
-                            f"(expected 1: wheel travel): " + "; ".join(info["problems"]), source=source)
+                            f"(expected {info['expected']}: wheel travel of each corner): "
+                            + "; ".join(info["problems"]), source=source)

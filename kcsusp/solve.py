@@ -56,17 +56,68 @@ class SolveOptions:
 
 @dataclass(frozen=True)
 class Inputs:
-    """What a solve is asked for: the wheel load, rack travel [m], rig wheel travel [m]."""
+    """What a solve is asked for, per corner (in the model's corner order): the wheel
+    loads, the rig wheel travels [m] (None: the wheel is free), and the rack travel [m].
+    A single WheelLoad or travel is taken as the one corner's."""
 
-    load: WheelLoad = field(default_factory=WheelLoad)
+    loads: tuple = (WheelLoad(),)
     rack_travel: float = 0.0
-    wheel_travel: float | None = None
+    wheel_travels: tuple = (None,)
+
+    def __post_init__(self):
+        loads = self.loads
+        if isinstance(loads, WheelLoad):
+            loads = (loads,)
+        wts = self.wheel_travels
+        if wts is None or isinstance(wts, (int, float)):
+            wts = (None if wts is None else float(wts),) * len(loads)
+        object.__setattr__(self, "loads", tuple(loads))
+        object.__setattr__(self, "wheel_travels", tuple(None if w is None else float(w) for w in wts))
+        object.__setattr__(self, "rack_travel", float(self.rack_travel))
+        if len(self.loads) != len(self.wheel_travels):
+            raise InputError("one load and one wheel travel per corner")
+
+    @property
+    def load(self) -> WheelLoad:
+        if len(self.loads) != 1:
+            raise InputError("this is an axle: use inputs.loads")
+        return self.loads[0]
+
+    @property
+    def wheel_travel(self):
+        if len(self.wheel_travels) != 1:
+            raise InputError("this is an axle: use inputs.wheel_travels")
+        return self.wheel_travels[0]
 
     def blend(self, other: "Inputs", s: float) -> "Inputs":
-        if (self.wheel_travel is None) != (other.wheel_travel is None):
-            raise InputError("cannot continue between a rig-held and a free wheel")
-        wt = None if other.wheel_travel is None else (1 - s) * self.wheel_travel + s * other.wheel_travel
-        return Inputs(self.load.blend(other.load, s), (1 - s) * self.rack_travel + s * other.rack_travel, wt)
+        wts = []
+        for a, b in zip(self.wheel_travels, other.wheel_travels):
+            if (a is None) != (b is None):
+                raise InputError("cannot continue between a rig-held and a free wheel")
+            wts.append(None if b is None else (1 - s) * a + s * b)
+        return Inputs(tuple(a.blend(b, s) for a, b in zip(self.loads, other.loads)),
+                      (1 - s) * self.rack_travel + s * other.rack_travel, tuple(wts))
+
+
+def make_inputs(susp: Suspension, load=None, rack_travel=0.0, wheel_travel=None) -> Inputs:
+    """Inputs for ``susp`` from a WheelLoad (or a dict corner -> WheelLoad) and a wheel
+    travel [m] (or a dict corner -> travel; None: free)."""
+    names = [c.name for c in susp.corners]
+
+    def per_corner(value, default, what):
+        if isinstance(value, dict):
+            unknown = [k for k in value if k not in names]
+            if unknown:
+                raise InputError(f"{what}: unknown corner(s) {unknown} (corners: {', '.join(names)})")
+            return tuple(value.get(n, default) for n in names)
+        return (value if value is not None else default,) * len(names) if what == "load" else (value,) * len(names)
+
+    loads = per_corner(load, WheelLoad(), "load")
+    if isinstance(wheel_travel, dict):
+        wts = per_corner(wheel_travel, None, "wheel_travel")
+    else:
+        wts = (None if wheel_travel is None else float(wheel_travel),) * len(names)
+    return Inputs(loads, float(rack_travel), wts)
 
 
 class _Problem:
@@ -94,17 +145,23 @@ class _Problem:
                                     axis_world=rack.axis_world, target=inputs.rack_travel, mount="rack"))
         else:
             self.bounds.append((rack.idx_q, rack.idx_v, -rack.travel_limit, rack.travel_limit))
-        self.rig = None
-        if inputs.wheel_travel is not None:
-            z0 = _design_wheel_centre(susp)[2]
-            self.rig = WheelCentreHeight("rig", frame=susp.wheel.centre_frame, joint=susp.wheel.joint,
-                                         target=z0 + inputs.wheel_travel)
-            cons.append(self.rig)
+        if len(inputs.loads) != len(susp.corners):
+            raise InputError(f"model '{susp.name}' has {len(susp.corners)} corners, the inputs give "
+                             f"{len(inputs.loads)} loads")
+        self.rigs = []
+        for corner, wt, z0 in zip(susp.corners, inputs.wheel_travels, _design_wheel_centres(susp)):
+            if wt is not None:
+                name = "rig" if len(susp.corners) == 1 else f"rig.{corner.name}"
+                rig = WheelCentreHeight(name, frame=corner.wheel.centre_frame, joint=corner.wheel.joint,
+                                        target=z0[2] + wt)
+                rig.corner = corner.name
+                cons.append(rig)
+                self.rigs.append(rig)
+        self.rig = self.rigs[0] if len(self.rigs) == 1 and len(susp.corners) == 1 else None
         self.constraints = cons
         self.sizes = [c.size for c in cons]
         self.m = sum(self.sizes)
-        self.f_ref = max(F_REF_MIN, inputs.load.scale, abs(susp.spring.rate * susp.spring.free_length) * 0.0
-                         + F_REF_MIN)
+        self.f_ref = max([F_REF_MIN] + [ld.scale for ld in inputs.loads])
         scale = susp.coordinate_scale
         self.r_weight = 1.0 / (self.f_ref * scale)
         self.phi_weight = 1.0 / L_REF
@@ -129,11 +186,12 @@ class _Problem:
                 if hessian:
                     H[np.ix_(rk.idx, rk.idx)] += he
             V += ve
-        rk = kin.restricted((self.susp.wheel.joint,))
-        Q, dQ = generalized_force(self.susp, rk, self.inputs.load, hessian=hessian)
-        g[rk.idx] -= Q
-        if hessian:
-            H[np.ix_(rk.idx, rk.idx)] -= dQ
+        for corner, load in zip(self.susp.corners, self.inputs.loads):
+            rk = kin.restricted((corner.wheel.joint,))
+            Q, dQ = generalized_force(self.susp, rk, load, hessian=hessian, wheel=corner.wheel)
+            g[rk.idx] -= Q
+            if hessian:
+                H[np.ix_(rk.idx, rk.idx)] -= dQ
         phi = np.empty(self.m)
         J = np.zeros((self.m, nv))
         k = 0
@@ -196,46 +254,53 @@ class Equilibrium:
     def kinematics(self):
         return self.suspension.kinematics(self.q)
 
+    def corner(self, name: str) -> "CornerResult":
+        """The results of one corner (``left``/``right`` of an axle)."""
+        return CornerResult(self, self.suspension.corner(name))
+
+    def corners(self) -> list:
+        return [CornerResult(self, c) for c in self.suspension.corners]
+
+    def _view(self) -> "CornerResult":
+        return CornerResult(self, self.suspension._single())
+
     @property
     def wheel_centre(self) -> np.ndarray:
-        """Wheel centre [m], global."""
-        return self.kinematics().oMf[self.suspension.wheel.centre_frame].translation.copy()
+        """Wheel centre [m], global (single-corner model)."""
+        return self._view().wheel_centre
 
     @property
     def spin_axis(self) -> np.ndarray:
-        kin = self.kinematics()
-        return kin.oMi[self.suspension.wheel.joint].rotation @ self.suspension.wheel.spin_axis_local
+        return self._view().spin_axis
 
     @property
     def contact_point(self) -> np.ndarray:
         """Contact point [m] of the current pose (CONVENTIONS.md)."""
-        return contact_point(self.wheel_centre, self.spin_axis, self.suspension.wheel.radius)
+        return self._view().contact_point
 
     @property
     def toe(self) -> float:
         """Toe [rad], positive toe-in."""
-        return toe_of(self.spin_axis, self.suspension.s)
+        return self._view().toe
 
     @property
     def camber(self) -> float:
         """Camber [rad], positive top outboard."""
-        return camber_of(self.spin_axis)
+        return self._view().camber
 
     @property
     def spring_length(self) -> float:
-        return self.suspension.spring.length(self.kinematics())
+        return self._view().spring_length
 
     @property
     def spring_force(self) -> float:
         """Spring compression force [N], positive when compressed."""
-        return self.suspension.spring.force(self.kinematics())
+        return self._view().spring_force
 
     @property
     def rig_force(self) -> float | None:
         """Vertical force [N] the rig applies at the wheel centre (None when no rig)."""
-        if self.inputs.wheel_travel is None:
-            return None
-        return -float(self.multipliers[-1])
+        return self._view().rig_force
 
     def hardpoints(self) -> dict:
         kin = self.kinematics()
@@ -258,8 +323,9 @@ class Equilibrium:
             for j, f, m in c.wrenches(kin, self.multipliers[k:k + n]):
                 out.append((j, f, m, getattr(c, "mount", None) if j == 0 else None))
             k += n
-        f, m, _ = load_wrench(self.suspension, kin, self.inputs.load)
-        out.append((self.suspension.wheel.joint, f, m, None))
+        for corner, load in zip(self.suspension.corners, self.inputs.loads):
+            f, m, _ = load_wrench(self.suspension, kin, load, wheel=corner.wheel)
+            out.append((corner.wheel.joint, f, m, None))
         rack = self.suspension.rack
         for (iq, iv, lo, hi), mu in zip(self.active_bounds, self.bound_multipliers):
             p = kin.oMi[rack.joint].translation
@@ -312,10 +378,8 @@ class Equilibrium:
 
     def applied_wrench(self):
         """The applied wheel load as one wrench at the contact point: force [N], moment
-        about the load point [N*m], load point [m]."""
-        kin = self.kinematics()
-        f, m, c = load_wrench(self.suspension, kin, self.inputs.load)
-        return f, m - cross3(c, f), c
+        about the load point [N*m], load point [m] (single-corner model)."""
+        return self._view().applied_wrench()
 
     def bushings(self) -> dict:
         kin = self.kinematics()
@@ -323,11 +387,9 @@ class Equilibrium:
 
     # ------------------------------------------------------------------ output
     def to_dict(self) -> dict:
-        """One JSON-ready dict in mm, N, N*m, deg (CONVENTIONS.md)."""
+        """One JSON-ready dict in mm, N, N*m, deg (CONVENTIONS.md). For an axle the
+        per-corner outputs sit under ``corners``."""
         susp = self.suspension
-        wc = self.wheel_centre
-        wc0 = _design_wheel_centre(susp)
-        f, m, c = self.applied_wrench()
         d = {
             "converged": bool(self.converged),
             "status": self.status,
@@ -335,30 +397,24 @@ class Equilibrium:
             "iterations": int(self.iterations),
             "model": susp.name,
             "mode": susp.mode,
-            "side": susp.side,
+            "side": susp.side if not susp.is_axle else "axle",
             "rack_mm": self.inputs.rack_travel * 1e3,
-            "wheel_travel_mm": None if self.inputs.wheel_travel is None else self.inputs.wheel_travel * 1e3,
-            "wheel_centre_mm": (wc * 1e3).tolist(),
-            "wheel_centre_displacement_mm": ((wc - wc0) * 1e3).tolist(),
-            "contact_point_mm": (self.contact_point * 1e3).tolist(),
-            "toe_deg": math.degrees(self.toe),
-            "camber_deg": math.degrees(self.camber),
-            "spring_length_mm": self.spring_length * 1e3,
-            "spring_force_N": self.spring_force,
-            "rig_force_N": self.rig_force,
-            "hardpoints_mm": {k: (v * 1e3).tolist() for k, v in self.hardpoints().items()},
-            "chassis_reactions": [_reaction_eng(r) for r in self.chassis_reactions()],
-            "joint_reactions": [{"joint": r["joint"], "point_mm": (r["point"] * 1e3).tolist(),
-                                 "force_N": r["force"].tolist()} for r in self.joint_reactions()],
-            "bushings": self.bushings(),
-            "applied_load": {"force_N": f.tolist(), "moment_Nm": m.tolist(), "point_mm": (c * 1e3).tolist(),
-                             "load_point": self.inputs.load.load_point},
-            "residuals": {"force_N": self.force_residual, "constraint_mm": self.constraint_residual * 1e3,
-                          "scaled": self.residual},
-            "stability": {"stiffness_margin_N_per_mm": self.stiffness_margin * 1e-3,
-                          "constraint_rank_margin": self.rank_margin},
-            "reached_fraction": self.reached_fraction,
         }
+        views = self.corners()
+        if not susp.is_axle:
+            d.update(views[0].to_dict())
+        d["hardpoints_mm"] = {k: (v * 1e3).tolist() for k, v in self.hardpoints().items()}
+        d["chassis_reactions"] = [_reaction_eng(r) for r in self.chassis_reactions()]
+        d["joint_reactions"] = [{"joint": r["joint"], "point_mm": (r["point"] * 1e3).tolist(),
+                                 "force_N": r["force"].tolist()} for r in self.joint_reactions()]
+        d["bushings"] = self.bushings()
+        if susp.is_axle:
+            d["corners"] = {v.corner.name: v.to_dict() for v in views}
+        d["residuals"] = {"force_N": self.force_residual, "constraint_mm": self.constraint_residual * 1e3,
+                          "scaled": self.residual}
+        d["stability"] = {"stiffness_margin_N_per_mm": self.stiffness_margin * 1e-3,
+                          "constraint_rank_margin": self.rank_margin}
+        d["reached_fraction"] = self.reached_fraction
         return d
 
     def raise_for_status(self) -> "Equilibrium":
@@ -377,15 +433,112 @@ def _reaction_eng(r):
             "moment_Nm": r["moment"].tolist()}
 
 
+class CornerResult:
+    """One corner's view of an :class:`Equilibrium` (SI; ``to_dict`` in mm, N, deg)."""
+
+    def __init__(self, eq: Equilibrium, corner):
+        self.eq = eq
+        self.corner = corner
+        self._i = eq.suspension.corners.index(corner)
+        self._kin = None
+
+    def _k(self):
+        if self._kin is None:
+            self._kin = self.eq.kinematics()
+        return self._kin
+
+    @property
+    def load(self) -> WheelLoad:
+        return self.eq.inputs.loads[self._i]
+
+    @property
+    def wheel_travel(self):
+        return self.eq.inputs.wheel_travels[self._i]
+
+    @property
+    def wheel_centre(self) -> np.ndarray:
+        return self._k().oMf[self.corner.wheel.centre_frame].translation.copy()
+
+    @property
+    def design_wheel_centre(self) -> np.ndarray:
+        return _design_wheel_centres(self.eq.suspension)[self._i]
+
+    @property
+    def spin_axis(self) -> np.ndarray:
+        return self._k().oMi[self.corner.wheel.joint].rotation @ self.corner.wheel.spin_axis_local
+
+    @property
+    def contact_point(self) -> np.ndarray:
+        return contact_point(self.wheel_centre, self.spin_axis, self.corner.wheel.radius)
+
+    @property
+    def toe(self) -> float:
+        """Toe [rad], positive toe-in."""
+        return toe_of(self.spin_axis, self.corner.s)
+
+    @property
+    def camber(self) -> float:
+        """Camber [rad], positive top outboard."""
+        return camber_of(self.spin_axis)
+
+    @property
+    def spring_length(self) -> float:
+        return self.corner.spring.length(self._k())
+
+    @property
+    def spring_force(self) -> float:
+        """Spring compression force [N], positive when compressed."""
+        return self.corner.spring.force(self._k())
+
+    @property
+    def rig_force(self):
+        """Vertical force [N] the rig applies at this wheel centre (None when no rig)."""
+        prob = self.eq._problem()
+        k = 0
+        for c, n in zip(prob.constraints, prob.sizes):
+            if isinstance(c, WheelCentreHeight) and c.frame == self.corner.wheel.centre_frame:
+                return -float(self.eq.multipliers[k])
+            k += n
+        return None
+
+    def applied_wrench(self):
+        """This wheel's load as one wrench: force [N], moment about the load point [N*m],
+        load point [m]."""
+        f, m, c = load_wrench(self.eq.suspension, self._k(), self.load, wheel=self.corner.wheel)
+        return f, m - cross3(c, f), c
+
+    def to_dict(self) -> dict:
+        wc = self.wheel_centre
+        f, m, c = self.applied_wrench()
+        wt = self.wheel_travel
+        return {
+            "wheel_travel_mm": None if wt is None else wt * 1e3,
+            "wheel_centre_mm": (wc * 1e3).tolist(),
+            "wheel_centre_displacement_mm": ((wc - self.design_wheel_centre) * 1e3).tolist(),
+            "contact_point_mm": (self.contact_point * 1e3).tolist(),
+            "toe_deg": math.degrees(self.toe) + 0.0,
+            "camber_deg": math.degrees(self.camber) + 0.0,
+            "spring_length_mm": self.spring_length * 1e3,
+            "spring_force_N": self.spring_force,
+            "rig_force_N": self.rig_force,
+            "applied_load": {"force_N": f.tolist(), "moment_Nm": m.tolist(), "point_mm": (c * 1e3).tolist(),
+                             "load_point": self.load.load_point},
+        }
+
+
 _DESIGN_WC = {}
 
 
-def _design_wheel_centre(susp: Suspension) -> np.ndarray:
+def _design_wheel_centres(susp: Suspension) -> list:
     key = id(susp)
     if key not in _DESIGN_WC:
         kin = susp.kinematics(susp.neutral())
-        _DESIGN_WC[key] = kin.oMf[susp.wheel.centre_frame].translation.copy()
-    return _DESIGN_WC[key]
+        _DESIGN_WC[key] = (susp, [kin.oMf[c.wheel.centre_frame].translation.copy() for c in susp.corners])
+    return _DESIGN_WC[key][1]
+
+
+def _design_wheel_centre(susp: Suspension) -> np.ndarray:
+    return _design_wheel_centres(susp)[0]
 
 
 # ---------------------------------------------------------------------- Newton core
@@ -606,16 +759,17 @@ def _start_multipliers(prob: _Problem, q) -> np.ndarray:
 
 
 def design_inputs(susp: Suspension) -> Inputs:
-    """The inputs that hold the design pose of the kinematic model: the design corner
-    load at the contact point, rack centred, no rig."""
-    spec = susp.spring.sizing
-    fz = float(spec["design_load"]) if "design_load" in spec else 0.0
-    return Inputs(WheelLoad.from_engineering(fz=fz))
+    """The inputs that hold the design pose of the kinematic model: each corner's design
+    load at its contact point, rack centred, no rig."""
+    loads = []
+    for c in susp.corners:
+        fz = float(c.spring.sizing.get("design_load", 0.0))
+        loads.append(WheelLoad.from_engineering(fz=fz))
+    return Inputs(tuple(loads), 0.0, (None,) * len(loads))
 
 
-def solve(susp: Suspension, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
-          wheel_travel: float | None = None, warm_start: Equilibrium | None = None,
-          options: SolveOptions | None = None) -> Equilibrium:
+def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel=None,
+          warm_start: Equilibrium | None = None, options: SolveOptions | None = None) -> Equilibrium:
     """Static equilibrium of ``susp`` under a wheel load, rack travel [m] and (optionally)
     a rig holding the wheel centre ``wheel_travel`` [m] above its design height.
 
@@ -624,9 +778,12 @@ def solve(susp: Suspension, *, load: WheelLoad | None = None, rack_travel: float
     point's inputs; a request past a fold returns ``converged=False``, ``status='fold'``
     and the last equilibrium reached. Never raises for a load without equilibrium: check
     ``result.converged`` or call ``result.raise_for_status()``.
+
+    For an axle, ``load`` and ``wheel_travel`` may be dicts keyed by corner name
+    (``{"left": WheelLoad(...), "right": ...}``); a single value applies to every corner.
     """
     opts = options or SolveOptions()
-    inputs = Inputs(load or WheelLoad(), float(rack_travel), None if wheel_travel is None else float(wheel_travel))
+    inputs = make_inputs(susp, load, rack_travel, wheel_travel)
     prob = _Problem(susp, inputs)
     if warm_start is not None and warm_start.suspension is susp and warm_start.converged:
         start = _Iterate(warm_start.q.copy(), _adapt_multipliers(prob, warm_start))
@@ -651,8 +808,9 @@ def solve(susp: Suspension, *, load: WheelLoad | None = None, rack_travel: float
 
 def _design_start_inputs(susp, inputs: Inputs) -> Inputs:
     base = design_inputs(susp)
-    wt = None if inputs.wheel_travel is None else 0.0
-    return Inputs(WheelLoad(base.load.force, np.zeros(3), 0.0, inputs.load.load_point), 0.0, wt)
+    loads = tuple(WheelLoad(b.force, np.zeros(3), 0.0, t.load_point) for b, t in zip(base.loads, inputs.loads))
+    wts = tuple(None if w is None else 0.0 for w in inputs.wheel_travels)
+    return Inputs(loads, 0.0, wts)
 
 
 def _adapt_multipliers(prob: _Problem, warm: Equilibrium) -> np.ndarray:
@@ -709,17 +867,21 @@ def _continue(susp, start_inputs: Inputs, target: Inputs, start_q, start_lam, op
 
 
 def _describe_inputs(inp: Inputs) -> str:
-    f = inp.load.force
-    parts = [f"Fx={f[0]:.0f} N, Fy={f[1]:.0f} N, Fz={f[2]:.0f} N"]
-    if np.any(inp.load.moment):
-        m = inp.load.moment
-        parts.append(f"M=({m[0]:.0f}, {m[1]:.0f}, {m[2]:.0f}) N*m")
-    if inp.load.traction:
-        parts.append(f"traction={inp.load.traction:.0f} N")
+    parts = []
+    several = len(inp.loads) > 1
+    for i, (load, wt) in enumerate(zip(inp.loads, inp.wheel_travels)):
+        f = load.force
+        pre = f"corner {i + 1}: " if several else ""
+        parts.append(f"{pre}Fx={f[0]:.0f} N, Fy={f[1]:.0f} N, Fz={f[2]:.0f} N")
+        if np.any(load.moment):
+            m = load.moment
+            parts.append(f"M=({m[0]:.0f}, {m[1]:.0f}, {m[2]:.0f}) N*m")
+        if load.traction:
+            parts.append(f"traction={load.traction:.0f} N")
+        if wt is not None:
+            parts.append(f"wheel travel={wt * 1e3:.2f} mm")
     if inp.rack_travel:
         parts.append(f"rack={inp.rack_travel * 1e3:.2f} mm")
-    if inp.wheel_travel is not None:
-        parts.append(f"wheel travel={inp.wheel_travel * 1e3:.2f} mm")
     return ", ".join(parts)
 
 

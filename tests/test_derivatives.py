@@ -63,13 +63,13 @@ WHEEL_RADIUS = _TOML["wheel"]["radius"] * 1e-3
 WC_DESIGN = np.array(_TOML["hardpoints"]["wheel_centre"]) * 1e-3
 SPIN_AXIS_DESIGN = np.array([0.0, 1.0, 0.0])  # left wheel, zero toe and camber: outboard = +y
 
+
 def orient(text, bushing, zyx):
     """Give bushing ``bushing`` of the model text the orientation ``zyx`` [deg]."""
-    head = f"[bushings.{bushing}]"
-    i = text.index(head)
+    i = text.index(f"[bushings.{bushing}]")
     old = "orientation_zyx = [0.0, 0.0, 0.0]"
     j = text.index(old, i)
-    assert "[" not in text[i + len(head):j].replace("k_trans = [", "").replace("k_rot   = [", "")
+    assert "[bushings." not in text[i + 1:j], f"{bushing} has no orientation line of its own"
     return text[:j] + f"orientation_zyx = {list(zyx)}" + text[j + len(old):]
 
 
