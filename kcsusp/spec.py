@@ -205,16 +205,67 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         stiffness=_number(rk["stiffness"], "[rack].stiffness", source, positive=True) * units.stiffness
         if "stiffness" in rk else None,
     )
-    known_tables = {"model", "hardpoints", "wheel", "spring", "bushings", "rack", "layout", "vehicle"}
+    known_tables = {"model", "hardpoints", "wheel", "spring", "bushings", "rack", "layout", "vehicle",
+                    "anti_roll_bar"}
     for key in raw:
         if key not in known_tables:
             raise ModelFileError(f"unknown table [{key}] (known: {', '.join(sorted(known_tables))})",
                                  source=source)
-    extra = {k: raw[k] for k in ("layout", "vehicle") if k in raw}
+    extra = {k: raw[k] for k in ("layout",) if k in raw}
+    if "anti_roll_bar" in raw:
+        extra["anti_roll_bar"] = _anti_roll_bar(raw["anti_roll_bar"], units, source)
+    if "vehicle" in raw:
+        extra["vehicle"] = _vehicle(raw["vehicle"], units, source)
     return SuspensionSpec(
         template=template, name=str(model.get("name", template)), side=side, hardpoints=hardpoints,
         wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source, extra=extra,
     )
+
+
+def _anti_roll_bar(raw, units, source) -> dict:
+    """[anti_roll_bar]: rate [rotational stiffness unit], lever [length], point (hardpoint on
+    the body the drop link acts on; default spring_lower)."""
+    if not isinstance(raw, dict):
+        raise ModelFileError("[anti_roll_bar] must be a table (rate, lever, point)", source=source)
+    for key in raw:
+        if key not in ("rate", "lever", "point"):
+            raise ModelFileError(f"[anti_roll_bar]: unknown key '{key}' (known: rate, lever, point)", source=source)
+    for key in ("rate", "lever"):
+        if key not in raw:
+            raise ModelFileError(f"[anti_roll_bar].{key} is missing", source=source)
+    return {"rate": _number(raw["rate"], "[anti_roll_bar].rate", source, positive=True) * units.rot_stiffness,
+            "lever": _number(raw["lever"], "[anti_roll_bar].lever", source, positive=True) * units.length,
+            "point": str(raw.get("point", "spring_lower"))}
+
+
+VEHICLE_KEYS = {"wheelbase": "length", "cg_height": "length", "track": "length",
+                "brake_fraction": None, "drive_fraction": None, "axle": "name", "drive": "name",
+                "rack_ratio": "length"}
+
+
+def _vehicle(raw, units, source) -> dict:
+    """[vehicle]: wheelbase, cg_height [length]; brake_fraction, drive_fraction [-] of this
+    axle; axle = "front" | "rear"; drive = "chassis" | "hub"; rack_ratio [length per rad of
+    handwheel, optional]."""
+    if not isinstance(raw, dict):
+        raise ModelFileError("[vehicle] must be a table", source=source)
+    out = {}
+    for key, value in raw.items():
+        if key not in VEHICLE_KEYS:
+            raise ModelFileError(f"[vehicle]: unknown key '{key}' (known: {', '.join(sorted(VEHICLE_KEYS))})",
+                                 source=source)
+        kind = VEHICLE_KEYS[key]
+        if kind == "name":
+            out[key] = str(value)
+        elif kind == "length":
+            out[key] = _number(value, f"[vehicle].{key}", source, positive=True) * units.length
+        else:
+            out[key] = _number(value, f"[vehicle].{key}", source)
+    if out.get("axle", "front") not in ("front", "rear"):
+        raise ModelFileError(f"[vehicle].axle must be 'front' or 'rear', got {out['axle']!r}", source=source)
+    if out.get("drive", "chassis") not in ("chassis", "hub"):
+        raise ModelFileError(f"[vehicle].drive must be 'chassis' or 'hub', got {out['drive']!r}", source=source)
+    return out
 
 
 def check_distinct(points: dict, pairs, *, what: str, source, tol=1e-3):

@@ -631,7 +631,7 @@ def build_view(target, *, test: str | None = None, labels: bool = False, forces:
                         f"a.pause(); const t = i / {fps!r}; a.seek(t); a.display_progress(t); }}")
             step = (hi - lo) / max(n - 1, 1) if hi > lo else 1.0
             vis.window.send(_SetControl(fr.label, callback, float(fr.values[0]), min(lo, hi), max(lo, hi), step))
-    _camera_and_ground(vis, susp, kin0)
+    _camera_and_ground(vis, *_framing(susp, kin0))
     return View(vis=vis, suspension=susp, frames=len(eqs), slider=fr.label if len(eqs) > 1 else None,
                 failed=list(fr.failed), closest=closest_info)
 
@@ -672,9 +672,8 @@ def _closest_pair(susp, qs, **radii):
     return set(pair), gap, (pair[0], pair[1], dist)
 
 
-def _camera_and_ground(vis, susp, kin0):
-    """Aim the camera at the corner from inboard, front and above; put the grid on the
-    design ground plane."""
+def _framing(susp, kin0):
+    """Centre [m] and size [m] of the corner at design, and the design ground height [m]."""
     from .conventions import contact_point
 
     pts = [kin0.oMf[f].translation for f in susp.hardpoints.values()]
@@ -687,16 +686,28 @@ def _camera_and_ground(vis, susp, kin0):
         ground_z = min(ground_z, float(contact_point(wc, a, w.radius)[2]))
     pts = np.array(pts)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    extent = float(np.linalg.norm(hi - lo))
+    return 0.5 * (lo + hi), float(np.linalg.norm(hi - lo)), ground_z
+
+
+def _camera_and_ground(vis, centre, extent, ground_z):
+    """Centre the scene, aim the camera at it from inboard, front and above, put the grid on
+    the design ground plane and mark the vehicle origin with a triad.
+
+    meshcat's orbit camera always looks at the world origin, so the scene root
+    ``/meshcat/kcsusp`` is translated by ``-centre`` instead of moving the camera.
+    """
+    g = _meshcat().geometry
+    root = vis[ROOT]
+    root.set_transform(_homogeneous(p=-centre))
+    root["origin"].set_object(g.triad(0.1))
+    vis["/Axes"].set_property("visible", False)
     s = 1 if centre[1] >= 0 else -1  # look from inboard: the links are in front of the wheel
     offset = np.array([1.0, -0.75 * s, 0.55])
-    offset = offset / np.linalg.norm(offset) * 1.05 * extent
-    vis["/Cameras/default"].set_transform(_homogeneous(p=centre))
+    offset = offset / np.linalg.norm(offset) * 0.9 * extent
     # the camera node is rotated +90 deg about x (meshcat's y-up camera in a z-up scene)
     vis["/Cameras/default/rotated/<object>"].set_property(
         "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
-    vis["/Grid"].set_transform(_homogeneous(p=[centre[0], centre[1], ground_z]))
+    vis["/Grid"].set_transform(_homogeneous(p=[0.0, 0.0, ground_z - centre[2]]))
 
 
 # ---------------------------------------------------------------------- front doors
