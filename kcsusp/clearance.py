@@ -146,49 +146,62 @@ def _rotation_z_to(e):
     return pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), e).matrix()
 
 
-def _placed_shapes(body: CollisionBody, kin, coal):
+def segment_shape(shape: str, radius: float, a, b):
+    """A coal capsule or cylinder of ``radius`` [m] from point ``a`` to point ``b`` [m]
+    (global): ``(geometry, coal.Transform3s)``. coal's shapes lie along their local z axis,
+    centred, and take the full length ``|b - a|``."""
+    coal = _coal()
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = b - a
+    L = float(np.linalg.norm(d))
+    if shape not in ("capsule", "cylinder"):
+        raise InputError(f"unknown segment shape '{shape}' (known: capsule, cylinder)")
+    if L < 1e-12:
+        geom = coal.Sphere(radius) if shape == "capsule" else coal.Cylinder(radius, 1e-9)
+        R = np.eye(3)
+    else:
+        geom = coal.Capsule(radius, L) if shape == "capsule" else coal.Cylinder(radius, L)
+        R = _rotation_z_to(d / L)
+    return geom, coal.Transform3s(R, 0.5 * (a + b))
+
+
+def shape_distance(shape_a, shape_b):
+    """Signed distance [m] between two placed coal shapes ``(geometry, Transform3s)`` and
+    the nearest points on each (global) [m]; negative: penetration depth."""
+    coal = _coal()
+    res = coal.DistanceResult()
+    d = coal.distance(shape_a[0], shape_a[1], shape_b[0], shape_b[1], coal.DistanceRequest(), res)
+    return float(d), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
+
+
+def _placed_shapes(body: CollisionBody, kin):
     """``[(coal geometry, coal.Transform3s), ...]`` of a body at a configuration."""
     if body.obstacle is not None:
+        coal = _coal()
         M = np.asarray(body.obstacle.placement, float)
         return [(body.obstacle.geometry, coal.Transform3s(M[:3, :3].copy(), M[:3, 3].copy()))]
-    out = []
-    for s in body.segments:
-        a, b = s.endpoints(kin)
-        d = b - a
-        L = float(np.linalg.norm(d))
-        centre = 0.5 * (a + b)
-        if L < 1e-12:
-            geom = coal.Sphere(s.radius) if s.shape == "capsule" else coal.Cylinder(s.radius, 1e-9)
-            R = np.eye(3)
-        else:
-            geom = coal.Capsule(s.radius, L) if s.shape == "capsule" else coal.Cylinder(s.radius, L)
-            R = _rotation_z_to(d / L)
-        out.append((geom, coal.Transform3s(R, centre)))
-    return out
+    return [segment_shape(s.shape, s.radius, *s.endpoints(kin)) for s in body.segments]
 
 
 def pair_distances(susp, bodies, pairs, q) -> dict:
     """Signed minimum distance of each pair at configuration ``q`` (or an Equilibrium):
     ``{(a, b): (distance [m], nearest point on a, nearest point on b)}`` (points global [m];
     negative distance: penetration depth)."""
-    coal = _coal()
     q = getattr(q, "q", q)
     kin = susp.kinematics(q)
     by_name = {b.name: b for b in bodies}
     placed = {}
-    req = coal.DistanceRequest()
     out = {}
     for a, b in pairs:
         for n in (a, b):
             if n not in placed:
-                placed[n] = _placed_shapes(by_name[n], kin, coal)
+                placed[n] = _placed_shapes(by_name[n], kin)
         best = (math.inf, None, None)
-        for ga, ta in placed[a]:
-            for gb, tb in placed[b]:
-                res = coal.DistanceResult()
-                d = coal.distance(ga, ta, gb, tb, req, res)
-                if d < best[0]:
-                    best = (float(d), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
+        for sa in placed[a]:
+            for sb in placed[b]:
+                d = shape_distance(sa, sb)
+                if d[0] < best[0]:
+                    best = d
         out[(a, b)] = best
     return out
 

@@ -1,4 +1,4 @@
-"""The ``kcsusp`` command line: ``solve``, ``build`` and ``kc``.
+"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``view`` and ``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -30,6 +30,10 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+from .errors import InputError  # noqa: E402
+from .rig import ALL_TESTS  # noqa: E402  (light: no plotting imports)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -73,14 +77,71 @@ def _parser() -> argparse.ArgumentParser:
                    help="build this side (default: the file's side)")
     b.set_defaults(func=_cmd_build)
 
-    k = sub.add_parser("kc", help="K&C report: bounce sweeps and load cases, both modes",
-                       description="Kinematic and compliant bounce sweeps (-80..+80 mm) and static load "
-                                   "cases; writes CSV, Parquet, PNG plots and summary.txt.")
-    k.add_argument("model", metavar="MODEL", nargs="?", default=None,
-                   help="hardpoint file (.toml) or .urdf (default: the shipped models/five_link.toml)")
+    k = sub.add_parser("kc", help="K&C report: the standard tests and metrics, both modes",
+                       description="The standard K&C tests (bounce, steer, lateral, braking, traction, "
+                                   "aligning; roll and axle steer on the axle of a hardpoint file) in "
+                                   "kinematic and compliant mode; writes tidy CSV and Parquet tables, "
+                                   "metrics.csv/json, the compliance matrices, PNG plots, report.html, "
+                                   "view.html and summary.txt. Two or more models: overlaid plots and a "
+                                   "delta column against the first.")
+    k.add_argument("model", metavar="MODEL", nargs="*", default=None,
+                   help="hardpoint files (.toml) or .urdf (default: the shipped models/five_link.toml)")
+    k.add_argument("--tests", metavar="LIST", default=",".join(ALL_TESTS),
+                   help=f"comma-separated tests (default all: {','.join(ALL_TESTS)})")
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
+    k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
     k.set_defaults(func=_cmd_kc)
+
+    v = sub.add_parser("view", help="3D view of a suspension in Meshcat (live, or a standalone HTML file)",
+                       description="Open the suspension in Meshcat: bodies, wheel and tyre, spring, bushings "
+                                   "with their frames, force arrows. With --test, a sweep plays as an animation "
+                                   "(a slider picks the point) over a ghost of the design pose. With --out, a "
+                                   "standalone HTML file that opens without a server.")
+    v.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
+    v.add_argument("--test", choices=("bounce", "steer"), default=None,
+                   help="animate a sweep: bounce (rig holds the wheel centre, -80..+80 mm) or steer (rack "
+                        "travel over +/-0.8 of its limit at design height) (default: the design pose)")
+    v.add_argument("--out", metavar="FILE.html", default=None,
+                   help="write a standalone HTML file (default: serve live from a meshcat server)")
+    v.add_argument("--labels", action="store_true", help="name every hardpoint in the scene")
+    v.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    v.add_argument("--no-forces", action="store_true", help="no force arrows")
+    v.add_argument("--closest", action="store_true",
+                   help="colour the closest pair of bodies not joined directly (see 'clearance') and draw the gap")
+    v.add_argument("--mode", choices=("kinematic", "compliant"), default="compliant",
+                   help="rigid joints or bushings (default compliant)")
+    v.add_argument("--side", choices=("left", "right"), default=None,
+                   help="build this side from a hardpoint file (default: the file's side)")
+    v.set_defaults(func=_cmd_view)
+
+    c = sub.add_parser("clearance", help="minimum distance between bodies over a bounce x steer grid",
+                       description="Sweep the wheel envelope over a grid of wheel travel (rig holds the wheel "
+                                   "centre) and rack travel, and report for every pair of bodies not joined "
+                                   "directly the minimum distance and where it occurs (distance <= 0: contact). "
+                                   "Links are capsules, the tyre and the spring cylinders. Ranges are "
+                                   "start:stop:step in mm (stop included) or a,b,c lists. Grid points without "
+                                   "an equilibrium are listed, not fatal.")
+    c.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
+    c.add_argument("--travel", metavar="mm", default="-80:80:10",
+                   help="wheel travels [mm], + bump (default -80:80:10)")
+    c.add_argument("--steer", metavar="mm", default="-40:40:10",
+                   help="rack travels [mm], the rack's +y displacement (default -40:40:10; 0 for a model "
+                        "without a rack)")
+    c.add_argument("--csv", metavar="FILE", default=None, help="write the pair table as CSV")
+    c.add_argument("--link-radius", type=float, default=12.0, metavar="mm",
+                   help="capsule radius of links and arms [mm] (default 12)")
+    c.add_argument("--knuckle-radius", type=float, default=20.0, metavar="mm",
+                   help="capsule radius of the knuckle [mm] (default 20)")
+    c.add_argument("--tyre-width", type=float, default=225.0, metavar="mm",
+                   help="tyre envelope width [mm] (default 225)")
+    c.add_argument("--spring-radius", type=float, default=60.0, metavar="mm",
+                   help="spring envelope radius [mm] (default 60)")
+    c.add_argument("--mode", choices=("kinematic", "compliant"), default="kinematic",
+                   help="rigid joints or bushings (default kinematic)")
+    c.add_argument("--side", choices=("left", "right"), default=None,
+                   help="build this side from a hardpoint file (default: the file's side)")
+    c.set_defaults(func=_cmd_clearance)
     return p
 
 
@@ -204,12 +265,64 @@ def _cmd_build(args) -> int:
 def _cmd_kc(args) -> int:
     from .kc import default_model_path, run_kc
 
-    model = Path(args.model) if args.model is not None else default_model_path()
+    models = [Path(m) for m in args.model] if args.model else [default_model_path()]
+    tests = tuple(t.strip() for t in args.tests.split(",") if t.strip())
+    unknown = [t for t in tests if t not in ALL_TESTS]
+    if unknown:
+        raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
     out = Path(args.out)
-    frames = run_kc(model, out, quiet=args.quiet)
-    n_failed = sum(int((~df["converged"]).sum()) for key, df in frames.items() if key != "gradients")
+    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots)
+    n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
-    print(f"K&C report of {model} written to {out.resolve()}{note}")
+    print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- view, clearance
+
+def _cmd_view(args) -> int:
+    from .model import load_model
+    from .viz import view
+
+    susp = load_model(args.model, mode=args.mode, side=args.side)
+    v = view(susp, out=args.out, open_browser=not args.no_browser, test=args.test, labels=args.labels,
+             forces=not args.no_forces, closest=args.closest)
+    for msg in v.failed:
+        print(f"{PROG}: view: left out (no equilibrium): {msg}", file=sys.stderr)
+    if v.closest is not None:
+        a, b, d = v.closest
+        print(f"{PROG}: closest pair: {a} - {b}, {d * 1e3:.2f} mm" + (" (CONTACT)" if d <= 0 else ""),
+              file=sys.stderr)
+    if args.out is not None:
+        what = f"{v.frames}-frame {args.test} animation" if v.frames > 1 else "design pose"
+        print(f"{PROG}: wrote {Path(args.out).resolve()} ({what} of {susp.name}; opens without a server)")
+    return EXIT_OK
+
+
+def _cmd_clearance(args) -> int:
+    from .clearance import format_table, parse_range_mm, sweep
+    from .errors import InputError
+    from .model import load_model
+
+    travels = parse_range_mm(args.travel, what="--travel")
+    racks = parse_range_mm(args.steer, what="--steer")
+    radii = {}
+    for flag, key in (("link_radius", "link_radius"), ("knuckle_radius", "knuckle_radius"),
+                      ("tyre_width", "tyre_width"), ("spring_radius", "spring_radius")):
+        value = getattr(args, flag)
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"--{flag.replace('_', '-')} must be a positive length in mm, got {value:g}")
+        radii[key] = value * 1e-3
+    susp = load_model(args.model, mode=args.mode, side=args.side)
+    result = sweep(susp, travels_m=travels, racks_m=racks, **radii)
+    print(f"clearance of {susp.name} ({susp.mode} mode): {len(travels)} wheel travels x {len(racks)} rack "
+          f"travels; links r={radii['link_radius'] * 1e3:g} mm, knuckle r={radii['knuckle_radius'] * 1e3:g} mm, "
+          f"tyre {radii['tyre_width'] * 1e3:g} mm wide, spring r={radii['spring_radius'] * 1e3:g} mm")
+    print(format_table(result))
+    if args.csv is not None:
+        out = Path(args.csv)
+        result.table.to_csv(out, index=False)
+        print(f"{PROG}: wrote {out}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -221,7 +334,7 @@ def main(argv=None) -> int:
 
     parser = _parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_join_range_values(sys.argv[1:] if argv is None else list(argv)))
     except SystemExit as exc:  # --help, --version, usage errors
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
@@ -236,6 +349,27 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+
+
+#: flags whose value may start with a minus sign ("-80:80:10"), which argparse would take
+#: for an option: "--travel -80:80:10" becomes "--travel=-80:80:10" before parsing
+_RANGE_FLAGS = ("--travel", "--steer")
+
+
+def _join_range_values(argv: list) -> list:
+    import re
+
+    out = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _RANGE_FLAGS and i + 1 < len(argv) and re.fullmatch(r"-[\d.][\d.:,eE+-]*", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
 
 
 def _one_line(exc: BaseException) -> str:

@@ -10,24 +10,13 @@ displacement of the wheel centre and the small rotation of the knuckle (world ax
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.linalg as sla
 
 from .constraints import WheelCentreHeight
 from .errors import InputError
 from .kinematics import point_jacobian, skew
-
-
-@dataclass(frozen=True)
-class ScrewAxis:
-    """Instantaneous screw axis: ``point`` [m] (closest to the origin), unit ``direction``
-    pointing up, ``pitch`` [m/rad] (translation along the axis per radian)."""
-
-    point: np.ndarray
-    direction: np.ndarray
-    pitch: float
+from .metrics import SteerAxis
 
 
 class Linearization:
@@ -38,11 +27,14 @@ class Linearization:
     assumes. ``True`` keeps it (or adds one) so that wheel travel is an input.
     """
 
-    def __init__(self, eq, *, hold_wheel_centre: bool = False):
+    def __init__(self, eq, *, hold_wheel_centre: bool = False, corner: str | None = None):
         if not eq.converged or eq.tangent is None:
             raise InputError(f"cannot linearise a point that is not a converged equilibrium: {eq.message}")
         self.eq = eq
         self.susp = susp = eq.suspension
+        #: the corner this view reports (wheel-centre Jacobian, toe, steer axis); an axle's
+        #: compliance_matrix() still spans every corner
+        self.corner = susp.corner(corner) if corner is not None else susp.corners[0]
         prob = eq._problem()
         self.kin = kin = eq.kinematics()
         H, J = eq.tangent
@@ -54,10 +46,14 @@ class Linearization:
                 rows.append(J[k:k + n])
                 labels.extend([c.name] * n)
             k += n
-        if hold_wheel_centre and prob.rig is None:
-            rig = WheelCentreHeight("rig", frame=susp.wheel.centre_frame, joint=susp.wheel.joint, target=0.0)
-            rows.append(_full_rows(rig, kin, susp.nv))
-            labels.append("rig")
+        if hold_wheel_centre:
+            held = {c.frame for c in prob.constraints if isinstance(c, WheelCentreHeight)}
+            for cn in susp.corners:
+                if cn.wheel.centre_frame not in held:
+                    name = "rig" if not susp.is_axle else f"rig.{cn.name}"
+                    rig = WheelCentreHeight(name, frame=cn.wheel.centre_frame, joint=cn.wheel.joint, target=0.0)
+                    rows.append(_full_rows(rig, kin, susp.nv))
+                    labels.append(name)
         for (iq, iv, lo, hi) in eq.active_bounds:
             e = np.zeros((1, susp.nv))
             e[0, iv] = 1.0
@@ -67,11 +63,18 @@ class Linearization:
         self.J = np.vstack(rows) if rows else np.zeros((0, susp.nv))
         self.labels = labels
         self._lu = None
-        U, W = kin.body(susp.wheel.joint)
-        self.wc = kin.oMf[susp.wheel.centre_frame].translation.copy()
-        #: wheel-centre Jacobian: displacement of WC [m] and knuckle rotation [rad] per dv
-        self.E = np.vstack([point_jacobian(U, W, self.wc), W])
-        self.spin_axis = kin.oMi[susp.wheel.joint].rotation @ susp.wheel.spin_axis_local
+        wheel = self.corner.wheel
+        self.wheel = wheel
+        self.wc = kin.oMf[wheel.centre_frame].translation.copy()
+        #: wheel-centre Jacobian of this corner: WC displacement [m], knuckle rotation [rad] per dv
+        self.E = self.wheel_centre_jacobian(self.corner.name)
+        self.spin_axis = kin.oMi[wheel.joint].rotation @ wheel.spin_axis_local
+
+    def wheel_centre_jacobian(self, corner: str) -> np.ndarray:
+        """[6, nv]: WC displacement [m] and knuckle rotation [rad] of ``corner`` per dv."""
+        wheel = self.susp.corner(corner).wheel
+        U, W = self.kin.body(wheel.joint)
+        return np.vstack([point_jacobian(U, W, self.kin.oMf[wheel.centre_frame].translation), W])
 
     # ---------------------------------------------------------------- linear solves
     def _factor(self):
@@ -84,10 +87,10 @@ class Linearization:
             self._lu = sla.lu_factor(K, check_finite=False)
         return self._lu
 
-    def response(self, df=None, dc=None):
+    def response(self, df=None, dc=None, *, multipliers=False):
         """``dv`` [nv, k] for generalised-force perturbations ``df`` [nv, k] and constraint
         target perturbations ``dc`` [m, k] (``phi = c(q) - target``: ``dc`` is the change
-        of ``c(q)`` imposed)."""
+        of ``c(q)`` imposed); with ``multipliers=True`` also ``dlambda`` [m, k]."""
         nv, m = self.H.shape[0], self.J.shape[0]
         k = (df if df is not None else dc).shape[1]
         rhs = np.zeros((nv + m, k))
@@ -95,7 +98,8 @@ class Linearization:
             rhs[:nv] = df
         if dc is not None:
             rhs[nv:] = dc
-        return sla.lu_solve(self._factor(), rhs, check_finite=False)[:nv]
+        sol = sla.lu_solve(self._factor(), rhs, check_finite=False)
+        return (sol[:nv], sol[nv:]) if multipliers else sol[:nv]
 
     def row(self, label: str) -> int:
         try:
@@ -106,11 +110,13 @@ class Linearization:
 
     # ---------------------------------------------------------------- wheel centre
     def compliance_matrix(self) -> np.ndarray:
-        """6x6 ``C = d x_wc / d f_wc`` [m/N, m/(N*m), rad/N, rad/(N*m)]: WC translation and
+        """``C = d x_wc / d f_wc`` [m/N, m/(N*m), rad/N, rad/(N*m)]: WC translation and
         knuckle small rotation (global axes) per force and moment at WC (global axes),
-        chassis fixed, tyre excluded, at this equilibrium (CONVENTIONS.md, Compliance)."""
-        dv = self.response(df=self.E.T)
-        return self.E @ dv
+        chassis fixed, tyre excluded, at this equilibrium (CONVENTIONS.md, Compliance):
+        6x6 for a corner; 12x12 (left block first) for an axle."""
+        E = np.vstack([self.wheel_centre_jacobian(c.name) for c in self.susp.corners])
+        dv = self.response(df=E.T)
+        return E @ dv
 
     def wheel_centre_motion(self, dv) -> np.ndarray:
         """[6, k]: WC displacement [m] and knuckle rotation [rad] for tangent motions dv."""
@@ -122,17 +128,21 @@ class Linearization:
         dc[self.row("rack")] = 1.0
         return self.response(dc=dc)[:, 0]
 
-    def travel_response(self) -> np.ndarray:
-        """``dv`` per metre of rig-held wheel-centre travel, [nv] (needs
-        ``hold_wheel_centre=True``)."""
+    def rig_label(self, corner: str | None = None) -> str:
+        return "rig" if not self.susp.is_axle else f"rig.{corner or self.corner.name}"
+
+    def travel_response(self, corner: str | None = None, *, multipliers=False):
+        """``dv`` per metre of rig-held wheel-centre travel of ``corner`` [nv] (needs
+        ``hold_wheel_centre=True``); with ``multipliers`` also ``dlambda``."""
         dc = np.zeros((self.J.shape[0], 1))
-        dc[self.row("rig")] = 1.0
-        return self.response(dc=dc)[:, 0]
+        dc[self.row(self.rig_label(corner))] = 1.0
+        out = self.response(dc=dc, multipliers=multipliers)
+        return (out[0][:, 0], out[1][:, 0]) if multipliers else out[:, 0]
 
     # ---------------------------------------------------------------- angle rates
     def toe_gradient(self) -> np.ndarray:
         """``d toe / d rotation`` [1/rad per rad of knuckle rotation, world axes] (3,)."""
-        a, s = self.spin_axis, self.susp.s
+        a, s = self.spin_axis, self.corner.s
         den = a[0] ** 2 + a[1] ** 2
         dtoe_da = np.array([s * a[1], -s * a[0], 0.0]) / den
         return dtoe_da @ (-skew(a))
@@ -147,27 +157,31 @@ class Linearization:
         from .conventions import contact_point, contact_point_jacobian
 
         a = self.spin_axis
-        U, W = self.kin.body(self.susp.wheel.joint)
-        return point_jacobian(U, W, self.wc) + contact_point_jacobian(a, self.susp.wheel.radius) @ (-skew(a) @ W)
+        U, W = self.kin.body(self.wheel.joint)
+        return point_jacobian(U, W, self.wc) + contact_point_jacobian(a, self.wheel.radius) @ (-skew(a) @ W)
 
     def knuckle_twist(self, dv) -> tuple:
         """World twist of the knuckle (``v`` at the world origin [m], ``w`` [rad]) for dv."""
-        U, W = self.kin.body(self.susp.wheel.joint)
+        U, W = self.kin.body(self.wheel.joint)
         return U @ dv, W @ dv
 
     # ---------------------------------------------------------------- steer axis
-    def steer_axis(self) -> ScrewAxis:
+    def steer_axis(self) -> SteerAxis:
         """Instantaneous screw axis of the knuckle for a rack input with the spring length
         held (CONVENTIONS.md, steer axis): rig row dropped, a spring-length row added, at
         this linearised equilibrium."""
         susp = self.susp
-        spring = susp.spring
-        rk = self.kin.restricted(spring.support_joints())
-        gl = np.zeros(susp.nv)
-        gl[rk.idx] = spring.length_gradient(rk)
-        keep = [i for i, l in enumerate(self.labels) if l != "rig"]
-        J = np.vstack([self.J[keep], gl[None, :]])
-        labels = [self.labels[i] for i in keep] + ["spring_length"]
+        rows, labels = [], []
+        keep = [i for i, l in enumerate(self.labels) if not l.startswith("rig")]
+        for cn in susp.corners:  # every corner's travel locked by its spring length
+            spring = cn.spring
+            rk = self.kin.restricted(spring.support_joints())
+            gl = np.zeros(susp.nv)
+            gl[rk.idx] = spring.length_gradient(rk)
+            rows.append(gl)
+            labels.append(f"spring_length.{cn.name}")
+        J = np.vstack([self.J[keep], np.array(rows)])
+        labels = [self.labels[i] for i in keep] + labels
         nv, m = susp.nv, J.shape[0]
         K = np.zeros((nv + m, nv + m))
         K[:nv, :nv] = self.H
@@ -177,20 +191,10 @@ class Linearization:
         rhs[nv + labels.index("rack")] = 1.0
         dv = np.linalg.solve(K, rhs)[:nv]
         v, w = self.knuckle_twist(dv)
-        return screw_axis(w, v)
-
-
-def screw_axis(w, v) -> ScrewAxis:
-    """Screw axis of the twist (``w`` [rad], ``v`` at the origin [m])."""
-    nw2 = float(w @ w)
-    if nw2 < 1e-24:
-        raise InputError("the knuckle does not rotate for this input: no steer axis")
-    point = np.cross(w, v) / nw2
-    pitch = float(w @ v) / nw2
-    direction = w / np.sqrt(nw2)
-    if direction[2] < 0:
-        direction = -direction
-    return ScrewAxis(point, direction, pitch)
+        try:
+            return SteerAxis.from_screw(w, v)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
 
 
 def _full_rows(c, kin, nv):

@@ -39,6 +39,7 @@ class Wheel:
     radius: float  # [m]
     spin_axis_local: np.ndarray  # unit, outboard, in the knuckle body frame
     design_contact_local: np.ndarray  # design contact point in the knuckle body frame [m]
+    tyre_rate: float | None = None  # [N/m] vertical tyre rate (None: rigid wheel)
 
 
 @dataclass(frozen=True)
@@ -437,7 +438,9 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         cname = wh.get("corner", model_side)
         if cname not in springs:
             raise ModelFileError(f"corner '{cname}' has a wheel but no spring", source=source)
-        corners.append(Corner(cname, wh.get("side", model_side), Wheel(kj, wc, radius, axis, oMk.actInv(cp)),
+        tyre = wh.get("tyre_rate")
+        corners.append(Corner(cname, wh.get("side", model_side),
+                              Wheel(kj, wc, radius, axis, oMk.actInv(cp), float(tyre) if tyre else None),
                               springs[cname]))
 
     hardpoints = {}

@@ -54,6 +54,7 @@ class WheelSpec:
     radius: float  # [m]
     toe: float  # [rad], positive toe-in
     camber: float  # [rad], positive top outboard
+    tyre_rate: float | None = None  # [N/m] vertical tyre rate, for the ride rate
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,13 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         radius=_number(w["radius"], "[wheel].radius", source, positive=True) * units.length,
         toe=_number(w.get("toe", 0.0), "[wheel].toe", source) * units.angle,
         camber=_number(w.get("camber", 0.0), "[wheel].camber", source) * units.angle,
+        tyre_rate=_number(w["tyre_rate"], "[wheel].tyre_rate", source, positive=True) * units.stiffness
+        if "tyre_rate" in w else None,
     )
+    for key in w:
+        if key not in ("radius", "toe", "camber", "tyre_rate"):
+            raise ModelFileError(f"[wheel]: unknown key '{key}' (known: radius, toe, camber, tyre_rate)",
+                                 source=source)
 
     sp = raw.get("spring")
     if not isinstance(sp, dict):

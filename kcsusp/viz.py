@@ -371,11 +371,14 @@ def _forces(eq) -> dict:
         if b.mount is None:  # a bushing between two moving bodies: force on body B at frame J
             fb = b.wrenches(kin)[0][1]
             out[f"bushing/{b.name}"] = ("reaction", kin.oMf[b.frame_j].translation.copy(), fb)
-    if eq.rig_force is not None:
-        out["rig"] = ("rig", eq.wheel_centre, np.array([0.0, 0.0, eq.rig_force]))
-    f, _, c = eq.applied_wrench()
-    if np.linalg.norm(f) > 1e-9:
-        out["load"] = ("load", c, f)
+    views = eq.corners() if callable(getattr(eq, "corners", None)) else [eq]
+    for c in views:
+        tag = f"/{c.corner.name}" if len(views) > 1 else ""
+        if c.rig_force is not None:
+            out[f"rig{tag}"] = ("rig", c.wheel_centre, np.array([0.0, 0.0, c.rig_force]))
+        f, _, p = c.applied_wrench()
+        if np.linalg.norm(f) > 1e-9:
+            out[f"load{tag}"] = ("load", p, f)
     return out
 
 
@@ -707,7 +710,18 @@ def _camera_and_ground(vis, centre, extent, ground_z):
     # the camera node is rotated +90 deg about x (meshcat's y-up camera in a z-up scene)
     vis["/Cameras/default/rotated/<object>"].set_property(
         "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
-    vis["/Grid"].set_transform(_homogeneous(p=[0.0, 0.0, ground_z - centre[2]]))
+    # meshcat's own grid lies at z = 0; the design ground plane gets a grid of its own
+    vis["/Grid"].set_property("visible", False)
+    half, step = 2.0, 0.1
+    ticks = np.arange(-half, half + 1e-9, step)
+    lines = []
+    for t in ticks:
+        lines += [[t, -half, 0.0], [t, half, 0.0], [-half, t, 0.0], [half, t, 0.0]]
+    ground = root["ground"]
+    ground.set_object(g.LineSegments(g.PointsGeometry((np.array(lines) + [centre[0], centre[1], 0.0]).T
+                                                      .astype(np.float32)),
+                                     g.LineBasicMaterial(color=0x9aa4b0, opacity=0.5)))
+    ground.set_transform(_homogeneous(p=[0.0, 0.0, ground_z]))
 
 
 # ---------------------------------------------------------------------- front doors

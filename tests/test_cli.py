@@ -204,11 +204,16 @@ def test_kc_writes_every_file(kc_report):
     """``kc`` (default model) writes the tables, their Parquet copies, both plots and the summary."""
     code, out = kc_report
     assert code == 0
-    for name in ("bounce.csv", "load_cases.csv", "bounce.parquet", "load_cases.parquet",
-                 "bounce_toe_camber.png", "bounce_rig_force.png", "summary.txt"):
+    names = ["summary.txt", "report.html", "metrics.csv", "metrics.json", "bounce_toe_camber_caster.png",
+             "lateral_toe_camber.png", "bounce_wheel_rate.png", "bounce_roll_centre_steer_axis.png"]
+    for test in ("bounce", "load_cases", "steer", "lateral", "braking", "traction", "aligning", "roll",
+                 "axle_steer"):
+        for mode in ("kinematic", "compliant"):
+            names += [f"tables/{test}_{mode}.csv", f"tables/{test}_{mode}.parquet"]
+    for name in names:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     summary = (out / "summary.txt").read_text()
-    for word in ("finite-difference", "bump steer", "camber gain", "wheel rate", "Failed points"):
+    for word in ("bump_steer", "camber_gain", "wheel_rate", "failed points", "deg/m", "N/mm"):
         assert word in summary
 
 
@@ -216,7 +221,7 @@ def test_kc_bounce_design_point(kc_report):
     """The kinematic bounce at 0 mm is the design pose: toe and camber equal the file's
     (0, 0) to 1e-9 deg, track change 0, and the rig carries the design load 4000 N."""
     _, out = kc_report
-    b = pd.read_csv(out / "bounce.csv")
+    b = pd.concat([pd.read_csv(out / "tables" / f"bounce_{m}.csv").assign(mode=m) for m in ("kinematic", "compliant")])
     assert len(b) == 2 * 33 and b["converged"].all()
     row = b[(b["mode"] == "kinematic") & (b["wheel_travel_mm"] == 0.0)].iloc[0]
     assert row["toe_deg"] == pytest.approx(DESIGN["wheel"]["toe"], abs=1e-9)
@@ -230,13 +235,13 @@ def test_kc_bounce_design_point(kc_report):
 def test_kc_columns_carry_units(kc_report):
     """Every numeric column of both tables has a unit suffix; the Parquet copies equal the CSVs."""
     _, out = kc_report
-    units = ("_mm", "_deg", "_N", "_Nm")
-    for name in ("bounce", "load_cases"):
-        csv = pd.read_csv(out / f"{name}.csv")
-        pq = pd.read_parquet(out / f"{name}.parquet")
+    units = ("_mm", "_deg", "_N", "_Nm", "_N_per_mm", "_deg_per_m", "_mm_per_rad", "_percent")
+    for name in ("bounce_compliant", "load_cases_kinematic", "lateral_compliant", "roll_compliant"):
+        csv = pd.read_csv(out / "tables" / f"{name}.csv")
+        pq = pd.read_parquet(out / "tables" / f"{name}.parquet")
         assert list(csv.columns) == list(pq.columns)
         for col in csv.columns:
-            if col in ("mode", "case", "converged", "status", "message", "load_point"):
+            if col in ("model", "mode", "case", "converged", "status", "message", "load_point", "motion_ratio"):
                 continue
             assert col.endswith(units), f"{name}.csv column {col!r} has no unit"
         num = csv.select_dtypes("number").columns
@@ -246,7 +251,7 @@ def test_kc_columns_carry_units(kc_report):
 def test_kc_load_cases_balance_design(kc_report):
     """Load cases: ten per mode, all converged; the kinematic Fz4000 case is the design pose."""
     _, out = kc_report
-    c = pd.read_csv(out / "load_cases.csv")
+    c = pd.concat([pd.read_csv(out / "tables" / f"load_cases_{m}.csv").assign(mode=m) for m in ("kinematic", "compliant")])
     assert len(c) == 20 and c["converged"].all()
     row = c[(c["mode"] == "kinematic") & (c["case"] == "Fz4000")].iloc[0]
     assert math.hypot(row["wc_dx_mm"], row["wc_dy_mm"], row["wc_dz_mm"]) < 1e-9
@@ -281,25 +286,26 @@ def test_kc_progress_on_stderr_report_path_on_stdout(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(["kc", str(FIVE_LINK_TOML), "--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert "solve" in captured.err  # tqdm's unit
+    assert "pt/s" in captured.err and "kcsusp kc" in captured.err  # the tqdm bar: its unit and label
     assert captured.out.strip().splitlines() == [f"K&C report of {FIVE_LINK_TOML} written to {out.resolve()}"]
 
 
 def test_kc_failed_point_is_data(tmp_path, monkeypatch):
     """A load case past the mechanism's travel stays in the table with converged=False, the
-    solver's reason and NaN outputs; the run goes on and the summary lists it."""
+    solver's reason and NaN outputs; the run goes on and the summary and HTML list it."""
     import kcsusp.kc as kc
+    import kcsusp.rig as rig
 
-    monkeypatch.setattr(kc, "BOUNCE_TRAVELS_MM", (-5.0, 0.0, 5.0))
-    monkeypatch.setattr(kc, "LOAD_CASES", {"Fz4000": dict(fz=4000.0), "Fz20000": dict(fz=20000.0),
-                                           "Fy+3000": dict(fy=3000.0, fz=4000.0)})
-    frames = kc.run_kc(FIVE_LINK_TOML, tmp_path, quiet=True)
-    cases = frames["load_cases"].set_index(["mode", "case"])
+    monkeypatch.setattr(rig, "LOAD_CASES", {"Fz4000": dict(fz=4000.0), "Fz20000": dict(fz=20000.0),
+                                            "Fy+3000": dict(fy=3000.0, fz=4000.0)})
+    results = kc.run_kc(FIVE_LINK_TOML, tmp_path, tests=("load_cases",), quiet=True, plots=False)
     for mode in ("kinematic", "compliant"):
-        bad = cases.loc[(mode, "Fz20000")]
+        cases = results[0].tests[f"load_cases_{mode}"].to_dataframe().set_index("case")
+        bad = cases.loc["Fz20000"]
         assert not bad["converged"] and bad["status"] == "fold" and "fold" in bad["message"]
-        assert math.isnan(bad["toe_deg"])
-        assert cases.loc[(mode, "Fy+3000"), "converged"]
+        assert math.isnan(bad.get("toe_deg", math.nan))
+        assert cases.loc["Fy+3000", "converged"]
     summary = (tmp_path / "summary.txt").read_text()
-    assert "Failed points: 2 of 12" in summary and "load case Fz20000" in summary
-    assert len(pd.read_csv(tmp_path / "load_cases.csv")) == 6
+    assert "failed points: 2" in summary and "load_cases_kinematic" in summary
+    assert "no equilibrium past" in (tmp_path / "report.html").read_text()
+    assert len(pd.read_csv(tmp_path / "tables" / "load_cases_compliant.csv")) == 3

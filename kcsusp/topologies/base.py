@@ -53,7 +53,7 @@ def add_knuckle(b: UrdfBuilder, spec):
     b.extension("hardpoint", name="wheel_centre", frame="wheel_centre")
     axis = spin_axis_from_angles(spec.wheel.toe, spec.wheel.camber, spec.s)
     b.extension("wheel", name="wheel", body=KNUCKLE, centre_frame="wheel_centre",
-                radius=spec.wheel.radius, spin_axis=axis)
+                radius=spec.wheel.radius, spin_axis=axis, tyre_rate=spec.wheel.tyre_rate)
 
 
 def add_rack(b: UrdfBuilder, spec, at_hardpoint: str):

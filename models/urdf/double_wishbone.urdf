@@ -172,7 +172,7 @@
   </joint>
   <kcsusp:model name="double_wishbone_example" template="double_wishbone" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
-  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.32" spin_axis="0 1.0 0"/>
+  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.32" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:hardpoint name="damper_upper" frame="damper_upper"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.075"/>
   <kcsusp:mount name="rack" body="rack" point="-0.15 0.38 -0.02"/>

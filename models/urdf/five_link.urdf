@@ -196,7 +196,7 @@
   </joint>
   <kcsusp:model name="five_link_example" template="five_link" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
-  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0"/>
+  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.08"/>
   <kcsusp:mount name="rack" body="rack" point="-0.15 0.33 0.02"/>
   <kcsusp:bushing name="upper_front_inner" frame_i="upper_front_inner@chassis" frame_j="upper_front_inner" tree_joint="upper_front_inner_bushing" kinematic="universal" axis1="0.9917778666340251 0.12797133763019675 0" axis2="0.012226312914303096 -0.09475392508584903 -0.9954256431061774" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>

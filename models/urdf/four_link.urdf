@@ -178,7 +178,7 @@
   </joint>
   <kcsusp:model name="four_link_example" template="four_link" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
-  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0"/>
+  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.06"/>
   <kcsusp:mount name="rack" body="rack" point="-0.18 0.34 0.01"/>
   <kcsusp:bushing name="upper_arm_front" frame_i="upper_arm_front@chassis" frame_j="upper_arm_front" tree_joint="upper_arm_front_bushing" kinematic="revolute" axis1="-0.9987269250089903 0.03566881875032111 -0.03566881875032111" k_trans="2200000.0 2200000.0 250000.0" k_rot="500.0 500.0 500.0"/>

@@ -178,7 +178,7 @@
   </joint>
   <kcsusp:model name="integral_link_example" template="integral_link" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
-  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0"/>
+  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.04"/>
   <kcsusp:mount name="rack" body="rack" point="-0.25 0.38 -0.06"/>
   <kcsusp:bushing name="lower_arm_front" frame_i="lower_arm_front@chassis" frame_j="lower_arm_front" tree_joint="lower_arm_front_bushing" kinematic="revolute" axis1="-0.9979654098963519 0.05702659485122016 -0.02851329742561004" k_trans="2000000.0 9000000.0 4000000.0" k_rot="800.0 2000.0 2000.0"/>

@@ -142,7 +142,7 @@
   </joint>
   <kcsusp:model name="macpherson_example" template="macpherson" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
-  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.315" spin_axis="0 1.0 0"/>
+  <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.315" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.075"/>
   <kcsusp:mount name="rack" body="rack" point="-0.14 0.37 0.06"/>
   <kcsusp:bushing name="lca_front" frame_i="lca_front@chassis" frame_j="lca_front" tree_joint="lca_front_bushing" kinematic="revolute" axis1="-0.9984411525986356 0.04992205762993183 0.024961028814965914" k_trans="1500000.0 9000000.0 9000000.0" k_rot="500.0 2000.0 2000.0"/>
