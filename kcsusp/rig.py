@@ -369,10 +369,10 @@ def compliance_metrics(susp: Suspension, *, mode: str) -> tuple:
     add("aligning_torque_camber", math.degrees(cg @ x[3:]), "deg/(100 N*m)", "camber change per +100 N*m Mz; + top outboard")
     wheel_rate = 1.0 / C[2, 2]
     add("wheel_rate", wheel_rate * 1e-3, "N/mm", "d Fz / d z_wc with only the WC height held (1 / C_zz), tyre excluded; + resists bump")
-    add("vertical_compliance", C[2, 2] * 1e6, "mm/kN", "1 / wheel rate")
+    add("vertical_compliance", C[2, 2] * 1e6, "mm/kN", "WC vertical displacement per +1 kN Fz at WC (1 / wheel rate); + up")
     kt = susp.corners[0].wheel.tyre_rate
     if kt:
-        add("ride_rate", wheel_rate * kt / (wheel_rate + kt) * 1e-3, "N/mm", "wheel rate in series with the tyre rate")
+        add("ride_rate", wheel_rate * kt / (wheel_rate + kt) * 1e-3, "N/mm", "wheel rate in series with the tyre rate, 1 / (1/k_wheel + 1/k_tyre); + resists bump")
     return out, C, eq
 
 

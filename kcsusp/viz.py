@@ -116,10 +116,16 @@ class _OfflineWindow:
             node.animation = packed
 
     def get_scene(self) -> str:
+        import base64
         import os
 
+        import meshcat
         from meshcat.servers.tree import walk
-        from meshcat.servers.zmqserver import VIEWER_ROOT, create_command
+
+        def create_command(blob):  # as meshcat.servers.zmqserver.create_command
+            return ('\nfetch("data:application/octet-binary;base64,' + base64.b64encode(blob).decode("utf-8")
+                    + '")\n    .then(res => res.arrayBuffer())\n'
+                    '    .then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer)));\n')
 
         blobs = []
         for node in walk(self.tree):
@@ -132,7 +138,7 @@ class _OfflineWindow:
                 blobs.append(node.animation)
         blobs.extend(self.controls)
         commands = "".join(create_command(b) for b in blobs)
-        with open(os.path.join(VIEWER_ROOT, "main.min.js")) as f:
+        with open(os.path.join(os.path.dirname(meshcat.__file__), "viewer", "dist", "main.min.js")) as f:
             mainjs = f.read()
         return _PAGE.format(mainminjs=mainjs, commands=commands)
 

@@ -1,0 +1,209 @@
+"""The Meshcat viewer: the scene tree of the standalone HTML (every body, the wheel, the
+spring, bushings, labels), the animation of a bounce sweep placing the knuckle where the rig
+holds the wheel centre, the notebook object, the CLI, and the page rendered in a real
+headless Chromium (skipped only when /usr/bin/chromium is absent)."""
+
+import base64
+import re
+import subprocess
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kcsusp import viz
+from kcsusp.cli import main
+
+from conftest import FIVE_LINK_TOML
+
+DESIGN = tomllib.loads(FIVE_LINK_TOML.read_text())
+LINKS = ("upper_front", "upper_rear", "lower_front", "lower_rear", "tierod")
+CHROMIUM = Path("/usr/bin/chromium")
+POSE = "/meshcat/kcsusp/pose"
+
+
+def scene_commands(html: str) -> list:
+    """The meshcat commands embedded in a standalone page (base64 msgpack blobs, in order)."""
+    import umsgpack
+
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)', html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def object_paths(commands) -> set:
+    return {c["path"] for c in commands if c["type"] == "set_object"}
+
+
+def assert_expected_objects(paths: set):
+    """The five-link's bodies as the hardpoint file names them: each link is a segment between
+    its two points, the knuckle a star of five segments from the wheel centre to its five
+    outer points, the tyre and rim on the knuckle, the spring coil, a triad per bushing."""
+    for link in LINKS:
+        assert f"{POSE}/{link}/segment_0" in paths, link
+    assert {f"{POSE}/knuckle/segment_{k}" for k in range(5)} <= paths
+    assert f"{POSE}/knuckle/segment_5" not in paths
+    assert {f"{POSE}/knuckle/tyre", f"{POSE}/knuckle/rim", f"{POSE}/spring/coil"} <= paths
+    for name in DESIGN["bushings"]:
+        assert f"{POSE}/chassis/bushings/{name}/triad" in paths, name
+    for name in DESIGN["hardpoints"]:
+        assert any(p.endswith(f"/hardpoints/{name}") for p in paths), name
+
+
+@pytest.fixture(scope="module")
+def bounce_view(compliant):
+    return viz.build_view(compliant, test="bounce", labels=True)
+
+
+@pytest.fixture(scope="module")
+def bounce_html(bounce_view):
+    return bounce_view.html()
+
+
+def test_static_html_holds_every_body(bounce_html):
+    """The standalone page's scene tree holds every link, the knuckle, tyre, rim, spring,
+    bushing triads, hardpoints and (with labels) one text label per hardpoint; a moved pose
+    comes with the ghost of the design pose."""
+    cmds = scene_commands(bounce_html)
+    paths = object_paths(cmds)
+    assert_expected_objects(paths)
+    texts = set()
+    for c in cmds:
+        if c["type"] == "set_object":
+            texts |= {t.get("text") for t in c["object"].get("textures", [])}
+    assert set(DESIGN["hardpoints"]) <= texts
+    for link in (*LINKS, "knuckle"):
+        assert f"/meshcat/kcsusp/ghost/{link}/segment_0" in paths
+    assert "/meshcat/kcsusp/ghost/spring/coil" in paths
+    assert "<script>" in bounce_html and "MeshCat.Viewer" in bounce_html  # the viewer bundle is inline
+
+
+def test_bounce_animation_places_knuckle_at_rig_height(bounce_view, bounce_html, compliant):
+    """The bounce animation has one keyframe per sweep point (-80..80 mm, 5 mm), and the
+    knuckle's keyframes put its joint frame - the wheel centre - at design height + the travel
+    the rig holds (1e-6 m: the solver's constraint tolerance); the spring is scaled to its
+    length; the slider covers the travels in mm."""
+    cmds = scene_commands(bounce_html)
+    anim = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anim) == 1
+    clips = {a["path"]: a["clip"] for a in anim[0]["animations"]}
+    knuckle = {t["name"]: t["keys"] for t in clips[f"{POSE}/knuckle"]["tracks"]}
+    travels = np.arange(-80.0, 80.1, 5.0) * 1e-3
+    assert bounce_view.frames == len(knuckle[".position"]) == len(travels) and not bounce_view.failed
+    kin0 = compliant.kinematics(compliant.neutral())
+    assert np.allclose(kin0.oMi[compliant.wheel.joint].translation,
+                       kin0.oMf[compliant.wheel.centre_frame].translation)
+    z0 = kin0.oMf[compliant.wheel.centre_frame].translation[2]
+    z = np.array([k["value"][2] for k in sorted(knuckle[".position"], key=lambda k: k["time"])])
+    np.testing.assert_allclose(z - z0, travels, atol=1e-6)
+    spring = {t["name"]: t["keys"] for t in clips[f"{POSE}/spring"]["tracks"]}
+    lengths = [k["value"][2] for k in spring[".scale"]]
+    assert max(lengths) - min(lengths) > 0.05  # a 160 mm bounce moves the seat by tens of mm
+    controls = [c for c in cmds if c["type"] == "set_control"]
+    assert len(controls) == 1 and controls[0]["name"] == "wheel travel [mm]"
+    assert (controls[0]["min"], controls[0]["max"]) == (-80.0, 80.0)
+
+
+def test_force_arrows_scale_with_force(compliant):
+    """Arrows share one scale: at one equilibrium each arrow's length is |F| times the scale,
+    and the largest force is drawn 0.25 m long."""
+    from kcsusp.solve import solve
+
+    eq = solve(compliant, wheel_travel=0.03).raise_for_status()
+    cmds = scene_commands(viz.build_view(eq).html())
+    forces = viz._forces(eq)
+    fmax = max(np.linalg.norm(v[2]) for v in forces.values())
+    lengths = {}
+    for c in cmds:
+        if c["type"] == "set_transform" and c["path"].startswith("/meshcat/kcsusp/forces/"):
+            M = np.array(c["matrix"]).reshape(4, 4).T
+            lengths[c["path"][len("/meshcat/kcsusp/forces/"):]] = np.linalg.norm(M[:3, 0])
+    assert set(lengths) == set(forces)
+    for k, (_, _, f) in forces.items():
+        assert lengths[k] == pytest.approx(max(np.linalg.norm(f) * 0.25 / fmax, 1e-6), rel=1e-6)
+    assert max(lengths.values()) == pytest.approx(0.25)
+
+
+def test_show_returns_inline_displayable(compliant):
+    """``show`` gives an object a notebook displays inline: ``_repr_html_`` is an iframe of the
+    standalone page (no server)."""
+    out = viz.show(compliant, height=300)
+    html = out._repr_html_()
+    assert "<iframe" in html and "srcdoc=" in html and "300px" in html
+
+
+def test_closest_pair_is_coloured(kinematic):
+    """``closest=True`` names the closest pair over the shown poses and draws its gap."""
+    v = viz.build_view(kinematic, test="bounce", closest=True, forces=False)
+    a, b, d = v.closest
+    from kcsusp import clearance
+
+    res = clearance.sweep(kinematic, travels_m=[t * 1e-3 for t in range(-80, 81, 5)], racks_m=[0.0])
+    assert (a, b) == res.closest
+    assert d * 1e3 == pytest.approx(res.table.iloc[0]["min_distance_mm"], abs=1e-9)
+    assert "/meshcat/kcsusp/clearance/gap/arrow" in object_paths(scene_commands(v.html()))
+
+
+def test_cli_view_writes_standalone_html(tmp_path, capsys):
+    """``kcsusp view MODEL --test steer --out FILE --labels --no-browser``: exit 0, the file is
+    the standalone scene with every body and a rack-travel slider."""
+    out = tmp_path / "steer.html"
+    assert main(["view", str(FIVE_LINK_TOML), "--test", "steer", "--out", str(out), "--labels",
+                 "--no-browser"]) == 0
+    assert str(out) in capsys.readouterr().out
+    cmds = scene_commands(out.read_text())
+    assert_expected_objects(object_paths(cmds))
+    controls = [c for c in cmds if c["type"] == "set_control"]
+    assert controls and controls[0]["name"] == "rack travel [mm]"
+    assert controls[0]["max"] == pytest.approx(0.8 * DESIGN["rack"]["travel_limit"])
+
+
+def test_cli_view_bad_model_is_bad_input(tmp_path, capsys):
+    assert main(["view", str(tmp_path / "nothere.toml"), "--out", str(tmp_path / "x.html"), "--no-browser"]) == 1
+    assert "not found" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------- real browser
+
+def _screenshot(url: str, png: Path, profile: Path):
+    cmd = [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={profile}", f"--screenshot={png}", "--window-size=1024,768",
+           "--virtual-time-budget=5000", url]
+    subprocess.run(cmd, check=True, timeout=120, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    from PIL import Image
+
+    return np.asarray(Image.open(png).convert("RGB")).astype(float)
+
+
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium is not installed (CI installs it in .ci/run)")
+def test_exported_html_renders_in_headless_chromium(tmp_path, bounce_html):
+    """The exported page, opened from a file:// URL in headless Chromium, draws the scene.
+
+    Baselines measured on this page at 1024x768: a blank page has pixel variance 0, meshcat's
+    empty scene (its gradient background) about 3500; the five-link scene changes about 11 %
+    of the pixels against the empty scene and covers about 4 % with the dark tyre. So: the
+    variance must be well above a blank page's, at least 3 % of the pixels must differ from
+    the empty scene by more than 40 levels, and at least 1 % below the control bar must be
+    tyre-dark (the empty scene has none there). The scene tree in the same file holds every
+    body."""
+    from meshcat import Visualizer
+
+    page = tmp_path / "view.html"
+    page.write_text(bounce_html)
+    empty = tmp_path / "empty.html"
+    empty.write_text(Visualizer(window=viz._OfflineWindow()).static_html())
+    blank = tmp_path / "blank.html"
+    blank.write_text("<html><body></body></html>")
+    shots = {name: _screenshot(p.resolve().as_uri(), tmp_path / f"{name}.png", tmp_path / f"profile_{name}")
+             for name, p in (("scene", page), ("empty", empty), ("blank", blank))}
+    scene, background = shots["scene"], shots["empty"]
+    assert shots["blank"].var() < 1.0
+    assert scene.shape == (768, 1024, 3)
+    assert scene.var() > 1000.0
+    changed = float((np.abs(scene - background).max(axis=2) > 40).mean())
+    assert changed > 0.03, changed
+    dark = float((scene[30:].max(axis=2) < 70).mean())
+    assert dark > 0.01, dark
+    assert float((background[30:].max(axis=2) < 70).mean()) < 0.001
+    assert_expected_objects(object_paths(scene_commands(page.read_text())))
