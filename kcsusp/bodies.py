@@ -80,7 +80,7 @@ def corner_parts(susp) -> tuple:
         sname = "spring" if c.spring is None else c.spring.name
         if many and names.count(sname) > 1:
             sname = f"{sname}_{c.name}"
-        out.append(CornerParts(c.name, c.wheel, c.spring, f"tyre_{c.name}" if many else "tyre", sname))
+        out.append(CornerParts(c.name, c.wheel, c.spring, f"{c.name}.tyre" if many else "tyre", sname))
     return tuple(out)
 
 

@@ -310,12 +310,14 @@ def sweep(susp, *, travels_m, racks_m, obstacles=(), link_radius: float = DEFAUL
 def format_table(result: ClearanceResult) -> str:
     """The pair table as text (mm), contacts flagged, failed grid points listed."""
     t = result.table
-    lines = [f"{'body a':<16}{'body b':<16}{'min distance [mm]':>19}{'at travel [mm]':>16}{'rack [mm]':>11}  contact"]
+    w = max([len("body a")] + [len(str(n)) for n in (*t["body_a"], *t["body_b"])]) + 2
+    lines = [f"{'body a':<{w}}{'body b':<{w}}{'min distance [mm]':>19}{'at travel [mm]':>16}{'rack [mm]':>11}"
+             "  contact"]
     for _, r in t.iterrows():
         d = r["min_distance_mm"]
         ds = "no equilibrium" if not math.isfinite(d) else f"{d:.2f}"
         flag = "CONTACT" if r["contact"] else "-"
-        lines.append(f"{r['body_a']:<16}{r['body_b']:<16}{ds:>19}{r['wheel_travel_mm']:>16.1f}"
+        lines.append(f"{r['body_a']:<{w}}{r['body_b']:<{w}}{ds:>19}{r['wheel_travel_mm']:>16.1f}"
                      f"{r['rack_mm']:>11.1f}  {flag}")
     n, failed = len(result.points), result.failed
     lines.append("")

@@ -101,11 +101,14 @@ class Bushing(ForceElement):
 
     def evaluate(self, kin, *, hessian=True):
         Ri, Rj, pj, d, theta, Jl, tau, f, m = self._forces(kin)
-        Ua, Wa = kin.body(self.joint_a)
         Ub, Wb = kin.body(self.joint_b)
         JpB = point_jacobian(Ub, Wb, pj)
-        Gp = JpB - point_jacobian(Ua, Wa, pj)
-        Gw = Wb - Wa
+        if self.joint_a:
+            Ua, Wa = kin.body(self.joint_a)
+            Gp = JpB - point_jacobian(Ua, Wa, pj)
+            Gw = Wb - Wa
+        else:  # body A is the chassis: its columns are zero
+            Gp, Gw = JpB, Wb
         V = 0.5 * d @ (self.k_trans * d) + 0.5 * theta @ tau
         g = -(Gp.T @ f + Gw.T @ m)
         if not hessian:
@@ -115,11 +118,12 @@ class Bushing(ForceElement):
         if self.joint_a:
             H += column_derivative(Ua, Wa, pj, JpB, f, O) + angular_column_derivative(Wa, m, O)
             H += Gp.T @ (skew(f) @ Wa)
-        Kt_w = (Ri * self.k_trans) @ Ri.T
-        H += Gp.T @ Kt_w @ Gp
+        GpR = Gp.T @ Ri  # [n, 3]
+        H += (GpR * self.k_trans) @ GpR.T
         H += Gw.T @ (skew(m) @ Wb)
         N = Jl.T * self.k_rot + jlog3_transpose_derivative(theta, tau)
-        H += Gw.T @ (Rj @ N @ Jl @ Rj.T) @ Gw
+        GwR = Gw.T @ Rj
+        H += GwR @ (N @ Jl) @ GwR.T
         return V, g, H
 
     def wrenches(self, kin):

@@ -140,6 +140,13 @@ class Suspension:
     def kinematics(self, q, data=None) -> "Kinematics":
         return Kinematics(self, q, data)
 
+    def support_flat(self, idx) -> np.ndarray:
+        key = idx.tobytes()
+        out = self._support_cache.get(key)
+        if out is None:
+            out = self._support_cache[key] = (idx[:, None] * self.model.nv + idx[None, :]).ravel()
+        return out
+
     def support(self, joints):
         """Sorted tangent indices of every ancestor joint of ``joints`` and the order matrix
         restricted to them (cached)."""
@@ -180,7 +187,7 @@ class Suspension:
 class Kinematics:
     """Forward kinematics and WORLD joint Jacobians of one configuration."""
 
-    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero", "_susp")
+    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero", "_susp", "_slices", "_views")
 
     def __init__(self, susp: Suspension, q, data=None):
         model = susp.model
@@ -197,11 +204,16 @@ class Kinematics:
                             for j in range(1, model.njoints)]
         self._zero = np.zeros((3, model.nv))
         self._susp = susp
+        self._slices = {}
+        self._views = {}
 
     def restricted(self, joints) -> "RestrictedKinematics":
         """A view on the tangent coordinates that move ``joints`` (their ancestors) only."""
-        idx, O = self._susp.support(joints)
-        return RestrictedKinematics(self, idx, O)
+        view = self._views.get(joints)
+        if view is None:
+            idx, O = self._susp.support(joints)
+            view = self._views[joints] = RestrictedKinematics(self, idx, O)
+        return view
 
     def body(self, joint: int):
         """World twist columns ``(U, W)`` [3, nv] of the body on ``joint`` (0: chassis)."""
@@ -216,7 +228,7 @@ class RestrictedKinematics:
     element touching a few bodies computes its gradient and Hessian on those columns only
     (the others are zero), which the assembler scatters back."""
 
-    __slots__ = ("q", "oMf", "oMi", "O", "nv", "idx", "_full", "_cache")
+    __slots__ = ("q", "oMf", "oMi", "O", "nv", "idx", "flat", "_full", "_cache")
 
     def __init__(self, full: Kinematics, idx, O):
         self._full = full
@@ -226,6 +238,8 @@ class RestrictedKinematics:
         self.idx = idx
         self.O = O
         self.nv = len(idx)
+        #: flat indices of the (idx, idx) block in a full [nv, nv] matrix, for scattering
+        self.flat = full._susp.support_flat(idx)
         self._cache = {}
 
     def body(self, joint: int):

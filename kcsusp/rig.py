@@ -652,6 +652,10 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
                 continue
             tr = runners[name](corner, progress=progress)
             out_tests[tr.name] = tr
+            if name == "steer" and (vehicle or {}).get("rack_ratio"):
+                # handwheel angle from the rack ratio [m of rack per rad of handwheel]
+                for row in tr.rows:
+                    row["handwheel_deg"] = math.degrees(row["rack_mm"] * 1e-3 / vehicle["rack_ratio"])
             if name == "bounce":
                 out_metrics += bounce_metrics(corner, tr, mode=mode)
                 out_metrics.append(bump_caster(corner, mode=mode))

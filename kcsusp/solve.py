@@ -171,6 +171,7 @@ class _Problem:
         nv = kin.nv
         g = np.zeros(nv)
         H = np.zeros((nv, nv)) if hessian else None
+        Hf = H.reshape(-1) if hessian else None
         V = 0.0
         for e in self.elements:
             sj = e.support_joints()
@@ -184,14 +185,14 @@ class _Problem:
                 ve, ge, he = e.evaluate(rk, hessian=hessian)
                 g[rk.idx] += ge
                 if hessian:
-                    H[np.ix_(rk.idx, rk.idx)] += he
+                    Hf[rk.flat] += he.reshape(-1)
             V += ve
         for corner, load in zip(self.susp.corners, self.inputs.loads):
             rk = kin.restricted((corner.wheel.joint,))
             Q, dQ = generalized_force(self.susp, rk, load, hessian=hessian, wheel=corner.wheel)
             g[rk.idx] -= Q
             if hessian:
-                H[np.ix_(rk.idx, rk.idx)] -= dQ
+                Hf[rk.flat] -= dQ.reshape(-1)
         phi = np.empty(self.m)
         J = np.zeros((self.m, nv))
         k = 0
@@ -211,7 +212,7 @@ class _Problem:
                 if hessian:
                     hc = c.hessian(rk, lam[k:k + n])
                     if hc is not None:
-                        H[np.ix_(rk.idx, rk.idx)] += hc
+                        Hf[rk.flat] += hc.reshape(-1)
             k += n
         return V, g, H, phi, J
 

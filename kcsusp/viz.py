@@ -732,6 +732,37 @@ def _camera_and_ground(vis, centre, extent, ground_z):
 
 # ---------------------------------------------------------------------- front doors
 
+CHROMIUM = "/usr/bin/chromium"
+
+
+def headless_screenshot(page, png, *, size=(1024, 768), budget_ms: int = 5000, chromium: str = CHROMIUM,
+                        timeout_s: float = 120.0) -> Path:
+    """Render a standalone page (a file path) in headless Chromium and save a PNG of the
+    window (``size`` in pixels; ``budget_ms`` of virtual time lets the viewer load and draw).
+    A throwaway profile keeps the run independent of any user profile. Raises
+    :class:`~kcsusp.errors.InputError` when Chromium is missing or fails."""
+    import subprocess
+    import tempfile
+
+    page, png = Path(page).resolve(), Path(png)
+    if not Path(chromium).exists():
+        raise InputError(f"no Chromium at {chromium} (Debian: apt-get install chromium)")
+    with tempfile.TemporaryDirectory(prefix="kcsusp-chromium-") as profile:
+        cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+               "--disable-background-networking", "--disable-component-update", "--disable-sync",
+               f"--user-data-dir={profile}", f"--screenshot={png.resolve()}",
+               f"--window-size={int(size[0])},{int(size[1])}", f"--virtual-time-budget={int(budget_ms)}",
+               page.as_uri()]
+        try:
+            subprocess.run(cmd, check=True, timeout=timeout_s, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        except (subprocess.CalledProcessError, subprocess.TimeoutExpired) as exc:
+            raise InputError(f"headless Chromium could not render {page}: {exc}") from None
+    if not png.exists():
+        raise InputError(f"headless Chromium wrote no screenshot of {page}")
+    return png
+
+
+
 def export_html(target, path, **options) -> View:
     """Build the scene of ``target`` (see :func:`build_view`) and write it as a standalone
     HTML file that opens without a server. Returns the :class:`View`."""

@@ -21,6 +21,7 @@ import pinocchio as pin
 import scipy.optimize
 
 import kcsusp
+from kcsusp.axle import load_axle
 from kcsusp.solve import Inputs, _Problem, _start_multipliers, solve, sweep_wheel_travel
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "five_link.toml"
@@ -92,12 +93,30 @@ def main(argv=None):
     rows.append(("  baseline scipy root, warm 250 N step", t_naive_warm,
                  f"success={sol.success}, {sol.nfev} residual calls"))
 
+    # the full default K&C suite of the corner (no axle tests), without and with plots
+    from kcsusp import rig
+    from kcsusp.kc import run_kc
+
+    corner_tests = tuple(t for t in rig.ALL_TESTS if t not in rig.AXLE_TESTS)
+    t_suite, _ = median_time(lambda: [rig.run_suite(kcsusp.load_model(MODEL, mode=m), tests=corner_tests)
+                                      for m in ("kinematic", "compliant")], 3)
+    rows.append(("K&C suite, corner tests, both modes, no plots", t_suite, f"{', '.join(corner_tests)}"))
+    t_axle, _ = median_time(lambda: rig.run_suite(kcsusp.load_model(MODEL, mode="compliant"),
+                                                  axle=load_axle(MODEL, mode="compliant"), tests=rig.ALL_TESTS), 3)
+    rows.append(("K&C suite incl. axle roll/steer, compliant only", t_axle, "corner + axle tests"))
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t_full, _ = median_time(lambda: run_kc([MODEL], tmp, quiet=True, plots=True), 1)
+    rows.append(("kcsusp kc (everything: both modes, axle, plots, HTML)", t_full, "one run"))
+
     print(f"kcsusp {kcsusp.__version__} benchmark, five-link corner ({comp.nv} coordinates compliant, "
           f"{kin.nv} kinematic); medians of {R} runs")
     for name, t, note in rows:
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
-    print("targets (issue 2): warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms")
+    print("targets (issue 2): warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms; "
+          "(issue 4): full corner suite < 1 s without plots")
 
 
 if __name__ == "__main__":

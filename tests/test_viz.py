@@ -5,7 +5,6 @@ headless Chromium (skipped only when /usr/bin/chromium is absent)."""
 
 import base64
 import re
-import subprocess
 import tomllib
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from conftest import FIVE_LINK_TOML
 
 DESIGN = tomllib.loads(FIVE_LINK_TOML.read_text())
 LINKS = ("upper_front", "upper_rear", "lower_front", "lower_rear", "tierod")
-CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM = Path(viz.CHROMIUM)
 POSE = "/meshcat/kcsusp/pose"
 
 
@@ -165,14 +164,10 @@ def test_cli_view_bad_model_is_bad_input(tmp_path, capsys):
 
 # ---------------------------------------------------------------------- real browser
 
-def _screenshot(url: str, png: Path, profile: Path):
-    cmd = [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={profile}", f"--screenshot={png}", "--window-size=1024,768",
-           "--virtual-time-budget=5000", url]
-    subprocess.run(cmd, check=True, timeout=120, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+def _screenshot(page: Path, png: Path):
     from PIL import Image
 
+    viz.headless_screenshot(page, png, size=(1024, 768), budget_ms=5000)
     return np.asarray(Image.open(png).convert("RGB")).astype(float)
 
 
@@ -195,7 +190,7 @@ def test_exported_html_renders_in_headless_chromium(tmp_path, bounce_html):
     empty.write_text(Visualizer(window=viz._OfflineWindow()).static_html())
     blank = tmp_path / "blank.html"
     blank.write_text("<html><body></body></html>")
-    shots = {name: _screenshot(p.resolve().as_uri(), tmp_path / f"{name}.png", tmp_path / f"profile_{name}")
+    shots = {name: _screenshot(p, tmp_path / f"{name}.png")
              for name, p in (("scene", page), ("empty", empty), ("blank", blank))}
     scene, background = shots["scene"], shots["empty"]
     assert shots["blank"].var() < 1.0
