@@ -207,3 +207,32 @@ def test_cli_clearance_bad_input(capsys):
     assert "--travel" in capsys.readouterr().err
     assert main(["clearance", str(FIVE_LINK_TOML), "--spring-radius", "-5"]) == 1
     assert "--spring-radius" in capsys.readouterr().err
+
+
+def test_bodies_from_frames_for_every_template():
+    """Bodies come from the frames, not from names: in every shipped model each moving body
+    with n distinct points has n - 1 segments (a tree), the knuckle a star from the wheel
+    centre; a double wishbone's A-arms are their two arms (the front-rear pivot line, the
+    longest side, is not a segment)."""
+    import glob
+
+    import kcsusp
+    from kcsusp.bodies import KNUCKLE, MOVING, suspension_bodies
+
+    for path in sorted(glob.glob(str(FIVE_LINK_TOML.parent / "*.toml"))):
+        susp = kcsusp.load_model(path, mode="kinematic")
+        for body in suspension_bodies(susp).values():
+            n = len(body.point_frames)
+            if body.kind in (MOVING, KNUCKLE) and n >= 2:
+                assert len(body.segments) == n - 1, (path, body.name)
+            if body.kind == KNUCKLE:
+                centre = body.point_frames.index(susp.wheel.centre_frame) if susp.wheel.centre_frame in \
+                    body.point_frames else 0
+                assert all(centre in seg for seg in body.segments)
+    dw = kcsusp.load_model(FIVE_LINK_TOML.parent / "double_wishbone.toml", mode="kinematic")
+    for name in ("uca", "lca"):
+        body = suspension_bodies(dw)[name]
+        names = [body.point_names[i] for i, _ in body.segments] + [body.point_names[k] for _, k in body.segments]
+        assert sorted(body.point_names) == sorted(f"{name}_{p}" for p in ("front", "rear", "outer")) or \
+            len(body.point_names) == 3
+        assert names.count(f"{name}_outer") == 2, names  # both arms end at the outer ball joint

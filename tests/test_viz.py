@@ -202,3 +202,13 @@ def test_exported_html_renders_in_headless_chromium(tmp_path, bounce_html):
     assert dark > 0.01, dark
     assert float((background[30:].max(axis=2) < 70).mean()) < 0.001
     assert_expected_objects(object_paths(scene_commands(page.read_text())))
+
+
+def test_viewer_without_meshcat_says_so(compliant, monkeypatch):
+    """Without meshcat the viewer raises a one-line InputError naming the package (``kc``
+    then writes its report without view.html and says so)."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "meshcat", None)
+    with pytest.raises(viz.InputError, match="meshcat"):
+        viz.build_view(compliant)
