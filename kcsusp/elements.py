@@ -146,11 +146,7 @@ class Bushing(ForceElement):
             f"{self.name}.k_r{ax}" for ax in ("x", "y", "z"))
 
     def gradient_parameter_jacobian(self, kin):
-        oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
-        Ri, Rj, pj = oMi.rotation, oMj.rotation, oMj.translation
-        d = Ri.T @ (pj - oMi.translation)
-        theta = pin.log3(Ri.T @ Rj)
-        Jl = jlog3(theta)
+        Ri, Rj, pj, d, theta, Jl, _, _, _ = self._forces(kin)
         Ua, Wa = kin.body(self.joint_a)
         Ub, Wb = kin.body(self.joint_b)
         Gp = point_jacobian(Ub, Wb, pj) - point_jacobian(Ua, Wa, pj)

@@ -14,6 +14,7 @@ from kcsusp.linearize import Linearization
 from kcsusp.model import design_constraint_jacobian, mobility
 from kcsusp.solve import solve, sweep_wheel_travel
 
+from geometries import PARALLELOGRAM
 from derivative_checks import chart, fd_gradient, fd_hessian, random_state, relative_error
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
@@ -125,33 +126,6 @@ def test_mirror(models, name, mode):
         assert np.max(np.abs(S @ ha[k] - hb[k])) * 1e3 < 1e-9, k
 
 
-PARALLELOGRAM = """
-[model]
-template = "double_wishbone"
-name = "parallelogram"
-side = "left"
-units = { length = "mm", force = "N", angle = "deg", rotational_stiffness = "N*mm/rad" }
-[hardpoints]
-wheel_centre = [0.0, 760.0, 0.0]
-uca_front    = [150.0, 400.0, 200.0]
-uca_rear     = [-150.0, 400.0, 200.0]
-uca_outer    = [0.0, 700.0, 200.0]
-lca_front    = [150.0, 400.0, -150.0]
-lca_rear     = [-150.0, 400.0, -150.0]
-lca_outer    = [0.0, 700.0, -150.0]
-tierod_inner = [-150.0, 400.0, 20.0]
-tierod_outer = [-150.0, 700.0, 20.0]
-spring_upper = [0.0, 600.0, 400.0]
-spring_lower = [0.0, 600.0, -150.0]
-damper_upper = [10.0, 600.0, 400.0]
-damper_lower = [10.0, 600.0, -150.0]
-[wheel]
-radius = 320.0
-[spring]
-body = "lca"
-rate = 30.0
-design_load = 4000.0
-"""
 
 
 def test_parallelogram_double_wishbone_has_zero_camber_gain(tmp_path):
