@@ -6,8 +6,10 @@ frames, never from a topology's names: every BODY frame belongs to the body of i
 ``parentJoint``; coincident frames on one body (a link's origin at its inner hardpoint, the
 ``<hardpoint>@<body>`` copy of a joint point) count once. A body's shape is a set of
 segments between its points: the knuckle (the wheel's body) is a star from the wheel centre
-to each of its points, every other body the minimum spanning tree of its points (an A-arm
-becomes its two arms, a link with a spring seat on it a chain through the seat). A body with
+to each of its points, every other body the minimum spanning tree of its points in which two
+points joined to one same other body (an A-arm's two chassis pivots) are not connected
+directly: an A-arm becomes its two arms, a link with a spring seat on it a chain through
+the seat. A body with
 fewer than two distinct points (a universal joint's cross, a rack with one tie-rod point)
 has no segments.
 
@@ -97,20 +99,21 @@ def suspension_bodies(susp) -> dict:
     for fid, fr in enumerate(model.frames):
         if fr.type == pin.FrameType.BODY:
             by_joint.setdefault(fr.parentJoint, []).append(fid)
-    out = {}
+    points = {}  # joint -> (frames, names, world points)
     for j in sorted(by_joint):
         # hardpoint frames first, so each point is named after its hardpoint where it has one
         fids = sorted(by_joint[j], key=lambda f: (f not in hardpoint_of, f))
-        oMi_inv = data.oMi[j].inverse()
-        frames, names, pts = [], [], []
+        frames, names, world = [], [], []
         for f in fids:
-            p = data.oMf[f].translation
-            if any(np.linalg.norm(p - data.oMf[g].translation) < COINCIDENT for g in frames):
+            p = data.oMf[f].translation.copy()
+            if any(np.linalg.norm(p - w) < COINCIDENT for w in world):
                 continue
             frames.append(f)
             names.append(hardpoint_of.get(f, model.frames[f].name))
-            pts.append(oMi_inv.act(p))
-        pts = np.array(pts).reshape(-1, 3)
+            world.append(p)
+        points[j] = (frames, names, np.array(world).reshape(-1, 3))
+    out = {}
+    for j, (frames, names, world) in points.items():
         if j == 0:
             kind = CHASSIS
         elif j in wheel_of_joint:
@@ -120,46 +123,65 @@ def suspension_bodies(susp) -> dict:
         if kind == KNUCKLE:
             centre = wheel_of_joint[j].centre_frame
             wc = data.oMf[centre].translation
-            i0 = next((i for i, f in enumerate(frames)
-                       if np.linalg.norm(data.oMf[f].translation - wc) < COINCIDENT), None)
+            i0 = next((i for i, w in enumerate(world) if np.linalg.norm(w - wc) < COINCIDENT), None)
             if i0 is None:
-                frames.insert(0, centre)
-                names.insert(0, hardpoint_of.get(centre, model.frames[centre].name))
-                pts = np.vstack([oMi_inv.act(wc), pts])
+                frames, names = [centre, *frames], [hardpoint_of.get(centre, model.frames[centre].name), *names]
+                world = np.vstack([wc, world])
                 i0 = 0
             segments = tuple((i0, i) for i in range(len(frames)) if i != i0)
         elif kind == CHASSIS:
             segments = ()
         else:
-            segments = minimum_spanning_tree(pts)
-        out[susp.body_names.get(j, model.names[j])] = Body(
-            name=susp.body_names.get(j, model.names[j]), joint=j, kind=kind, point_frames=tuple(frames),
-            point_names=tuple(names), points_local=pts, segments=segments)
+            segments = minimum_spanning_tree(world, penalty=_same_neighbour_penalty(j, world, points))
+        oMi_inv = data.oMi[j].inverse()
+        local = np.array([oMi_inv.act(w) for w in world]).reshape(-1, 3)
+        name = susp.body_names.get(j, model.names[j])
+        out[name] = Body(name=name, joint=j, kind=kind, point_frames=tuple(frames), point_names=tuple(names),
+                         points_local=local, segments=segments)
     return out
 
 
-def minimum_spanning_tree(points) -> tuple:
-    """Edges ``(i, k)`` of the Euclidean minimum spanning tree of ``points`` [n, 3] (Prim)."""
+def _same_neighbour_penalty(joint, world, points) -> np.ndarray:
+    """Extra edge length [m] between two points of a body that are both joined to one same
+    other body: those two points are a pivot axis (an A-arm's front and rear bushings on the
+    chassis), not a member, so the tree avoids that edge unless nothing else connects them."""
+    neighbours = []
+    for p in world:
+        near = set()
+        for k, (_, _, w) in points.items():
+            if k != joint and len(w) and np.min(np.linalg.norm(w - p, axis=1)) < COINCIDENT:
+                near.add(k)
+        neighbours.append(near)
+    n = len(world)
+    pen = np.zeros((n, n))
+    for a in range(n):
+        for b in range(n):
+            if a != b and neighbours[a] & neighbours[b]:
+                pen[a, b] = 1e3
+    return pen
+
+
+def minimum_spanning_tree(points, *, penalty=None) -> tuple:
+    """Edges ``(i, k)`` of the minimum spanning tree of ``points`` [n, 3] (Prim) under the
+    Euclidean edge length plus ``penalty[i, k]`` [m]."""
     pts = np.asarray(points, float)
     n = len(pts)
     if n < 2:
         return ()
-    inside = [0]
-    edges = []
-    best = np.linalg.norm(pts - pts[0], axis=1)
-    parent = np.zeros(n, dtype=int)
-    best[0] = np.inf
+    w = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+    if penalty is not None:
+        w = w + np.asarray(penalty, float)
     done = np.zeros(n, dtype=bool)
     done[0] = True
+    best = w[0].copy()
+    parent = np.zeros(n, dtype=int)
+    edges = []
     for _ in range(n - 1):
-        cand = np.where(done, np.inf, best)
-        k = int(np.argmin(cand))
+        k = int(np.argmin(np.where(done, np.inf, best)))
         edges.append((int(parent[k]), k))
         done[k] = True
-        inside.append(k)
-        d = np.linalg.norm(pts - pts[k], axis=1)
-        closer = (~done) & (d < best)
-        best[closer] = d[closer]
+        closer = (~done) & (w[k] < best)
+        best[closer] = w[k][closer]
         parent[closer] = k
     return tuple(edges)
 

@@ -638,12 +638,36 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
                                                 kin=kin)
         if k == opts.max_iterations:
             break
+        g_only = r - (J.T @ lam) - _bound_force(active, mu, H.shape[0])
         if prob.bounds:
-            active = _qp_active_set(prob, H, J, r, phi, q)
-        dv, lam_all, lu, _ = _kkt_step(prob, H, J, r - (J.T @ lam) - _bound_force(active, mu, H.shape[0]),
-                                       phi, q, active)
-        if not np.all(np.isfinite(dv)):
-            return False, "singular KKT matrix (a free motion or a lock-up)", _Iterate(q, lam, it.iterations + k), None
+            # the active set: ProxSuite's QP on the symmetric tangent predicts it at the first
+            # step; after that a primal-dual update keeps it (add a stop the step would cross,
+            # drop one whose reaction would pull), each time with an exact LU step
+            if k == 0:
+                active = _qp_active_set(prob, H, J, r, phi, q)
+            old_mu = dict(zip([b for b, _ in active], mu))
+            for _ in range(2 * len(prob.bounds) + 2):
+                dv, lam_all, lu, _ = _kkt_step(prob, H, J, g_only, phi, q, active)
+                mu_new = lam_all[prob.m:]
+                keep = [(b, w) for (b, w), m_ in zip(active, mu_new) if (m_ >= 0 if w > 0 else m_ <= 0)]
+                add = []
+                for b in prob.bounds:
+                    if b in [x for x, _ in keep]:
+                        continue
+                    x = q[b[0]] + dv[b[1]]
+                    if x > b[3] + 1e-15:
+                        add.append((b, +1))
+                    elif x < b[2] - 1e-15:
+                        add.append((b, -1))
+                new_active = keep + add
+                if new_active == active:
+                    break
+                active = new_active
+            mu = np.array([old_mu.get(b, 0.0) for b, _ in active])
+            r = g_only + J.T @ lam + _bound_force(active, mu, H.shape[0])
+            merit = prob.merit(r, phi, _bound_violation(prob, q))
+        else:
+            dv, lam_all, lu, _ = _kkt_step(prob, H, J, g_only, phi, q, active)
         # step limiter: a Newton step from far away can swing a softly held link (a bushing's
         # torsion) by radians; cap rotations and translations so the line search starts sane
         rot = prob.rotational

@@ -230,9 +230,11 @@ def test_bodies_from_frames_for_every_template():
                     body.point_frames else 0
                 assert all(centre in seg for seg in body.segments)
     dw = kcsusp.load_model(FIVE_LINK_TOML.parent / "double_wishbone.toml", mode="kinematic")
-    for name in ("uca", "lca"):
-        body = suspension_bodies(dw)[name]
-        names = [body.point_names[i] for i, _ in body.segments] + [body.point_names[k] for _, k in body.segments]
-        assert sorted(body.point_names) == sorted(f"{name}_{p}" for p in ("front", "rear", "outer")) or \
-            len(body.point_names) == 3
-        assert names.count(f"{name}_outer") == 2, names  # both arms end at the outer ball joint
+    bodies = suspension_bodies(dw)
+    for name in ("uca", "lca"):  # the pivot line is never a segment
+        body = bodies[name]
+        edges = {frozenset((body.point_names[i], body.point_names[k])) for i, k in body.segments}
+        assert frozenset((f"{name}_front", f"{name}_rear")) not in edges, edges
+    uca = bodies["uca"]  # three points: front, rear, outer -> the two arms
+    ends = [uca.point_names[i].split("@")[0] for seg in uca.segments for i in seg]
+    assert len(uca.segments) == 2 and ends.count("uca_outer") == 2, ends
