@@ -187,6 +187,9 @@ class Linearization:
         K[:nv, :nv] = self.H
         K[:nv, nv:] = J.T
         K[nv:, :nv] = J
+        if "rack" not in labels:
+            raise InputError(f"model '{susp.name}' has no rigidly driven steering rack: no steer axis "
+                             "(the screw axis of a rack input)")
         rhs = np.zeros(nv + m)
         rhs[nv + labels.index("rack")] = 1.0
         dv = np.linalg.solve(K, rhs)[:nv]

@@ -200,7 +200,8 @@ class Kinematics:
         self.oMi = data.oMi
         self.O = susp.order
         self.nv = model.nv
-        self._J = [None] + [pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD)
+        # reshape: eigenpy returns a 6x1 Jacobian (one coordinate) as a flat vector
+        self._J = [None] + [pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD).reshape(6, model.nv)
                             for j in range(1, model.njoints)]
         self._zero = np.zeros((3, model.nv))
         self._susp = susp

@@ -82,7 +82,8 @@ def _overlay(results, test, cols, fname, out_dir, title):
             if any(col in row for row in t.rows):
                 plot_test(t, col, ax=ax, label=f"{r.model} ({t.mode})")
         ax.set_title(LABELS.get(col, col), fontsize=9)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     for k in range(n, nrows * ncols):
         axes[k // ncols][k % ncols].set_visible(False)
     fig.suptitle(title)

@@ -451,7 +451,11 @@ def bump_caster(susp: Suspension, *, mode: str) -> Metric:
         if not res.converged:
             return Metric("bump_caster", math.nan, "deg/m", "d caster / d z_wc; + axis top leans further rearward in bump",
                           "bounce", mode, note=res.message)
-        ax = Linearization(res).steer_axis()
+        try:
+            ax = Linearization(res).steer_axis()
+        except KcsuspError as exc:
+            return Metric("bump_caster", math.nan, "deg/m", "d caster / d z_wc; + axis top leans further rearward "
+                          "in bump", "bounce", mode, note=str(exc))
         vals.append(math.degrees(M.caster(ax.direction)))
     return Metric("bump_caster", (vals[1] - vals[0]) / (2 * GRADIENT_STEP_M), "deg/m",
                   "d caster / d z_wc at design; + axis top leans further rearward in bump", "bounce", mode,

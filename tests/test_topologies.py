@@ -225,5 +225,79 @@ def test_shipped_urdfs_equal_regeneration():
     from kcsusp.topologies import build_urdf
 
     strip = lambda s: re.sub(r"<!--.*?-->", "", s)  # noqa: E731
-    for name in ["five_link", "four_link", "integral_link", "double_wishbone", "macpherson"]:
+    for name in ["five_link", "four_link", "integral_link", "double_wishbone", "macpherson",
+                 "generic_double_pivot", "generic_semi_trailing"]:
         assert strip((MODELS / "urdf" / f"{name}.urdf").read_text()) == strip(build_urdf(load_spec(MODELS / f"{name}.toml"))), name
+
+
+# ---------------------------------------------------------------- a trailing-arm layout
+
+SEMI = MODELS / "generic_semi_trailing.toml"
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_semi_trailing_arm_generic_layout(mode):
+    """The generic semi-trailing arm (the knuckle is itself an arm on two chassis pivots, no
+    rack): one free motion, balance of chassis reactions, mirror symmetry, derivatives."""
+    susp = kcsusp.load_model(SEMI, mode=mode)
+    assert susp.rack is None and mobility(kcsusp.load_model(SEMI, mode="kinematic"))["free"] == 1
+    res = solve(susp, load=W(fz=3800.0, fy=1500.0, fx=-1000.0, mz=60.0))
+    assert res.converged, res.message
+    f, m, c = res.applied_wrench()
+    tf = sum(r["force"] for r in res.chassis_reactions())
+    tm = sum(r["moment"] + np.cross(r["point"] - c, r["force"]) for r in res.chassis_reactions())
+    assert np.linalg.norm(tf - f) < 1e-9 * np.linalg.norm(f)
+    assert np.linalg.norm(tm - m) < 1e-9 * np.linalg.norm(f)
+    right = kcsusp.load_model(SEMI, mode=mode, side="right")
+    b = solve(right, load=W(fz=3800.0, fy=-1500.0, fx=-1000.0, mz=-60.0))
+    assert np.max(np.abs(np.diag([1, -1, 1]) @ res.wheel_centre - b.wheel_centre)) * 1e3 < 1e-9
+    assert abs(np.degrees(res.toe - b.toe)) < 1e-9 and abs(np.degrees(res.camber - b.camber)) < 1e-9
+    q = random_state(susp, 2, 0.05)
+    for e in susp.elements:
+        E = lambda v: e.evaluate(susp.kinematics(chart(susp, q, v)), hessian=False)[0]  # noqa: E731
+        _, g, H = e.evaluate(susp.kinematics(q))
+        assert relative_error(g, fd_gradient(E, susp.nv)) < 1e-6 and relative_error(H, fd_hessian(E, susp.nv)) < 1e-6
+
+
+def test_semi_trailing_arm_toe_and_camber_from_the_pivot_axis():
+    """Kinematic semi-trailing arm: the wheel turns about the fixed pivot axis, so toe and
+    camber at a rig-held travel follow from Rodrigues' formula with the angle that puts the
+    wheel centre at that height (found here by a scalar root, no Pinocchio): to 1e-9 deg."""
+    from scipy.optimize import brentq
+
+    from kcsusp.conventions import camber, spin_axis_from_angles, toe
+    from kcsusp.spec import load_spec
+
+    spec = load_spec(SEMI)
+    hp = spec.hardpoints
+    p0, u = hp["arm_inner"], hp["arm_outer"] - hp["arm_inner"]
+    u = u / np.linalg.norm(u)
+
+    def rot(alpha):
+        K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+        return np.eye(3) + np.sin(alpha) * K + (1 - np.cos(alpha)) * K @ K
+
+    susp = kcsusp.load_model(SEMI, mode="kinematic")
+    a0 = spin_axis_from_angles(0.0, 0.0, 1)
+    for travel in (-0.06, -0.02, 0.03, 0.07):
+        alpha = brentq(lambda al: (p0 + rot(al) @ (hp["wheel_centre"] - p0))[2] - travel, -1.0, 1.0, xtol=1e-15)
+        a = rot(alpha) @ a0
+        res = solve(susp, wheel_travel=travel)
+        assert res.converged
+        assert abs(np.degrees(res.toe - toe(a, 1))) < 1e-9
+        assert abs(np.degrees(res.camber - camber(a))) < 1e-9
+        assert abs(np.degrees(res.camber)) > 0.3  # not vacuous: a semi-trailing arm cambers in travel
+
+
+def test_pure_trailing_arm_keeps_toe_and_camber(tmp_path):
+    """A trailing arm pivoting about a lateral (y) axis: bump rotates the wheel about its own
+    spin axis direction, so toe and camber stay exactly zero."""
+    text = SEMI.read_text().replace("arm_outer    = [495.6, 580.0, 30.0]", "arm_outer    = [350.0, 580.0, 40.0]")
+    p = tmp_path / "trailing.toml"
+    p.write_text(text)
+    susp = kcsusp.load_model(p, mode="kinematic")
+    for travel in (-0.05, 0.05):
+        res = solve(susp, wheel_travel=travel)
+        assert res.converged
+        assert abs(np.degrees(res.toe)) < 1e-9 and abs(np.degrees(res.camber)) < 1e-9
+        assert abs(res.wheel_centre[0]) > 1e-3  # the wheel centre swings fore-aft: not vacuous

@@ -45,13 +45,20 @@ def check_known_hardpoints(spec, required, errors_module):
             raise errors_module.UnknownHardpoint(name, required, template=spec.template, source=spec.source)
 
 
-def add_knuckle(b: UrdfBuilder, spec):
-    """The knuckle (wheel carrier) on a floating joint, its frame at the wheel centre."""
+def add_knuckle(b: UrdfBuilder, spec, *, pivot=None):
+    """The knuckle (wheel carrier), its frame at the wheel centre: on a floating joint (held
+    by links and arms), or, with ``pivot = (front, rear)``, itself an arm pivoting on the
+    chassis (a trailing or semi-trailing arm: revolute axis in kinematic mode, bushings at
+    both pivots in compliant mode)."""
     wc = spec.hardpoints["wheel_centre"]
-    b.add_body(KNUCKLE, parent=CHASSIS, joint="knuckle_free", joint_type="floating", position=wc)
+    if pivot is None:
+        b.add_body(KNUCKLE, parent=CHASSIS, joint="knuckle_free", joint_type="floating", position=wc)
+    else:
+        add_arm(b, spec, KNUCKLE, pivot[0], pivot[1], None)
     b.add_frame("wheel_centre", body=KNUCKLE, position=wc)
     b.extension("hardpoint", name="wheel_centre", frame="wheel_centre")
-    axis = spin_axis_from_angles(spec.wheel.toe, spec.wheel.camber, spec.s)
+    # the spin axis in the knuckle's body frame (rotated when the knuckle hangs on a bushing)
+    axis = b.rotation_of(KNUCKLE).T @ spin_axis_from_angles(spec.wheel.toe, spec.wheel.camber, spec.s)
     b.extension("wheel", name="wheel", body=KNUCKLE, centre_frame="wheel_centre",
                 radius=spec.wheel.radius, spin_axis=axis, tyre_rate=spec.wheel.tyre_rate)
 

@@ -56,6 +56,8 @@ class Layout:
     strut: Strut | None = None
     knuckle_points: tuple = ()
     chassis_points: tuple = ()
+    #: (front, rear): the knuckle is itself an arm pivoting on the chassis (trailing arm)
+    knuckle_pivot: tuple | None = None
     rack_at: str | None = None
     spring_upper_body: str = base.CHASSIS
     hardpoints: tuple = field(default=())
@@ -68,7 +70,7 @@ class Layout:
             names += [a.front, a.rear, *( [a.outer] if a.outer else []), *a.points]
         if self.strut:
             names += [self.strut.top, self.strut.lower]
-        names += list(self.knuckle_points) + list(self.chassis_points)
+        names += list(self.knuckle_points) + list(self.chassis_points) + list(self.knuckle_pivot or ())
         seen = []
         for n in names:
             if n not in seen:
@@ -91,6 +93,8 @@ def build(spec, layout: Layout, *, template: str) -> str:
         sites |= {a.front, a.rear} | ({a.outer} if a.outer else set())
     if layout.strut:
         sites.add(layout.strut.top)
+    if layout.knuckle_pivot:
+        sites |= set(layout.knuckle_pivot)
     for name in spec.bushings:
         if name not in sites:
             raise ModelFileError(f"bushing '{name}' is not at a joint of template '{template}' "
@@ -109,7 +113,11 @@ def build(spec, layout: Layout, *, template: str) -> str:
 
     b = UrdfBuilder(spec.name)
     b.extension("model", name=spec.name, template=template, side=spec.side)
-    base.add_knuckle(b, spec)
+    if layout.knuckle_pivot:
+        if len(layout.knuckle_pivot) != 2 or _distance(spec, *layout.knuckle_pivot) < 1e-3:
+            raise GeometryError(f"[layout].knuckle_pivot must name two distinct hardpoints, got "
+                                f"{list(layout.knuckle_pivot)}", source=spec.source)
+    base.add_knuckle(b, spec, pivot=layout.knuckle_pivot)
     for name in layout.knuckle_points:
         base.add_point(b, name, base.KNUCKLE, spec)
     for name in layout.chassis_points:
@@ -173,7 +181,8 @@ def layout_from_dict(raw: dict, *, source=None) -> Layout:
     if not isinstance(raw, dict):
         raise ModelFileError("template 'generic' needs a [layout] table (links, arms, strut, rack_at)",
                              source=source)
-    known = {"links", "arms", "strut", "knuckle_points", "chassis_points", "rack_at", "spring_upper_body"}
+    known = {"links", "arms", "strut", "knuckle_points", "chassis_points", "knuckle_pivot", "rack_at",
+             "spring_upper_body"}
     for key in raw:
         if key not in known:
             raise ModelFileError(f"[layout]: unknown key '{key}' (known: {', '.join(sorted(known))})",
@@ -210,6 +219,7 @@ def layout_from_dict(raw: dict, *, source=None) -> Layout:
         strut=strut,
         knuckle_points=tuple(raw.get("knuckle_points", ())),
         chassis_points=tuple(raw.get("chassis_points", ())),
+        knuckle_pivot=tuple(raw["knuckle_pivot"]) if "knuckle_pivot" in raw else None,
         rack_at=raw.get("rack_at"),
         spring_upper_body=raw.get("spring_upper_body", base.CHASSIS),
     )
