@@ -36,6 +36,9 @@ LABELS = {
     "right_camber_deg": "right camber [deg], + top outboard",
     "roll_moment_Nm": "roll moment [N*m]",
     "left_steer_deg": "left steer angle [deg], + left",
+    "left_wc_dy_mm": "left WC dy [mm], + left",
+    "left_wc_dx_mm": "left WC dx [mm], + forward",
+    "right_wc_dx_mm": "right WC dx [mm], + forward",
     "right_steer_deg": "right steer angle [deg], + left",
     "ackermann_percent": "Ackermann [%]",
 }
@@ -58,9 +61,14 @@ def plot_test(test, y, *, ax=None, label=None):
         fig, axes = _figure(1, 1, (6, 4))
         ax = axes[0][0]
     x = np.array([r[test.x] for r in test.rows], float)
+    groups = sorted({r.get("arrangement", "") for r in test.rows})
     for col in ys:
-        ax.plot(x, test.column(col), "-" if test.mode == "compliant" else "--", marker=".",
-                label=label or f"{test.model} {test.mode} {col}")
+        y = test.column(col)
+        for grp in groups:
+            sel = np.array([r.get("arrangement", "") == grp for r in test.rows])
+            tag = f" {grp}" if grp else ""
+            ax.plot(x[sel], y[sel], "-" if test.mode == "compliant" else "--", marker="." if grp != "opposed" else "x",
+                    label=(label or f"{test.model} {test.mode} {col}") + tag)
         ax.set_ylabel(LABELS.get(col, col))
     ax.set_xlabel(LABELS.get(test.x, test.x))
     ax.grid(True, alpha=0.3)
@@ -112,6 +120,10 @@ def standard_plots(results, out_dir) -> list:
          "Roll: opposite wheel travel at constant total load"),
         ("axle_steer", ["left_steer_deg", "right_steer_deg", "ackermann_percent"], "axle_steer.png",
          "Axle steer and Ackermann"),
+        ("axle_lateral", ["left_toe_deg", "left_camber_deg", "left_wc_dy_mm", "right_toe_deg"], "axle_lateral.png",
+         "Axle lateral force, parallel and opposed"),
+        ("axle_braking", ["left_toe_deg", "left_wc_dx_mm", "right_toe_deg", "right_wc_dx_mm"], "axle_braking.png",
+         "Axle braking force, parallel and opposed"),
     ]
     out = []
     for test, cols, fname, title in specs:

@@ -31,7 +31,7 @@ from .model import Suspension
 from .solve import CornerResult, Equilibrium, solve
 
 CORNER_TESTS = ("bounce", "steer", "lateral", "braking", "traction", "aligning", "load_cases")
-AXLE_TESTS = ("roll", "axle_steer")
+AXLE_TESTS = ("roll", "axle_steer", "axle_lateral", "axle_braking")
 ALL_TESTS = CORNER_TESTS + AXLE_TESTS
 
 BOUNCE_MM = tuple(float(t) for t in range(-80, 81, 5))
@@ -607,6 +607,53 @@ def axle_steer(axle: Suspension, vehicle: dict, *, n=17, progress=None) -> TestR
     return TestResult(f"axle_steer_{axle.mode}", "axle_steer", axle.mode, axle.name, "rack_mm", rows)
 
 
+def axle_load_sweep(axle: Suspension, kind: str, *, values=None, progress=None) -> TestResult:
+    """Parallel and opposed static load tests on the axle, design vertical loads held, both
+    wheels free. ``kind="lateral"``: Fy at both contact points, parallel (same direction) or
+    opposed (left +F, right -F: both outward for F > 0). ``kind="braking"``: braking force at
+    both contact points (Fx = -F), parallel, or opposed (left braking, right driving)."""
+    if kind not in ("lateral", "braking"):
+        raise InputError(f"axle load sweep kind must be 'lateral' or 'braking', got {kind!r}")
+    values = list(values if values is not None else (LATERAL_N if kind == "lateral" else BRAKING_N))
+    fz = {c.name: design_load(axle, c) for c in axle.corners}
+    rows = []
+    for arrangement in ("parallel", "opposed"):
+        def loads(v):
+            out = {}
+            for c in axle.corners:
+                sign = 1.0 if (arrangement == "parallel" or c.name == "left") else -1.0
+                if kind == "lateral":
+                    out[c.name] = WheelLoad.from_engineering(fy=sign * v, fz=fz[c.name])
+                else:
+                    out[c.name] = WheelLoad.from_engineering(fx=-sign * v, fz=fz[c.name])
+            return out
+
+        order, i0 = _outward(values)
+        part = [None] * len(values)
+        warm = {}
+        for i in order:
+            start = warm.get("up" if i >= i0 else "down", warm.get("centre"))
+            res = solve(axle, load=loads(values[i]), warm_start=start)
+            extra = {f"{kind}_force_N": values[i], "arrangement": arrangement}
+            if not res.converged:
+                part[i] = _nan_row(extra, res)
+            else:
+                row = dict(extra)
+                row["converged"], row["status"], row["message"] = True, res.status, res.message
+                for side in ("left", "right"):
+                    r = corner_row(res, side)
+                    for k in ("toe_deg", "camber_deg", "wc_dx_mm", "wc_dy_mm", "wc_dz_mm"):
+                        row[f"{side}_{k}"] = r[k]
+                part[i] = row
+                warm["up" if i >= i0 else "down"] = res
+                if i == i0:
+                    warm["centre"] = res
+            if progress is not None:
+                progress.update(1)
+        rows += part
+    return TestResult(f"axle_{kind}_{axle.mode}", f"axle_{kind}", axle.mode, axle.name, f"{kind}_force_N", rows)
+
+
 def axle_compliance_metrics(axle: Suspension, *, mode: str) -> tuple:
     """12x12 axle compliance at the design loads and the parallel / opposed lateral and
     braking compliances and steers of the left wheel from it."""
@@ -675,6 +722,10 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
             tr = roll(axle, progress=progress)
             out_tests[tr.name] = tr
             out_metrics += roll_metrics(axle, tr, mode=mode)
+        for kind in ("lateral", "braking"):
+            if f"axle_{kind}" in tests:
+                tr = axle_load_sweep(axle, kind, progress=progress)
+                out_tests[tr.name] = tr
         if "axle_steer" in tests and axle.rack is not None:
             tr = axle_steer(axle, vehicle, progress=progress)
             out_tests[tr.name] = tr
@@ -704,4 +755,6 @@ def points_in(tests, corner: Suspension, axle: Suspension | None) -> int:
             n += len(ROLL_DEG)
         elif axle is not None and t == "axle_steer" and axle.rack is not None:
             n += 17
+        elif axle is not None and t in ("axle_lateral", "axle_braking"):
+            n += 2 * (len(LATERAL_N) if t == "axle_lateral" else len(BRAKING_N))
     return n

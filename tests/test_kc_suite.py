@@ -259,3 +259,21 @@ def test_two_models_overlay_and_delta(tmp_path):
     assert html.count("data:image/png;base64,") >= 3 and "four_link_example" in html
     bounce = pd.read_csv(out / "tables" / "bounce_compliant.csv")
     assert set(bounce["model"]) == {"five_link_example", "four_link_example"}
+
+
+def test_axle_parallel_and_opposed_sweeps_agree_with_the_12x12_compliance():
+    """Axle load sweeps: the slope at zero of the left toe and WC displacement under parallel
+    and opposed lateral forces equals the 12x12-compliance metrics (10 N steps, 1e-4)."""
+    axle = load_axle(FIVE, mode="compliant")
+    ms = {m.name: m.value for m in rig.axle_compliance_metrics(axle, mode="compliant")[0]}
+    t = rig.axle_load_sweep(axle, "lateral", values=(-10.0, 0.0, 10.0))
+    for arrangement in ("parallel", "opposed"):
+        rows = [r for r in t.rows if r["arrangement"] == arrangement]
+        assert all(r["converged"] for r in rows)
+        dy = (rows[2]["left_wc_dy_mm"] - rows[0]["left_wc_dy_mm"]) / 20.0 * 1e3
+        dtoe = (rows[2]["left_toe_deg"] - rows[0]["left_toe_deg"]) / 20.0 * 1e3
+        assert dy == pytest.approx(ms[f"{arrangement}_lateral_compliance"], rel=1e-4)
+        assert dtoe == pytest.approx(ms[f"{arrangement}_lateral_steer"], rel=1e-4)
+    # symmetric axle: opposed forces give mirrored wheels, parallel ones do not
+    opp = [r for r in t.rows if r["arrangement"] == "opposed"][2]
+    assert opp["left_toe_deg"] == pytest.approx(opp["right_toe_deg"], abs=1e-9)
