@@ -50,8 +50,8 @@ class SolveOptions:
     min_continuation_step: float = 2.0 ** -14
     stability_tolerance: float = 1e-7  # relative to the largest reduced stiffness
     lockup_tolerance: float = 1e-8  # smallest / largest singular value of J
-    max_rotation_step: float = 0.1  # [rad] per Newton step
-    max_translation_step: float = 0.02  # [m] per Newton step
+    max_rotation_step: float = 0.2  # [rad] per Newton step
+    max_translation_step: float = 0.05  # [m] per Newton step
 
 
 @dataclass(frozen=True)
