@@ -57,6 +57,16 @@ class BallJoint(Constraint):
     def support_joints(self):
         return (self.joint_a, self.joint_b)
 
+    def batch_key(self):
+        """Ball joints evaluate together (:mod:`kcsusp.batched`)."""
+        return "ball"
+
+    @staticmethod
+    def batch(items):
+        from .batched import BallJointBatch
+
+        return BallJointBatch(items)
+
     def evaluate(self, kin):
         p1 = kin.oMf[self.frame1].translation
         p2 = kin.oMf[self.frame2].translation

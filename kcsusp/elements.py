@@ -81,6 +81,16 @@ class Bushing(ForceElement):
     def support_joints(self):
         return (self.joint_a, self.joint_b)
 
+    def batch_key(self):
+        """Bushings on the chassis evaluate together (:mod:`kcsusp.batched`)."""
+        return "chassis" if self.joint_a == 0 else None
+
+    @staticmethod
+    def batch(items):
+        from .batched import ChassisBushingBatch
+
+        return ChassisBushingBatch(items)
+
     def deflection(self, kin):
         oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
         Ri, Rj = oMi.rotation, oMj.rotation

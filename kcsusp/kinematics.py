@@ -80,11 +80,16 @@ def order_matrix(model) -> np.ndarray:
 
 # --------------------------------------------------------------------- SO(3) helpers
 
+C_SERIES_BELOW = 0.15  # [rad]
+
+
 def _c_coeff(t: float):
     """``c(t) = 1/t^2 - (1 + cos t) / (2 t sin t)`` and ``c'(t) / t``."""
-    if t < 1e-3:
+    if t < C_SERIES_BELOW:
+        # the closed form cancels ~1/t^3 terms; below 0.15 rad the series is exact to round-off
         t2 = t * t
-        return 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0, 1.0 / 360.0 + t2 / 7560.0
+        return (1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 ** 3 / 1209600.0 + t2 ** 4 / 47900160.0,
+                1.0 / 360.0 + t2 / 7560.0 + t2 * t2 / 201600.0 + t2 ** 3 / 5987520.0)
     half = 0.5 * t
     cot = math.cos(half) / math.sin(half)
     csc2 = 1.0 / math.sin(half) ** 2

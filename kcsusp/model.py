@@ -140,6 +140,14 @@ class Suspension:
     def kinematics(self, q, data=None) -> "Kinematics":
         return Kinematics(self, q, data)
 
+    def scratch_data(self):
+        """A Pinocchio Data reused by the solver (creating one costs ~0.1 ms). Not for
+        concurrent solves on one Suspension in threads; Dask workers get their own copy."""
+        data = self._support_cache.get("__data__")
+        if data is None:
+            data = self._support_cache["__data__"] = self.model.createData()
+        return data
+
     def support_flat(self, idx) -> np.ndarray:
         key = idx.tobytes()
         out = self._support_cache.get(key)

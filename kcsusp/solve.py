@@ -120,10 +120,29 @@ def make_inputs(susp: Suspension, load=None, rack_travel=0.0, wheel_travel=None)
     return Inputs(loads, float(rack_travel), wts)
 
 
+def _grouped(items, batched: bool):
+    """Items to evaluate: single items, or one batch object per (class, batch_key) group of
+    two or more (any class may offer ``batch_key()`` and ``batch(items)``). Returns
+    [(evaluator, member positions)]."""
+    out, groups = [], {}
+    for i, it in enumerate(items):
+        key = it.batch_key() if batched and hasattr(it, "batch_key") else None
+        if key is None:
+            out.append((it, [i]))
+        else:
+            groups.setdefault((type(it), key), []).append(i)
+    for (cls, _), idx in groups.items():
+        if len(idx) == 1:
+            out.append((items[idx[0]], idx))
+        else:
+            out.append((cls.batch([items[i] for i in idx]), idx))
+    return out
+
+
 class _Problem:
     """The elements, constraint rows and bounds of one solve."""
 
-    def __init__(self, susp: Suspension, inputs: Inputs):
+    def __init__(self, susp: Suspension, inputs: Inputs, *, batched: bool = True):
         self.susp = susp
         self.inputs = inputs
         rack = susp.rack
@@ -162,6 +181,12 @@ class _Problem:
         self.sizes = [c.size for c in cons]
         self.m = sum(self.sizes)
         self.f_ref = max([F_REF_MIN] + [ld.scale for ld in inputs.loads])
+        offsets = np.cumsum([0] + self.sizes)
+        self._element_eval = [e for e, _ in _grouped(self.elements, batched)]
+        self._constraint_eval = []
+        for c, idx in _grouped(cons, batched):
+            rows = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx else np.zeros(0, int)
+            self._constraint_eval.append((c, rows))
         scale = susp.coordinate_scale
         self.r_weight = 1.0 / (self.f_ref * scale)
         self.phi_weight = 1.0 / L_REF
@@ -173,8 +198,8 @@ class _Problem:
         H = np.zeros((nv, nv)) if hessian else None
         Hf = H.reshape(-1) if hessian else None
         V = 0.0
-        for e in self.elements:
-            sj = e.support_joints()
+        for e in self._element_eval:
+            sj = e.support_joints() if hasattr(e, "support_joints") else None
             if sj is None:
                 ve, ge, he = e.evaluate(kin, hessian=hessian)
                 g += ge
@@ -195,25 +220,23 @@ class _Problem:
                 Hf[rk.flat] -= dQ.reshape(-1)
         phi = np.empty(self.m)
         J = np.zeros((self.m, nv))
-        k = 0
-        for c, n in zip(self.constraints, self.sizes):
-            sj = c.support_joints()
+        for c, rows in self._constraint_eval:
+            sj = c.support_joints() if hasattr(c, "support_joints") else None
             if sj is None:
-                phi[k:k + n], J[k:k + n] = c.evaluate(kin)
+                phi[rows], J[rows] = c.evaluate(kin)
                 if hessian:
-                    hc = c.hessian(kin, lam[k:k + n])
+                    hc = c.hessian(kin, lam[rows])
                     if hc is not None:
                         H += hc
             else:
                 rk = kin.restricted(sj)
                 phi_c, J_c = c.evaluate(rk)
-                phi[k:k + n] = phi_c
-                J[k:k + n, rk.idx] = J_c
+                phi[rows] = phi_c
+                J[np.ix_(rows, rk.idx)] = J_c
                 if hessian:
-                    hc = c.hessian(rk, lam[k:k + n])
+                    hc = c.hessian(rk, lam[rows])
                     if hc is not None:
                         Hf[rk.flat] += hc.reshape(-1)
-            k += n
         return V, g, H, phi, J
 
     def merit(self, r, phi, bound_violation=0.0):
@@ -608,7 +631,7 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
     """Newton-KKT from ``it``. Returns (converged, message, iterate, diagnostics)."""
     susp = prob.susp
     model = susp.model
-    data = model.createData()
+    data = susp.scratch_data()
     q, lam = it.q.copy(), it.lam.copy()
     active = []
     mu = np.zeros(0)
@@ -634,8 +657,7 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
                 and np.max(np.abs(phi), initial=0.0) * prob.phi_weight < opts.tolerance)
         if done and _multiplier_signs_ok(active, mu):
             it = _Iterate(q, lam, it.iterations + k)
-            return True, "converged", it, dict(H=H, J=J, r=r, phi=phi, active=active, mu=mu, lu=lu, merit=merit,
-                                                kin=kin)
+            return True, "converged", it, dict(H=H, J=J, r=r, phi=phi, active=active, mu=mu, lu=lu, merit=merit)
         if k == opts.max_iterations:
             break
         g_only = r - (J.T @ lam) - _bound_force(active, mu, H.shape[0])
