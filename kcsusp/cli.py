@@ -99,9 +99,11 @@ def _parser() -> argparse.ArgumentParser:
                                    "(a slider picks the point) over a ghost of the design pose. With --out, a "
                                    "standalone HTML file that opens without a server.")
     v.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
-    v.add_argument("--test", choices=("bounce", "steer"), default=None,
-                   help="animate a sweep: bounce (rig holds the wheel centre, -80..+80 mm) or steer (rack "
-                        "travel over +/-0.8 of its limit at design height) (default: the design pose)")
+    v.add_argument("--test", choices=("bounce", "steer", "lateral", "roll"), default=None,
+                   help="animate a sweep: bounce (rig holds the wheel centre, -80..+80 mm), steer (rack "
+                        "travel over +/-0.8 of its limit at design height), lateral (Fy -3..+3 kN at the "
+                        "contact point, design load held) or roll (the axle of a hardpoint file, -3..+3 deg "
+                        "at constant total load) (default: the design pose)")
     v.add_argument("--out", metavar="FILE.html", default=None,
                    help="write a standalone HTML file (default: serve live from a meshcat server)")
     v.add_argument("--labels", action="store_true", help="name every hardpoint in the scene")
@@ -284,7 +286,14 @@ def _cmd_view(args) -> int:
     from .model import load_model
     from .viz import view
 
-    susp = load_model(args.model, mode=args.mode, side=args.side)
+    if args.test == "roll":
+        if not str(args.model).lower().endswith(".toml"):
+            raise InputError("--test roll builds the axle from a hardpoint file (.toml)")
+        from .axle import load_axle
+
+        susp = load_axle(args.model, mode=args.mode)
+    else:
+        susp = load_model(args.model, mode=args.mode, side=args.side)
     v = view(susp, out=args.out, open_browser=not args.no_browser, test=args.test, labels=args.labels,
              forces=not args.no_forces, closest=args.closest)
     for msg in v.failed:

@@ -72,6 +72,8 @@ class TestResult:
     model: str
     x: str  # the column the test sweeps
     rows: list = field(default_factory=list)
+    #: the Equilibrium of each row (None where it failed), for viewers; not written to tables
+    equilibria: list = field(default_factory=list, repr=False)
 
     def to_dataframe(self):
         import pandas as pd
@@ -217,6 +219,7 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
     Returns rows in the order of ``values``."""
     order, i0 = _outward(values)
     rows = [None] * len(values)
+    eqs = [None] * len(values)
     warm = {}
     for i in order:
         v = values[i]
@@ -231,6 +234,7 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
             row = corner_row(res, corner, lin=lin, travel=travel)
             row.update(extra(v))
             rows[i] = row
+            eqs[i] = res
             if i == i0:
                 warm["centre"] = res
             warm["up" if i >= i0 else "down"] = res
@@ -238,16 +242,16 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
             rows[i] = _nan_row(extra(v), res)
         if progress is not None:
             progress.update(1)
-    return rows
+    return rows, eqs
 
 
 def bounce(susp: Suspension, *, travels_mm=BOUNCE_MM, progress=None) -> TestResult:
     """Parallel wheel travel: the rig holds the wheel centre at each travel [mm], rack
     fixed, other loads zero. Columns include the local exact rates (bump steer, camber gain,
     wheel rate, motion ratio) and the kinematic roll centre from the tangent."""
-    rows = _sweep(susp, [t * 1e-3 for t in travels_mm], lambda t: {"wheel_travel": t}, progress=progress,
-                  need_lin=True, travel=True, extra=lambda t: {"wheel_travel_mm": t * 1e3})
-    return TestResult(f"bounce_{susp.mode}", "bounce", susp.mode, susp.name, "wheel_travel_mm", rows)
+    rows, eqs = _sweep(susp, [t * 1e-3 for t in travels_mm], lambda t: {"wheel_travel": t}, progress=progress,
+                       need_lin=True, travel=True, extra=lambda t: {"wheel_travel_mm": t * 1e3})
+    return TestResult(f"bounce_{susp.mode}", "bounce", susp.mode, susp.name, "wheel_travel_mm", rows, eqs)
 
 
 def steer(susp: Suspension, *, n=17, progress=None) -> TestResult:
@@ -256,16 +260,16 @@ def steer(susp: Suspension, *, n=17, progress=None) -> TestResult:
         raise InputError(f"model '{susp.name}' has no steering rack: no steer test")
     lim = susp.rack.travel_limit
     racks = list(np.linspace(-lim, lim, n))
-    rows = _sweep(susp, racks, lambda r: {"rack_travel": r, "wheel_travel": 0.0}, progress=progress,
-                  need_lin=True, extra=lambda r: {"rack_mm": r * 1e3})
-    return TestResult(f"steer_{susp.mode}", "steer", susp.mode, susp.name, "rack_mm", rows)
+    rows, eqs = _sweep(susp, racks, lambda r: {"rack_travel": r, "wheel_travel": 0.0}, progress=progress,
+                       need_lin=True, extra=lambda r: {"rack_mm": r * 1e3})
+    return TestResult(f"steer_{susp.mode}", "steer", susp.mode, susp.name, "rack_mm", rows, eqs)
 
 
 def _load_sweep(susp, test, values, make_load, xcol, progress):
     fz = design_load(susp)
-    rows = _sweep(susp, list(values), lambda v: {"load": make_load(v, fz)}, progress=progress,
-                  extra=lambda v: {xcol: v})
-    return TestResult(f"{test}_{susp.mode}", test, susp.mode, susp.name, xcol, rows)
+    rows, eqs = _sweep(susp, list(values), lambda v: {"load": make_load(v, fz)}, progress=progress,
+                       extra=lambda v: {xcol: v})
+    return TestResult(f"{test}_{susp.mode}", test, susp.mode, susp.name, xcol, rows, eqs)
 
 
 #: the static load cases of the foundation issue: name -> WheelLoad keywords [N, N*m] (loads
@@ -493,6 +497,7 @@ def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
     total0 = base.corner("left").rig_force + base.corner("right").rig_force
     order, i0 = _outward(angles_deg)
     out = [None] * len(angles_deg)
+    eqs = [None] * len(angles_deg)
     warm = {"up": base, "down": base}
     for i in order:
         phi = math.radians(angles_deg[i])
@@ -528,10 +533,11 @@ def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
             row["roll_moment_Nm"] = 0.5 * t * (row["left_rig_force_N"] - row["right_rig_force_N"])
             row["total_vertical_load_N"] = row["left_rig_force_N"] + row["right_rig_force_N"]
             out[i] = row
+            eqs[i] = res
             warm["up" if i >= i0 else "down"] = res
         if progress is not None:
             progress.update(1)
-    return TestResult(f"roll_{axle.mode}", "roll", axle.mode, axle.name, "roll_deg", out)
+    return TestResult(f"roll_{axle.mode}", "roll", axle.mode, axle.name, "roll_deg", out, eqs)
 
 
 def roll_metrics(axle: Suspension, test: TestResult, *, mode: str) -> list:

@@ -40,7 +40,7 @@ from .clearance import (DEFAULT_KNUCKLE_RADIUS, DEFAULT_LINK_RADIUS, DEFAULT_SPR
                         DEFAULT_TYRE_WIDTH)
 from .errors import InputError
 
-TESTS = ("bounce", "steer")
+TESTS = ("bounce", "steer", "lateral", "roll")
 BOUNCE_TRAVELS_MM = tuple(float(t) for t in range(-80, 81, 5))
 STEER_FRACTION = 0.8  # steer sweep: +/- this fraction of the rack travel limit
 STEER_STEPS = 33
@@ -307,18 +307,44 @@ def sweep_for_test(susp, test: str) -> _Frames:
         values = [round(v, 6) for v in np.linspace(-lim, lim, STEER_STEPS) * 1e3]
         results = _steer_sweep(susp, [v * 1e-3 for v in values])
         label = "rack travel [mm]"
+    elif test in ("lateral", "roll"):
+        from . import rig
+
+        if test == "roll":
+            if not susp.is_axle:
+                raise InputError("the roll test needs an axle: give a hardpoint file to 'kcsusp view MODEL.toml "
+                                 "--test roll' (it builds the axle), or kcsusp.axle.load_axle(...) in Python")
+            tr = rig.roll(susp)
+            label = "roll angle [deg]"
+        else:
+            if susp.is_axle:
+                raise InputError("the lateral viewer test is a single-corner test: give a corner model")
+            tr = rig.lateral(susp)
+            label = "lateral force [N]"
+        values = [r[tr.x] for r in tr.rows]
+        results = [e if e is not None else _Failed(r["status"], r["message"]) for e, r in zip(tr.equilibria, tr.rows)]
     else:
         raise InputError(f"unknown viewer test '{test}' (known: {', '.join(TESTS)})")
+    unit = label.split("[")[-1].rstrip("]")
     eqs, vals, failed = [], [], []
     for v, res in zip(values, results):
         if res.converged:
             eqs.append(res)
             vals.append(v)
         else:
-            failed.append(f"{label.split(' [')[0]} {v:+g} mm: {res.status}: {res.message}")
+            failed.append(f"{label.split(' [')[0]} {v:+g} {unit}: {res.status}: {res.message}")
     if not eqs:
         raise InputError(f"the {test} sweep of '{susp.name}' found no equilibrium: {failed[0]}")
     return _Frames(eqs, vals, label, failed)
+
+
+@dataclass
+class _Failed:
+    """A sweep point without an equilibrium (status and reason only)."""
+
+    status: str
+    message: str
+    converged: bool = False
 
 
 def _steer_sweep(susp, racks_m) -> list:

@@ -16,6 +16,8 @@ from kcsusp.cli import main
 
 from conftest import FIVE_LINK_TOML
 
+import kcsusp
+
 DESIGN = tomllib.loads(FIVE_LINK_TOML.read_text())
 LINKS = ("upper_front", "upper_rear", "lower_front", "lower_rear", "tierod")
 CHROMIUM = Path(viz.CHROMIUM)
@@ -212,3 +214,25 @@ def test_viewer_without_meshcat_says_so(compliant, monkeypatch):
     monkeypatch.setitem(sys.modules, "meshcat", None)
     with pytest.raises(viz.InputError, match="meshcat"):
         viz.build_view(compliant)
+
+
+def test_lateral_and_roll_viewer_tests(compliant):
+    """The lateral test animates the Fy sweep on the corner (7 frames, slider in N); the
+    roll test animates the axle (both knuckles keyframed, slider in deg); roll on a corner
+    model is refused with a message saying to give the axle."""
+    from kcsusp.axle import load_axle
+
+    lat = viz.build_view(compliant, test="lateral", forces=False)
+    cmds = scene_commands(lat.html())
+    controls = [c for c in cmds if c["type"] == "set_control"]
+    assert lat.frames == 7 and controls[0]["name"] == "lateral force [N]"
+    assert (controls[0]["min"], controls[0]["max"]) == (-3000.0, 3000.0)
+    axle = load_axle(FIVE_LINK_TOML, mode="compliant")
+    roll = viz.build_view(axle, test="roll", forces=False)
+    cmds = scene_commands(roll.html())
+    anim = [c for c in cmds if c["type"] == "set_animation"][0]
+    paths = {a["path"] for a in anim["animations"]}
+    assert any(p.endswith("left.knuckle") for p in paths) and any(p.endswith("right.knuckle") for p in paths)
+    assert roll.frames == 7
+    with pytest.raises(kcsusp.InputError, match="roll test needs an axle"):
+        viz.build_view(compliant, test="roll")
