@@ -72,15 +72,17 @@ def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -
                 # noted once; the axle is built from a hardpoint file only
                 pass
         if result is None:
-            result = rig.KCResult(corner.name, corner.describe().replace(", kinematic mode", ", kinematic and "
-                                                                        "compliant modes"))
+            result = rig.KCResult(corner.name, "")
+            parts = []
             if axle is None and any(t in rig.AXLE_TESTS for t in tests):
                 result.notes.append("axle tests skipped: the axle is built from a hardpoint (.toml) file")
+        parts.append(corner.describe())
         t, m, c, notes = rig.run_suite(corner, axle=axle, tests=tests, vehicle=vehicle, progress=progress)
         result.tests.update(t)
         result.metrics += m
         result.compliance.update({f"{k}_{mode}": v for k, v in c.items()})
         result.notes += notes
+    result.description = "; ".join(parts)
     return result
 
 
