@@ -221,11 +221,13 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
     rows = [None] * len(values)
     eqs = [None] * len(values)
     warm = {}
+    prev = {}
     for i in order:
         v = values[i]
-        start = warm.get("up" if i >= i0 else "down", warm.get("centre"))
+        branch = "up" if i >= i0 else "down"
+        start = warm.get(branch, warm.get("centre"))
         try:
-            res = solve(susp, warm_start=start, **make_kwargs(v))
+            res = solve(susp, warm_start=start, previous=prev.get(branch), **make_kwargs(v))
         except KcsuspError as exc:
             rows[i] = _nan_row(extra(v), None, str(exc))
             continue
@@ -237,7 +239,8 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
             eqs[i] = res
             if i == i0:
                 warm["centre"] = res
-            warm["up" if i >= i0 else "down"] = res
+            prev[branch] = start if start is not None and start is not res else None
+            warm[branch] = res
         else:
             rows[i] = _nan_row(extra(v), res)
         if progress is not None:

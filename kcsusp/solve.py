@@ -815,8 +815,37 @@ def design_inputs(susp: Suspension) -> Inputs:
     return Inputs(tuple(loads), 0.0, (None,) * len(loads))
 
 
+def _input_vector(inputs: Inputs) -> np.ndarray:
+    parts = [inputs.rack_travel]
+    for load, wt in zip(inputs.loads, inputs.wheel_travels):
+        parts += list(load.force) + list(load.moment) + [load.traction, 0.0 if wt is None else wt]
+    return np.array(parts)
+
+
+def _secant_start(susp, prob, warm: Equilibrium, previous: Equilibrium, inputs: Inputs):
+    """Secant predictor along a path of inputs: when the new inputs continue the step from
+    ``previous`` to ``warm`` on a straight line, extrapolate ``q`` and ``lambda`` by the same
+    ratio (second-order start instead of first-order). None when it does not apply."""
+    if (previous is None or not previous.converged or previous.suspension is not susp
+            or len(previous.multipliers) != prob.m or len(warm.multipliers) != prob.m):
+        return None
+    d0 = _input_vector(warm.inputs) - _input_vector(previous.inputs)
+    d1 = _input_vector(inputs) - _input_vector(warm.inputs)
+    n0, n1 = np.linalg.norm(d0), np.linalg.norm(d1)
+    if n0 == 0.0 or n1 == 0.0 or d0 @ d1 < (1.0 - 1e-9) * n0 * n1:
+        return None
+    ratio = n1 / n0
+    if ratio > 2.0:
+        return None
+    dq = pin.difference(susp.model, previous.q, warm.q)
+    q = pin.integrate(susp.model, warm.q, ratio * dq)
+    lam = warm.multipliers + ratio * (warm.multipliers - previous.multipliers)
+    return _Iterate(q, lam)
+
+
 def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel=None,
-          warm_start: Equilibrium | None = None, options: SolveOptions | None = None) -> Equilibrium:
+          warm_start: Equilibrium | None = None, previous: Equilibrium | None = None,
+          options: SolveOptions | None = None) -> Equilibrium:
     """Static equilibrium of ``susp`` under a wheel load, rack travel [m] and (optionally)
     a rig holding the wheel centre ``wheel_travel`` [m] above its design height.
 
@@ -828,6 +857,8 @@ def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel
 
     For an axle, ``load`` and ``wheel_travel`` may be dicts keyed by corner name
     (``{"left": WheelLoad(...), "right": ...}``); a single value applies to every corner.
+    ``previous``: the equilibrium before ``warm_start`` on a sweep; when the new inputs
+    continue that step on a line, the start is extrapolated (a secant predictor).
     """
     opts = options or SolveOptions()
     inputs = make_inputs(susp, load, rack_travel, wheel_travel)
@@ -835,6 +866,13 @@ def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel
     if warm_start is not None and warm_start.suspension is susp and warm_start.converged:
         start = _Iterate(warm_start.q.copy(), _adapt_multipliers(prob, warm_start))
         start_inputs = warm_start.inputs
+        predicted = _secant_start(susp, prob, warm_start, previous, inputs)
+        if predicted is not None:
+            ok, msg, it, diag = _newton(prob, predicted, opts)
+            if ok:
+                res = _finish(prob, inputs, it, ok, msg, diag, opts)
+                if res.status == "ok":
+                    return res
     else:
         q0 = susp.neutral()
         start = _Iterate(q0, _start_multipliers(prob, q0))
@@ -938,10 +976,11 @@ def sweep_wheel_travel(susp: Suspension, travels, *, load: WheelLoad | None = No
     given, warm-started from the previous point). A failed point stays in the list with its
     reason; the next point starts again from the last converged one."""
     out = []
-    warm = None
+    warm = previous = None
     for t in travels:
-        res = solve(susp, load=load, rack_travel=rack_travel, wheel_travel=float(t), warm_start=warm, options=options)
+        res = solve(susp, load=load, rack_travel=rack_travel, wheel_travel=float(t), warm_start=warm,
+                    previous=previous, options=options)
         out.append(res)
         if res.converged:
-            warm = res
+            warm, previous = res, warm
     return out
