@@ -17,6 +17,14 @@ import pinocchio as pin
 
 from .kinematics import C_SERIES_BELOW
 
+try:  # compiled kernels when numba is there; the numpy code below is the reference
+    from . import _kernels as _K
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    _K = None
+
+#: set False to force the numpy path (tests compare the two)
+USE_KERNELS = True
+
 
 
 def _skew_batch(v):
@@ -44,7 +52,7 @@ def _sum_At_B(A, B):
 def _columns(kin, joints):
     """Stacked WORLD twist columns ``U, W`` [k, 3, nv] of the bodies on ``joints``."""
     J = np.stack([kin._J[j] if j else np.zeros((6, kin.nv)) for j in joints])
-    return J[:, :3], J[:, 3:]
+    return np.ascontiguousarray(J[:, :3]), np.ascontiguousarray(J[:, 3:])
 
 
 def _point_jac(U, W, p):
@@ -82,14 +90,18 @@ class BallJointBatch:
         p1, p2 = self._points(kin)
         Ua, Wa = _columns(kin, self.ja)
         Ub, Wb = _columns(kin, self.jb)
+        if _K is not None and USE_KERNELS:
+            return _K.ball_residual(p1, p2, Ua, Wa, Ub, Wb)
         J = _point_jac(Ub, Wb, p2) - _point_jac(Ua, Wa, p1)
         return (p2 - p1).reshape(-1), J.reshape(self.size, kin.nv)
 
     def hessian(self, kin, lam):
         p1, p2 = self._points(kin)
-        f = np.asarray(lam).reshape(-1, 3)
+        f = np.ascontiguousarray(np.asarray(lam, float).reshape(-1, 3))
         Ua, Wa = _columns(kin, self.ja)
         Ub, Wb = _columns(kin, self.jb)
+        if _K is not None and USE_KERNELS:
+            return _K.ball_hessian(p1, p2, Ua, Wa, Ub, Wb, f, kin.O)
         return _point_hessian_sum(Ub, Wb, p2, f, kin.O) - _point_hessian_sum(Ua, Wa, p1, f, kin.O)
 
 
@@ -139,6 +151,11 @@ class ChassisBushingBatch:
             Mi, Mj = kin.oMf[a], kin.oMf[b]
             Ri[n], Rj[n], pi[n], pj[n] = Mi.rotation, Mj.rotation, Mi.translation, Mj.translation
             theta[n] = pin.log3(Ri[n].T @ Rj[n])
+        if _K is not None and USE_KERNELS:
+            Ub, Wb = _columns(kin, self.jb)
+            V, g, H = _K.chassis_bushings(Ri, Rj, pi, pj, theta, self.kt, self.kr, Ub, Wb,
+                                          np.ascontiguousarray(kin.O), hessian)
+            return V, g, (H if hessian else None)
         d = np.einsum("kji,kj->ki", Ri, pj - pi)  # R_I^T (p_J - p_I)
         Jl, c, dct = _jlog3_batch(theta)
         tau = self.kr * theta

@@ -29,3 +29,27 @@ def test_batched_assembly_equals_single(path, mode):
     assert A[0] == pytest.approx(B[0], rel=1e-13)
     for x, y in zip(A[1:], B[1:]):
         assert np.max(np.abs(x - y)) <= 1e-12 * max(np.max(np.abs(y)), 1e-300)
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "compliant"])
+def test_compiled_kernels_equal_numpy(mode):
+    """The numba kernels and the numpy reference of the batched groups agree to round-off."""
+    import kcsusp.batched as B
+
+    if B._K is None:
+        pytest.skip("numba is not installed: the numpy path is the only one")
+    path = next(p for p in MODELS if p.stem == "five_link")
+    susp = kcsusp.load_model(path, mode=mode)
+    inputs = S.make_inputs(susp, kcsusp.WheelLoad.from_engineering(fz=4000.0, mx=30.0), 0.003, None)
+    prob = S._Problem(susp, inputs, batched=True)
+    q = random_state(susp, 9, 0.08)
+    lam = np.random.default_rng(2).standard_normal(prob.m) * 500.0
+    kin = susp.kinematics(q)
+    fast = prob.assemble(kin, lam)
+    B.USE_KERNELS = False
+    try:
+        ref = prob.assemble(kin, lam)
+    finally:
+        B.USE_KERNELS = True
+    for x, y in zip(fast[1:], ref[1:]):
+        assert np.max(np.abs(x - y)) <= 1e-12 * max(np.max(np.abs(y)), 1e-300)

@@ -1,0 +1,119 @@
+"""Compiled kernels (numba) for the batched assembly of ball joints and chassis bushings.
+
+The same formulas as :mod:`kcsusp.batched` (which stays the reference and the fallback when
+numba is absent), written as loops that numba compiles: the assembly of the tangent is the
+solver's hot path and its cost in pure numpy is interpreter overhead on 3x33 arrays.
+Imported lazily by :mod:`kcsusp.batched`; compiled on first use and cached on disk.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+SERIES_BELOW = 0.15  # [rad], as kinematics.C_SERIES_BELOW
+
+
+@njit(cache=True)
+def _skew(v):
+    S = np.zeros((3, 3))
+    S[0, 1], S[0, 2] = -v[2], v[1]
+    S[1, 0], S[1, 2] = v[2], -v[0]
+    S[2, 0], S[2, 1] = -v[1], v[0]
+    return S
+
+
+@njit(cache=True)
+def _c_coeff(t):
+    if t < SERIES_BELOW:
+        t2 = t * t
+        return (1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 ** 3 / 1209600.0 + t2 ** 4 / 47900160.0,
+                1.0 / 360.0 + t2 / 7560.0 + t2 * t2 / 201600.0 + t2 ** 3 / 5987520.0)
+    half = 0.5 * t
+    cot = np.cos(half) / np.sin(half)
+    csc2 = 1.0 / np.sin(half) ** 2
+    c = 1.0 / (t * t) - cot / (2.0 * t)
+    dc = -2.0 / t ** 3 + csc2 / (4.0 * t) + cot / (2.0 * t * t)
+    return c, dc / t
+
+
+@njit(cache=True)
+def ball_residual(p1, p2, Ua, Wa, Ub, Wb):
+    """phi [3k] and J [3k, nv] of k ball joints (phi = p2 - p1, world axes)."""
+    k = p1.shape[0]
+    n = Ub.shape[2]
+    phi = np.empty(3 * k)
+    J = np.empty((3 * k, n))
+    for i in range(k):
+        Jpb = Ub[i] - _skew(p2[i]) @ Wb[i]
+        Jpa = Ua[i] - _skew(p1[i]) @ Wa[i]
+        for r in range(3):
+            phi[3 * i + r] = p2[i, r] - p1[i, r]
+        J[3 * i:3 * i + 3] = Jpb - Jpa
+    return phi, J
+
+
+@njit(cache=True)
+def ball_hessian(p1, p2, Ua, Wa, Ub, Wb, lam, O):
+    """sum_i lambda_i . d2 phi_i [nv, nv] (symmetric)."""
+    k = p1.shape[0]
+    n = Ub.shape[2]
+    A = np.zeros((n, n))
+    for i in range(k):
+        Sf = _skew(lam[i])
+        Jpb = Ub[i] - _skew(p2[i]) @ Wb[i]
+        Jpa = Ua[i] - _skew(p1[i]) @ Wa[i]
+        A += (Sf @ Wb[i]).T @ Jpb - (Sf @ Wa[i]).T @ Jpa
+    OA = O * A
+    return OA + OA.T
+
+
+@njit(cache=True)
+def chassis_bushings(Ri, Rj, pi, pj, theta, kt, kr, Ub, Wb, O, hessian):
+    """Energy, gradient [nv] and Hessian [nv, nv] of k bushings whose frame I is on the
+    chassis (see kcsusp.elements.Bushing for the formulas)."""
+    k = Ri.shape[0]
+    n = Ub.shape[2]
+    V = 0.0
+    g = np.zeros(n)
+    B1 = np.zeros((n, n))
+    Wm = np.zeros((n, n))
+    Hk = np.zeros((n, n))
+    eye = np.eye(3)
+    for i in range(k):
+        th = theta[i]
+        d = Ri[i].T @ (pj[i] - pi[i])
+        t = np.sqrt(th @ th)
+        c, dct = _c_coeff(t)
+        S = _skew(th)
+        Jl = eye + 0.5 * S + c * (S @ S)
+        tau = kr[i] * th
+        f = -(Ri[i] @ (kt[i] * d))
+        m = -(Rj[i] @ (Jl.T @ tau))
+        Gw = Wb[i]
+        Gp = Ub[i] - _skew(pj[i]) @ Gw
+        V += 0.5 * (d @ (kt[i] * d)) + 0.5 * (th @ tau)
+        g -= Gp.T @ f + Gw.T @ m
+        if hessian:
+            B1 += Gp.T @ (_skew(f) @ Gw)
+            Wm += Gw.T @ (_skew(m) @ Gw)
+            RtGp = Ri[i].T @ Gp
+            KRtGp = RtGp.copy()
+            for r in range(3):
+                KRtGp[r] *= kt[i, r]
+            Hk += RtGp.T @ KRtGp
+            td = th @ tau
+            tt = th @ th
+            w = th * td - tau * tt
+            dJ = 0.5 * _skew(tau) + dct * np.outer(w, th) + c * (td * eye + np.outer(th, tau)
+                                                                  - 2.0 * np.outer(tau, th))
+            N = Jl.T.copy()
+            for col in range(3):
+                N[:, col] *= kr[i, col]
+            N += dJ
+            RtW = Rj[i].T @ Gw
+            Hk += RtW.T @ ((N @ Jl) @ RtW)
+    H = np.zeros((n, n))
+    if hessian:
+        H = -(O.T * (B1 - B1.T) + B1.T + O.T * Wm) + Hk + Wm
+    return V, g, H
