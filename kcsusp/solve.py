@@ -120,10 +120,11 @@ def make_inputs(susp: Suspension, load=None, rack_travel=0.0, wheel_travel=None)
     return Inputs(loads, float(rack_travel), wts)
 
 
-def _grouped(items, batched: bool):
+def _grouped(items, batched: bool, cache: dict | None = None):
     """Items to evaluate: single items, or one batch object per (class, batch_key) group of
     two or more (any class may offer ``batch_key()`` and ``batch(items)``). Returns
-    [(evaluator, member positions)]."""
+    [(evaluator, member positions)]. Batch objects are kept in ``cache`` (the suspension's)
+    keyed by their members, which are the suspension's own immutable elements."""
     out, groups = [], {}
     for i, it in enumerate(items):
         key = it.batch_key() if batched and hasattr(it, "batch_key") else None
@@ -134,8 +135,17 @@ def _grouped(items, batched: bool):
     for (cls, _), idx in groups.items():
         if len(idx) == 1:
             out.append((items[idx[0]], idx))
+            continue
+        members = [items[i] for i in idx]
+        key = ("batch", cls, tuple(id(x) for x in members))
+        obj = cache.get(key) if cache is not None else None
+        if obj is None:
+            obj = cls.batch(members)
+            if cache is not None:
+                cache[key] = (obj, members)  # keep the members alive with their ids
         else:
-            out.append((cls.batch([items[i] for i in idx]), idx))
+            obj = obj[0]
+        out.append((obj, idx))
     return out
 
 
@@ -182,9 +192,10 @@ class _Problem:
         self.m = sum(self.sizes)
         self.f_ref = max([F_REF_MIN] + [ld.scale for ld in inputs.loads])
         offsets = np.cumsum([0] + self.sizes)
-        self._element_eval = [e for e, _ in _grouped(self.elements, batched)]
+        cache = susp._support_cache
+        self._element_eval = [e for e, _ in _grouped(self.elements, batched, cache)]
         self._constraint_eval = []
-        for c, idx in _grouped(cons, batched):
+        for c, idx in _grouped(cons, batched, cache):
             rows = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx else np.zeros(0, int)
             self._constraint_eval.append((c, rows))
         scale = susp.coordinate_scale
@@ -707,7 +718,7 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
             lam_try = lam + alpha * dlam
             mu_try = mu_base + alpha * dmu
             kin_t = susp.kinematics(q_try, data)
-            asm = prob.assemble(kin_t, lam_try, hessian=alpha == 1.0)
+            asm = prob.assemble(kin_t, lam_try, hessian=alpha == alpha0)  # first trial: usually accepted
             _, g_t, _, phi_t, J_t = asm
             r_t = g_t + J_t.T @ lam_try
             for ((iq, iv, lo, hi), which), m_ in zip(active, mu_try):
@@ -794,14 +805,22 @@ def _finish(prob, inputs, it, ok, msg, diag, opts, *, reached=1.0, last=None) ->
 
 
 def _start_multipliers(prob: _Problem, q) -> np.ndarray:
-    """Least-squares multipliers at ``q``: ``J^T lambda ~ -(grad V - Q)``."""
-    kin = prob.susp.kinematics(q)
-    _, g, _, _, J = prob.assemble(kin, np.zeros(prob.m), hessian=False)
+    """Least-squares multipliers at ``q``: ``J^T lambda ~ -(grad V - Q)``, weighted so that
+    moments [N*m] and forces [N] count alike (normal equations; SVD if they are singular)."""
     if prob.m == 0:
         return np.zeros(0)
-    # weighted so that moments [N*m] and forces [N] count alike
+    kin = prob.susp.kinematics(q, prob.susp.scratch_data())
+    _, g, _, _, J = prob.assemble(kin, np.zeros(prob.m), hessian=False)
     w = 1.0 / prob.susp.coordinate_scale
-    lam, *_ = np.linalg.lstsq(J.T * w[:, None], -g * w, rcond=None)
+    A = J.T * w[:, None]
+    b = -g * w
+    try:
+        lam = np.linalg.solve(A.T @ A, A.T @ b)
+        if np.all(np.isfinite(lam)):
+            return lam
+    except np.linalg.LinAlgError:
+        pass
+    lam, *_ = np.linalg.lstsq(A, b, rcond=None)
     return lam
 
 
