@@ -37,12 +37,6 @@ def _skew_batch(v):
     return S
 
 
-def _cross_batch(a, b):
-    """Row-wise cross products of [k, 3] arrays (numpy's cross is slow on small arrays)."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
-
-
 def _sum_At_B(A, B):
     """``sum_k A_k^T B_k`` for stacks [k, r, n], [k, r, m] -> [n, m] (one matmul)."""
     k, r, n = A.shape

@@ -181,16 +181,15 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
     return row
 
 
-_CP0 = {}
-
-
 def _design_cp(susp: Suspension, corner) -> np.ndarray:
-    key = (id(susp), corner.name)
-    if key not in _CP0:
+    """Design contact point [m] of ``corner`` (cached on the suspension)."""
+    key = ("design_cp", corner.name)
+    cache = susp._support_cache
+    if key not in cache:
         kin = susp.kinematics(susp.neutral())
         a = kin.oMi[corner.wheel.joint].rotation @ corner.wheel.spin_axis_local
-        _CP0[key] = (susp, M.contact_point(kin.oMf[corner.wheel.centre_frame].translation, a, corner.wheel.radius))
-    return _CP0[key][1]
+        cache[key] = M.contact_point(kin.oMf[corner.wheel.centre_frame].translation, a, corner.wheel.radius)
+    return cache[key]
 
 
 def design_load(susp: Suspension, corner=None) -> float:

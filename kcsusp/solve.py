@@ -561,19 +561,13 @@ class CornerResult:
         }
 
 
-_DESIGN_WC = {}
-
-
 def _design_wheel_centres(susp: Suspension) -> list:
-    key = id(susp)
-    if key not in _DESIGN_WC:
+    """Design wheel centres [m], one per corner (cached on the suspension)."""
+    cache = susp._support_cache
+    if "design_wc" not in cache:
         kin = susp.kinematics(susp.neutral())
-        _DESIGN_WC[key] = (susp, [kin.oMf[c.wheel.centre_frame].translation.copy() for c in susp.corners])
-    return _DESIGN_WC[key][1]
-
-
-def _design_wheel_centre(susp: Suspension) -> np.ndarray:
-    return _design_wheel_centres(susp)[0]
+        cache["design_wc"] = [kin.oMf[c.wheel.centre_frame].translation.copy() for c in susp.corners]
+    return cache["design_wc"]
 
 
 # ---------------------------------------------------------------------- Newton core

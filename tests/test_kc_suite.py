@@ -277,3 +277,19 @@ def test_axle_parallel_and_opposed_sweeps_agree_with_the_12x12_compliance():
     # symmetric axle: opposed forces give mirrored wheels, parallel ones do not
     opp = [r for r in t.rows if r["arrangement"] == "opposed"][2]
     assert opp["left_toe_deg"] == pytest.approx(opp["right_toe_deg"], abs=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "compliant"])
+def test_rack_response_against_rack_steps(five, mode):
+    """Linearization.rack_response (d state / d rack travel, rig holding the wheel centre)
+    gives the toe rate that +/-0.01 mm rack steps give (central difference, 1e-5 relative)."""
+    susp = five[mode]
+    eq = solve(susp, wheel_travel=0.0)
+    lin = Linearization(eq, hold_wheel_centre=True)
+    dv = lin.rack_response()
+    rate = lin.toe_gradient() @ (lin.E[3:] @ dv)  # rad per m of rack
+    h = 1e-5
+    a = solve(susp, wheel_travel=0.0, rack_travel=h, warm_start=eq)
+    b = solve(susp, wheel_travel=0.0, rack_travel=-h, warm_start=eq)
+    assert (a.toe - b.toe) / (2 * h) == pytest.approx(rate, rel=1e-5)
+    assert abs(rate) > 1.0  # the rack steers the wheel: several rad per m
