@@ -117,3 +117,65 @@ def chassis_bushings(Ri, Rj, pi, pj, theta, kt, kr, Ub, Wb, O, hessian):
     if hessian:
         H = -(O.T * (B1 - B1.T) + B1.T + O.T * Wm) + Hk + Wm
     return V, g, H
+
+
+@njit(cache=True)
+def wheel_load(U, W, wc, c, a, F, M, ft, radius, moving, O, hessian):
+    """Generalised force Q [n] of a wheel load and dQ/dv [n, n] (see kcsusp.loads):
+    force F at the point c, moment M, traction ft at the wheel centre wc; for a moving load
+    point c follows the contact point as the spin axis a turns."""
+    n = U.shape[1]
+    Jc = U - _skew(c) @ W
+    Jwc = U - _skew(wc) @ W
+    Q = Jc.T @ F + W.T @ M + Jwc.T @ ft
+    dQ = np.zeros((n, n))
+    if not hessian:
+        return Q, dQ
+    eye = np.eye(3)
+    if moving:
+        z = np.array([0.0, 0.0, 1.0])
+        g = z - a[2] * a
+        ng = np.sqrt(g @ g)
+        nn = g / ng
+        dg_da = -(np.outer(a, z) + a[2] * eye)
+        dn_dg = (eye - np.outer(nn, nn)) / ng
+        Jcp = -radius * (dn_dg @ dg_da)
+        Vc = Jwc + Jcp @ (-(_skew(a) @ W))
+    else:
+        Vc = Jc
+    S = _skew(F) @ W
+    B1 = Jc.T @ S
+    dQ = O.T * (B1 - B1.T) + S.T @ Vc + O.T * (W.T @ (_skew(M) @ W))
+    if ft[0] != 0.0 or ft[1] != 0.0 or ft[2] != 0.0:
+        A = (_skew(ft) @ W).T @ Jwc
+        OA = O * A
+        dQ += OA + OA.T
+    return Q, dQ
+
+
+@njit(cache=True)
+def coil_spring(Ua, Wa, Ub, Wb, p1, p2, rate, free_length, O, hessian):
+    """Energy, gradient [n] and Hessian [n, n] of a linear spring between material points
+    p1 (body A) and p2 (body B), as kcsusp.elements.CoilSpring."""
+    n = Ub.shape[1]
+    r = p2 - p1
+    L = np.sqrt(r @ r)
+    e = r / L
+    S = rate * (L - free_length)
+    G = (Ub - _skew(p2) @ Wb) - (Ua - _skew(p1) @ Wa)
+    t = S * e
+    g = G.T @ t
+    V = 0.5 * rate * (L - free_length) ** 2
+    H = np.zeros((n, n))
+    if not hessian:
+        return V, g, H
+    Ge = e @ G
+    Gperp = G - np.outer(e, Ge)
+    H = rate * np.outer(Ge, Ge) + (S / L) * (Gperp.T @ Gperp)
+    Jb = Ub - _skew(p2) @ Wb
+    Ab = (_skew(t) @ Wb).T @ Jb
+    Ja = Ua - _skew(p1) @ Wa
+    Aa = (_skew(t) @ Wa).T @ Ja
+    OA = O * (Ab - Aa)
+    H += OA + OA.T
+    return V, g, H

@@ -80,20 +80,26 @@ class BallJointBatch:
         p2 = np.array([kin.oMf[f].translation for f in self.f2])
         return p1, p2
 
+    def _inputs(self, kin):
+        """Points and stacked columns at this configuration, gathered once for the residual
+        and the Hessian (cached on the Kinematics snapshot)."""
+        key = ("ball_batch", id(self))
+        out = kin._views.get(key)
+        if out is None:
+            p1, p2 = self._points(kin)
+            out = kin._views[key] = (p1, p2) + _columns(kin, self.ja) + _columns(kin, self.jb)
+        return out
+
     def evaluate(self, kin):
-        p1, p2 = self._points(kin)
-        Ua, Wa = _columns(kin, self.ja)
-        Ub, Wb = _columns(kin, self.jb)
+        p1, p2, Ua, Wa, Ub, Wb = self._inputs(kin)
         if _K is not None and USE_KERNELS:
             return _K.ball_residual(p1, p2, Ua, Wa, Ub, Wb)
         J = _point_jac(Ub, Wb, p2) - _point_jac(Ua, Wa, p1)
         return (p2 - p1).reshape(-1), J.reshape(self.size, kin.nv)
 
     def hessian(self, kin, lam):
-        p1, p2 = self._points(kin)
+        p1, p2, Ua, Wa, Ub, Wb = self._inputs(kin)
         f = np.ascontiguousarray(np.asarray(lam, float).reshape(-1, 3))
-        Ua, Wa = _columns(kin, self.ja)
-        Ub, Wb = _columns(kin, self.jb)
         if _K is not None and USE_KERNELS:
             return _K.ball_hessian(p1, p2, Ua, Wa, Ub, Wb, f, kin.O)
         return _point_hessian_sum(Ub, Wb, p2, f, kin.O) - _point_hessian_sum(Ua, Wa, p1, f, kin.O)

@@ -205,6 +205,17 @@ class CoilSpring(ForceElement):
         return e @ (point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1))
 
     def evaluate(self, kin, *, hessian=True):
+        from .loads import _kernels
+
+        kernels = _kernels()
+        if kernels is not None:
+            Ua, Wa = kin.body(self.joint_a)
+            Ub, Wb = kin.body(self.joint_b)
+            V, g, H = kernels.coil_spring(np.ascontiguousarray(Ua), np.ascontiguousarray(Wa),
+                                          np.ascontiguousarray(Ub), np.ascontiguousarray(Wb),
+                                          kin.oMf[self.frame1].translation, kin.oMf[self.frame2].translation,
+                                          self.rate, self.free_length, np.ascontiguousarray(kin.O), hessian)
+            return V, g, (H if hessian else None)
         p1, p2, e, L = self._geometry(kin)
         S = self.rate * (L - self.free_length)  # tension [N]
         Ua, Wa = kin.body(self.joint_a)

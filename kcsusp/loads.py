@@ -82,6 +82,13 @@ def load_application_point(susp, kin, load: WheelLoad, *, wheel=None):
     return contact_point(wc, a, wheel.radius), a
 
 
+def _kernels():
+    """The compiled kernels (numba) when they are there and switched on, else None."""
+    from . import batched
+
+    return batched._K if batched.USE_KERNELS else None
+
+
 def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):
     """Generalised force ``Q`` [nv] of the load on ``wheel`` (default: the model's only
     wheel) and its derivative ``dQ/dv`` [nv, nv]."""
@@ -89,6 +96,12 @@ def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):
     U, W = kin.body(wheel.joint)
     wc = kin.oMf[wheel.centre_frame].translation
     c, a = load_application_point(susp, kin, load, wheel=wheel)
+    kernels = _kernels()
+    if kernels is not None:
+        Q, dQ = kernels.wheel_load(np.ascontiguousarray(U), np.ascontiguousarray(W), wc, c, a, load.force,
+                                   load.moment, load.traction * EX, wheel.radius, load.load_point == "moving",
+                                   np.ascontiguousarray(kin.O), hessian)
+        return Q, (dQ if hessian else None)
     Jc = point_jacobian(U, W, c)
     Jwc = point_jacobian(U, W, wc)
     ft = load.traction * EX

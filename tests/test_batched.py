@@ -53,3 +53,28 @@ def test_compiled_kernels_equal_numpy(mode):
         B.USE_KERNELS = True
     for x, y in zip(fast[1:], ref[1:]):
         assert np.max(np.abs(x - y)) <= 1e-12 * max(np.max(np.abs(y)), 1e-300)
+
+
+@pytest.mark.parametrize("load_point", ["moving", "fixed"])
+def test_compiled_load_and_spring_equal_numpy(load_point):
+    """The numba wheel-load and coil-spring kernels give what the numpy code gives."""
+    import kcsusp.batched as B
+    from kcsusp.loads import generalized_force
+
+    if B._K is None:
+        pytest.skip("numba is not installed: the numpy path is the only one")
+    path = next(p for p in MODELS if p.stem == "macpherson")
+    susp = kcsusp.load_model(path, mode="compliant")
+    kin = susp.kinematics(random_state(susp, 5, 0.08))
+    load = kcsusp.WheelLoad.from_engineering(fx=300.0, fy=-2000.0, fz=4500.0, mx=20.0, my=-40.0, mz=60.0,
+                                            traction=800.0, load_point=load_point)
+    rk = kin.restricted((susp.wheel.joint,))
+    rs = kin.restricted(susp.spring.support_joints())
+    fast = generalized_force(susp, rk, load), susp.spring.evaluate(rs)
+    B.USE_KERNELS = False
+    try:
+        ref = generalized_force(susp, rk, load), susp.spring.evaluate(rs)
+    finally:
+        B.USE_KERNELS = True
+    for x, y in ((fast[0][0], ref[0][0]), (fast[0][1], ref[0][1]), (fast[1][1], ref[1][1]), (fast[1][2], ref[1][2])):
+        assert np.max(np.abs(x - y)) <= 1e-12 * np.max(np.abs(y))
