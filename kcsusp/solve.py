@@ -251,8 +251,9 @@ class _Problem:
         return V, g, H, phi, J
 
     def merit(self, r, phi, bound_violation=0.0):
-        return math.sqrt(float(np.sum((r * self.r_weight) ** 2) + np.sum((phi * self.phi_weight) ** 2))
-                         + (bound_violation * self.phi_weight) ** 2)
+        rw = r * self.r_weight
+        pw = phi * self.phi_weight
+        return math.sqrt(float(rw @ rw + pw @ pw) + (bound_violation * self.phi_weight) ** 2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -597,9 +598,11 @@ def _kkt_step(prob: _Problem, H, J, r, phi, q, active):
     K[:nv, nv:] = A.T
     K[nv:, :nv] = A
     rhs = np.concatenate([-r, np.concatenate(rhs_c)])
-    lu = sla.lu_factor(K, check_finite=False)
-    sol = sla.lu_solve(lu, rhs, check_finite=False)
-    return sol[:nv], sol[nv:], lu, K
+    try:
+        sol = np.linalg.solve(K, rhs)  # LAPACK gesv: LU with partial pivoting
+    except np.linalg.LinAlgError:
+        sol = np.full(nv + m, np.nan)  # exactly singular: reported by the caller
+    return sol[:nv], sol[nv:], None, K
 
 
 def _qp_active_set(prob: _Problem, H, J, r, phi, q):
@@ -762,11 +765,17 @@ def _stability(prob: _Problem, diag, opts: SolveOptions):
     A = np.vstack(rows) * scale[None, :]
     Hs = H * scale[:, None] * scale[None, :]
     Hs = 0.5 * (Hs + Hs.T)
-    U, sv, Vt = np.linalg.svd(A, full_matrices=True)
-    rank_margin = float(sv[-1] / sv[0]) if len(sv) else 1.0
+    m = A.shape[0]
+    if m == 0:
+        rank_margin, Z = 1.0, np.eye(H.shape[0])
+    else:
+        # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
+        Q, R = sla.qr(A.T, mode="full", check_finite=False)
+        sv = np.linalg.svd(R[:m], compute_uv=False)
+        rank_margin = float(sv[-1] / sv[0])
+        Z = Q[:, m:]
     if rank_margin < opts.lockup_tolerance:
         return float("nan"), rank_margin, "lock-up"
-    Z = Vt[len(sv):].T
     if Z.shape[1] == 0:
         return float("inf"), rank_margin, "ok"
     ev = np.linalg.eigvalsh(Z.T @ Hs @ Z)
