@@ -239,7 +239,7 @@ class ClearanceResult:
         return (r["body_a"], r["body_b"])
 
 
-def grid_equilibria(susp, travels_m, racks_m) -> dict:
+def grid_equilibria(susp, travels_m, racks_m, *, progress=None) -> dict:
     """``{(wheel travel [m], rack travel [m]): Equilibrium}`` over the grid: for each rack
     travel, the rig holds the wheel centre at each travel, swept from the travel nearest
     design outwards both ways (warm-started; a failed point is kept with its reason)."""
@@ -263,12 +263,14 @@ def grid_equilibria(susp, travels_m, racks_m) -> dict:
         for seq in (up, down):
             for t, res in zip(seq, sweep_wheel_travel(susp, seq, rack_travel=float(r))):
                 out[(t, float(r))] = res
+            if progress is not None:
+                progress.update(len(seq))
     return out
 
 
 def sweep(susp, *, travels_m, racks_m, obstacles=(), link_radius: float = DEFAULT_LINK_RADIUS,
           knuckle_radius: float = DEFAULT_KNUCKLE_RADIUS, tyre_width: float = DEFAULT_TYRE_WIDTH,
-          spring_radius: float = DEFAULT_SPRING_RADIUS) -> ClearanceResult:
+          spring_radius: float = DEFAULT_SPRING_RADIUS, progress=None) -> ClearanceResult:
     """Minimum distance of every pair of bodies not joined directly over the grid of wheel
     travels [m] (rig holds the wheel centre, + bump) and rack travels [m] (+ the rack's +y
     displacement). A grid point without an equilibrium is recorded with its reason and
@@ -278,7 +280,7 @@ def sweep(susp, *, travels_m, racks_m, obstacles=(), link_radius: float = DEFAUL
     bodies = collision_bodies(susp, link_radius=link_radius, knuckle_radius=knuckle_radius,
                               tyre_width=tyre_width, spring_radius=spring_radius, obstacles=obstacles)
     pairs = body_pairs(bodies)
-    sols = grid_equilibria(susp, travels_m, racks_m)
+    sols = grid_equilibria(susp, travels_m, racks_m, progress=progress)
     point_rows, dist_rows = [], []
     best = {p: (math.inf, math.nan, math.nan) for p in pairs}
     for r in racks_m:

@@ -131,6 +131,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="rack travels [mm], the rack's +y displacement (default -40:40:10; 0 for a model "
                         "without a rack)")
     c.add_argument("--csv", metavar="FILE", default=None, help="write the pair table as CSV")
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--link-radius", type=float, default=12.0, metavar="mm",
                    help="capsule radius of links and arms [mm] (default 12)")
     c.add_argument("--knuckle-radius", type=float, default=20.0, metavar="mm",
@@ -323,7 +324,17 @@ def _cmd_clearance(args) -> int:
             raise InputError(f"--{flag.replace('_', '-')} must be a positive length in mm, got {value:g}")
         radii[key] = value * 1e-3
     susp = load_model(args.model, mode=args.mode, side=args.side)
-    result = sweep(susp, travels_m=travels, racks_m=racks, **radii)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        # every rack travel is swept from the travel nearest design both ways (+1 shared point)
+        bar = tqdm(total=len(racks) * (len(travels) + 1), desc="kcsusp clearance", unit="pt", leave=False)
+    try:
+        result = sweep(susp, travels_m=travels, racks_m=racks, progress=bar, **radii)
+    finally:
+        if bar is not None:
+            bar.close()
     print(f"clearance of {susp.name} ({susp.mode} mode): {len(travels)} wheel travels x {len(racks)} rack "
           f"travels; links r={radii['link_radius'] * 1e3:g} mm, knuckle r={radii['knuckle_radius'] * 1e3:g} mm, "
           f"tyre {radii['tyre_width'] * 1e3:g} mm wide, spring r={radii['spring_radius'] * 1e3:g} mm")
