@@ -329,7 +329,8 @@ def _cmd_clearance(args) -> int:
         from tqdm import tqdm
 
         # every rack travel is swept from the travel nearest design both ways (+1 shared point)
-        bar = tqdm(total=len(racks) * (len(travels) + 1), desc="kcsusp clearance", unit="pt", leave=False)
+        bar = tqdm(total=len(racks) * (len(travels) + 1), desc="kcsusp clearance", unit="pt", leave=False,
+                   delay=1.0)  # shown only for runs longer than a second
     try:
         result = sweep(susp, travels_m=travels, racks_m=racks, progress=bar, **radii)
     finally:

@@ -104,7 +104,7 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
         for p in paths:
             c = load_model(p, mode="kinematic")
             total += 2 * rig.points_in(tests, c, c if p.suffix.lower() == ".toml" else None)
-        bar = tqdm(total=total, desc="kcsusp kc", unit="pt", leave=False)
+        bar = tqdm(total=total, desc="kcsusp kc", unit="pt", leave=False, delay=1.0)  # runs > 1 s only
     t0 = time.perf_counter()
     results = []
     try:
