@@ -203,3 +203,101 @@ class PointOnLine(Constraint):
         p, c, n1, n2 = self._geometry(kin)
         f = lam[0] * n1 + lam[1] * n2  # dL/dp: the point's body takes -f, the line's body +f at p
         return [(self.joint_a, -f, cross3(p, -f)), (self.joint_b, f, cross3(p, f))]
+
+
+class AxisAlignment(Constraint):
+    """Two bodies keep an axis parallel: the z axis ``e`` of frame 1 (body A) stays
+    perpendicular to the x and y axes ``n_1, n_2`` of frame 2 (body B): ``phi_i = n_i . e``
+    [-]. With a ball joint it makes a revolute joint; with a point-on-line joint a
+    cylindrical one. The multipliers are moments [N*m] about ``n_i x e``."""
+
+    size = 2
+
+    def __init__(self, name, *, frame1, frame2, joint_a, joint_b, mount=None):
+        self.name = name
+        self.frame1, self.frame2 = frame1, frame2
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.mount = mount
+
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
+
+    def _axes(self, kin):
+        e = kin.oMf[self.frame1].rotation[:, 2]
+        R2 = kin.oMf[self.frame2].rotation
+        return e, R2[:, 0], R2[:, 1]
+
+    def evaluate(self, kin):
+        e, n1, n2 = self._axes(kin)
+        _, Wa = kin.body(self.joint_a)
+        _, Wb = kin.body(self.joint_b)
+        G = Wb - Wa
+        # d(n . e) = w_B . (n x e) + w_A . (e x n)
+        J = np.vstack([cross3(n1, e) @ G, cross3(n2, e) @ G])
+        return np.array([n1 @ e, n2 @ e]), J
+
+    def hessian(self, kin, lam):
+        e, n1, n2 = self._axes(kin)
+        f = lam[0] * n1 + lam[1] * n2  # a direction on B
+        _, Wa = kin.body(self.joint_a)
+        _, Wb = kin.body(self.joint_b)
+        O = kin.O
+        Z = np.zeros_like(Wb)
+        H = point_hessian(Z, Wb, f, e, O) + point_hessian(Z, Wa, e, f, O)
+        X = (skew(f) @ Wb).T @ (skew(e) @ Wa)  # X[a, b] = (w^B_a x f) . (w^A_b x e)
+        return H + X + X.T
+
+    def wrenches(self, kin, lam):
+        e, n1, n2 = self._axes(kin)
+        # the constraint moment on B is -(lam_1 n1 x e + lam_2 n2 x e), A takes the opposite
+        m = -(lam[0] * cross3(n1, e) + lam[1] * cross3(n2, e))
+        z = np.zeros(3)
+        return [(self.joint_b, z, m), (self.joint_a, z, -m)]
+
+
+class DistanceLink(Constraint):
+    """A massless rigid link between a point of body A and a point of body B:
+    ``phi = |p2 - p1| - length`` [m]; its multiplier is the link's compression force [N]."""
+
+    size = 1
+
+    def __init__(self, name, *, frame1, frame2, joint_a, joint_b, length, mount=None):
+        self.name = name
+        self.frame1, self.frame2 = frame1, frame2
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.length = float(length)
+        self.mount = mount
+
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
+
+    def _geometry(self, kin):
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        r = p2 - p1
+        L = float(np.sqrt(r @ r))
+        return p1, p2, r / L, L
+
+    def evaluate(self, kin):
+        p1, p2, e, L = self._geometry(kin)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        G = point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1)
+        return np.array([L - self.length]), (e @ G)[None, :]
+
+    def hessian(self, kin, lam):
+        p1, p2, e, L = self._geometry(kin)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        G = point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1)
+        Gperp = G - e[:, None] * (e @ G)[None, :]
+        t = lam[0] * e
+        H = (lam[0] / L) * (Gperp.T @ Gperp) + point_hessian(Ub, Wb, p2, t, kin.O)
+        if self.joint_a:
+            H -= point_hessian(Ua, Wa, p1, t, kin.O)
+        return H
+
+    def wrenches(self, kin, lam):
+        p1, p2, e, L = self._geometry(kin)
+        f = -lam[0] * e  # on B
+        return [(self.joint_b, f, cross3(p2, f)), (self.joint_a, -f, cross3(p1, -f))]

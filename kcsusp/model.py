@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .constraints import BallJoint, JointDriver, PointOnLine
+from .constraints import AxisAlignment, BallJoint, DistanceLink, JointDriver, PointOnLine
 from .conventions import SIDES, contact_point
 from .elements import Bushing, CoilSpring, JointSpring
 from .errors import GeometryError, ModelFileError
@@ -379,7 +379,9 @@ def _build(root, mode: str, source, text: str) -> Suspension:
     for el in extension_elements(root, "ball"):
         name = attr_str(el, "name", source=source)
         f1, f2 = frame(attr_str(el, "frame1"), f"ball '{name}'"), frame(attr_str(el, "frame2"), f"ball '{name}'")
-        closures.append(BallJoint(name, frame1=f1, frame2=f2, joint_a=joint_of(f1), joint_b=joint_of(f2)))
+        ja = joint_of(f1)
+        closures.append(BallJoint(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=joint_of(f2),
+                                  mount=name if ja == 0 else None))
 
     for el in extension_elements(root, "point_on_line"):
         name = attr_str(el, "name", source=source)
@@ -388,6 +390,22 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         ja = joint_of(fp)
         closures.append(PointOnLine(name, point_frame=fp, line_frame=fl, joint_a=ja, joint_b=joint_of(fl),
                                     mount=name if ja == 0 else None))
+
+    for el in extension_elements(root, "axis_alignment"):
+        name = attr_str(el, "name", source=source)
+        f1 = frame(attr_str(el, "frame1"), f"axis_alignment '{name}'")
+        f2 = frame(attr_str(el, "frame2"), f"axis_alignment '{name}'")
+        ja = joint_of(f1)
+        closures.append(AxisAlignment(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=joint_of(f2),
+                                      mount=name if ja == 0 else None))
+    for el in extension_elements(root, "distance"):
+        name = attr_str(el, "name", source=source)
+        f1 = frame(attr_str(el, "frame1"), f"distance '{name}'")
+        f2 = frame(attr_str(el, "frame2"), f"distance '{name}'")
+        ja = joint_of(f1)
+        closures.append(DistanceLink(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=joint_of(f2),
+                                     length=attr_float(el, "length", source=source),
+                                     mount=name if ja == 0 else None))
 
     model_side = model_el.get("side", "left")
     springs = {}

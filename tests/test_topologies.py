@@ -226,7 +226,7 @@ def test_shipped_urdfs_equal_regeneration():
 
     strip = lambda s: re.sub(r"<!--.*?-->", "", s)  # noqa: E731
     for name in ["five_link", "four_link", "integral_link", "double_wishbone", "macpherson",
-                 "generic_double_pivot", "generic_semi_trailing"]:
+                 "generic_double_pivot", "generic_semi_trailing", "generic_sliding_pillar"]:
         assert strip((MODELS / "urdf" / f"{name}.urdf").read_text()) == strip(build_urdf(load_spec(MODELS / f"{name}.toml"))), name
 
 
@@ -301,3 +301,110 @@ def test_pure_trailing_arm_keeps_toe_and_camber(tmp_path):
         assert res.converged
         assert abs(np.degrees(res.toe)) < 1e-9 and abs(np.degrees(res.camber)) < 1e-9
         assert abs(res.wheel_centre[0]) > 1e-3  # the wheel centre swings fore-aft: not vacuous
+
+
+# ---------------------------------------------------------------- general joints of the generic layout
+
+PILLAR = MODELS / "generic_sliding_pillar.toml"
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_general_joints_derivatives_balance_mirror(mode):
+    """Sliding pillar (a cylindrical joint = point-on-line + axis alignment, a distance-link
+    tie rod): one free motion, FD derivatives of the new rows, reaction balance, mirror."""
+    susp = kcsusp.load_model(PILLAR, mode=mode)
+    assert mobility(kcsusp.load_model(PILLAR, mode="kinematic"))["free"] == 1
+    q = random_state(susp, 8, 0.05)
+    rng = np.random.default_rng(3)
+    for c in susp.closures:
+        lam = rng.standard_normal(c.size) * 1000.0
+        F = lambda v: lam @ c.evaluate(susp.kinematics(chart(susp, q, v)))[0]  # noqa: E731
+        _, J = c.evaluate(susp.kinematics(q))
+        assert relative_error(lam @ J, fd_gradient(F, susp.nv)) < 1e-6, c.name
+        assert relative_error(c.hessian(susp.kinematics(q), lam), fd_hessian(F, susp.nv)) < 1e-6, c.name
+    res = solve(susp, load=W(fz=3000.0, fy=1200.0, fx=-800.0, mz=40.0, mx=25.0), rack_travel=0.004)
+    assert res.converged, res.message
+    f, m, c = res.applied_wrench()
+    tf = sum(r["force"] for r in res.chassis_reactions())
+    tm = sum(r["moment"] + np.cross(r["point"] - c, r["force"]) for r in res.chassis_reactions())
+    assert np.linalg.norm(tf - f) < 1e-9 * np.linalg.norm(f) and np.linalg.norm(tm - m) < 1e-9 * np.linalg.norm(f)
+    right = kcsusp.load_model(PILLAR, mode=mode, side="right")
+    b = solve(right, load=W(fz=3000.0, fy=-1200.0, fx=-800.0, mz=-40.0, mx=-25.0), rack_travel=-0.004)
+    assert np.max(np.abs(np.diag([1, -1, 1]) @ res.wheel_centre - b.wheel_centre)) * 1e3 < 1e-9
+    assert abs(np.degrees(res.toe - b.toe)) < 1e-9
+
+
+def test_sliding_pillar_toe_from_the_tie_rod_and_zero_camber():
+    """The knuckle slides on a vertical pillar and turns about it: camber stays zero, and
+    toe at a rig-held travel is the pillar rotation that keeps the tie rod's length (found
+    here by a scalar root on the hardpoints alone): to 1e-9 deg."""
+    from scipy.optimize import brentq
+
+    from kcsusp.spec import load_spec
+
+    hp = load_spec(PILLAR).hardpoints
+    axis_pt = hp["pillar_lower"]
+    L = np.linalg.norm(hp["tierod_outer"] - hp["tierod_inner"])
+
+    def outer(psi, z):
+        c, s = np.cos(psi), np.sin(psi)
+        R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+        return axis_pt + R @ (hp["tierod_outer"] - axis_pt) + np.array([0, 0, z])
+
+    susp = kcsusp.load_model(PILLAR, mode="kinematic")
+    for z in (-0.06, -0.02, 0.03, 0.06):
+        psi = brentq(lambda p: np.linalg.norm(outer(p, z) - hp["tierod_inner"]) - L, -0.5, 0.5, xtol=1e-15)
+        res = solve(susp, wheel_travel=z)
+        assert res.converged
+        assert abs(np.degrees(res.camber)) < 1e-9
+        assert abs(np.degrees(res.toe) - np.degrees(-psi)) < 1e-9  # left wheel: toe = -yaw
+        assert abs(np.degrees(psi)) > 0.1  # not vacuous
+
+
+def test_distance_links_equal_two_force_links(tmp_path, models):
+    """Kinematic five-link with four of its links as generic distance joints (a universal +
+    ball two-force link is kinematically a distance constraint): same answers to 1e-9."""
+    text = (MODELS / "five_link.toml").read_text().replace('template = "five_link"', 'template = "generic"')
+    layout = ('\n[layout]\nrack_at = "tierod_inner"\n'
+              '[[layout.links]]\nbody = "lower_rear"\ninner = "lower_rear_inner"\nouter = "lower_rear_outer"\n')
+    for link, body1 in (("upper_front", "chassis"), ("upper_rear", "chassis"), ("lower_front", "chassis"),
+                        ("tierod", "rack")):
+        layout += (f'[[layout.joints]]\nname = "{link}"\ntype = "distance"\nbody1 = "{body1}"\nbody2 = "knuckle"\n'
+                   f'at = "{link}_inner"\nto = "{link}_outer"\n')
+    # no bushings at the distance links (they are rigid): drop those tables
+    import re
+
+    for link in ("upper_front", "upper_rear", "lower_front"):
+        text = re.sub(rf"\[bushings\.{link}_inner\]\n(.*\n){{3}}", "", text)
+    p = tmp_path / "five_link_distances.toml"
+    p.write_text(text + layout)
+    gen = kcsusp.load_model(p, mode="kinematic")
+    ref = models("five_link", "kinematic")
+    assert gen.nv == ref.nv - 8
+    for kw in (dict(load=W(fz=6000.0)), dict(load=W(fz=4000.0, fy=3000.0)), dict(wheel_travel=0.05, rack_travel=0.01)):
+        a, b = solve(gen, **kw), solve(ref, **kw)
+        assert a.converged and b.converged
+        assert np.max(np.abs(a.wheel_centre - b.wheel_centre)) * 1e3 < 1e-9
+        assert abs(np.degrees(a.toe - b.toe)) < 1e-9 and abs(np.degrees(a.camber - b.camber)) < 1e-9
+        assert a.spring_force == pytest.approx(b.spring_force, rel=1e-9)
+
+
+def test_revolute_joint_equals_pivoting_knuckle(tmp_path):
+    """A floating knuckle held by a generic revolute joint on the pivot axis equals the
+    same arm built as a pivoting knuckle (knuckle_pivot), in kinematic mode, to 1e-9."""
+    text = SEMI.read_text()
+    joint = ('[layout]\n[[layout.joints]]\nname = "pivot"\ntype = "revolute"\nbody1 = "chassis"\nbody2 = "knuckle"\n'
+             'at = "arm_inner"\naxis = ["arm_inner", "arm_outer"]\n')
+    text = text.replace('[layout]\nknuckle_pivot = ["arm_inner", "arm_outer"]   # the pivot axis, on the chassis\n', joint)
+    import re
+
+    text = re.sub(r"\[bushings\.arm_(inner|outer)\]\n(.*\n){3}", "", text)
+    p = tmp_path / "revolute.toml"
+    p.write_text(text)
+    a_s = kcsusp.load_model(p, mode="kinematic")
+    b_s = kcsusp.load_model(SEMI, mode="kinematic")
+    for kw in (dict(load=W(fz=3800.0, fy=1000.0)), dict(wheel_travel=-0.04)):
+        a, b = solve(a_s, **kw), solve(b_s, **kw)
+        assert a.converged and b.converged
+        assert np.max(np.abs(a.wheel_centre - b.wheel_centre)) * 1e3 < 1e-9
+        assert abs(np.degrees(a.camber - b.camber)) < 1e-9

@@ -43,6 +43,24 @@ class Arm:
     points: tuple = ()
 
 
+JOINT_TYPES = ("ball", "revolute", "cylindrical", "distance")
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A loop-closing joint between two existing bodies (``body1`` may be the chassis):
+    ``ball`` / ``revolute`` / ``cylindrical`` at hardpoint ``at`` (axis from ``axis[0]`` to
+    ``axis[1]``), or a ``distance`` link from ``at`` on body1 to ``to`` on body2."""
+
+    type: str
+    body1: str
+    body2: str
+    at: str
+    to: str | None = None
+    axis: tuple | None = None
+    name: str | None = None
+
+
 @dataclass(frozen=True)
 class Strut:
     top: str
@@ -54,6 +72,7 @@ class Layout:
     links: tuple = ()
     arms: tuple = ()
     strut: Strut | None = None
+    joints: tuple = ()
     knuckle_points: tuple = ()
     chassis_points: tuple = ()
     #: (front, rear): the knuckle is itself an arm pivoting on the chassis (trailing arm)
@@ -70,6 +89,8 @@ class Layout:
             names += [a.front, a.rear, *( [a.outer] if a.outer else []), *a.points]
         if self.strut:
             names += [self.strut.top, self.strut.lower]
+        for j in self.joints:
+            names += [j.at] + ([j.to] if j.to else []) + list(j.axis or ())
         names += list(self.knuckle_points) + list(self.chassis_points) + list(self.knuckle_pivot or ())
         seen = []
         for n in names:
@@ -147,9 +168,56 @@ def build(spec, layout: Layout, *, template: str) -> str:
                              "defined before it", source=spec.source)
     if layout.strut:
         base.add_strut(b, spec, layout.strut.top, layout.strut.lower)
+    for k, joint in enumerate(layout.joints):
+        _add_joint(b, spec, joint, k)
     base.add_spring(b, spec, upper_body=layout.spring_upper_body)
     return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from "
                             f"{spec.source or 'a hardpoint spec'}; SI units")
+
+
+def _add_joint(b: UrdfBuilder, spec, j: Joint, k: int):
+    hp = spec.hardpoints
+    name = j.name or f"{j.type}_{j.at}"
+    where = f"[[layout.joints]] '{name}'"
+    if j.type not in JOINT_TYPES:
+        raise ModelFileError(f"{where}: type must be one of {', '.join(JOINT_TYPES)}, got {j.type!r}",
+                             source=spec.source)
+    for body in (j.body1, j.body2):
+        if body not in b.bodies:
+            raise ModelFileError(f"{where}: body '{body}' is not defined", source=spec.source)
+    if j.body1 == j.body2:
+        raise ModelFileError(f"{where}: a joint needs two different bodies", source=spec.source)
+    if j.type == "distance":
+        if not j.to:
+            raise ModelFileError(f"{where}: a distance link needs 'to' (its point on body2)", source=spec.source)
+        length = float(np.linalg.norm(hp[j.to] - hp[j.at]))
+        if length < 1e-3:
+            raise GeometryError(f"{where}: its two points coincide", source=spec.source)
+        f1, f2 = f"{name}@{j.body1}", f"{name}@{j.body2}"
+        b.add_frame(f1, body=j.body1, position=hp[j.at])
+        b.add_frame(f2, body=j.body2, position=hp[j.to])
+        b.extension("distance", name=name, frame1=f1, frame2=f2, length=length)
+        b.extension("hardpoint", name=j.to, frame=f2)
+        return
+    rot = None
+    if j.type in ("revolute", "cylindrical"):
+        if not j.axis or len(j.axis) != 2:
+            raise ModelFileError(f"{where}: give axis = [hardpoint, hardpoint] for a {j.type} joint",
+                                 source=spec.source)
+        d = hp[j.axis[1]] - hp[j.axis[0]]
+        if np.linalg.norm(d) < 1e-3:
+            raise GeometryError(f"{where}: the axis points coincide: the axis is undefined", source=spec.source)
+        rot = base.frame_with_z(d)
+    f1, f2 = f"{name}@{j.body1}", f"{name}@{j.body2}"
+    b.add_frame(f1, body=j.body1, position=hp[j.at], rotation=rot)
+    b.add_frame(f2, body=j.body2, position=hp[j.at], rotation=rot)
+    if j.type in ("ball", "revolute"):
+        b.extension("ball", name=name, frame1=f1, frame2=f2)
+    if j.type == "cylindrical":
+        b.extension("point_on_line", name=name, point_frame=f2, line_frame=f1)
+    if j.type in ("revolute", "cylindrical"):
+        b.extension("axis_alignment", name=f"{name}.axis", frame1=f1, frame2=f2)
+    b.extension("hardpoint", name=j.at, frame=f2)
 
 
 def _distance(spec, a, b):
@@ -181,7 +249,7 @@ def layout_from_dict(raw: dict, *, source=None) -> Layout:
     if not isinstance(raw, dict):
         raise ModelFileError("template 'generic' needs a [layout] table (links, arms, strut, rack_at)",
                              source=source)
-    known = {"links", "arms", "strut", "knuckle_points", "chassis_points", "knuckle_pivot", "rack_at",
+    known = {"links", "arms", "strut", "joints", "knuckle_points", "chassis_points", "knuckle_pivot", "rack_at",
              "spring_upper_body"}
     for key in raw:
         if key not in known:
@@ -203,8 +271,9 @@ def layout_from_dict(raw: dict, *, source=None) -> Layout:
                 raise ModelFileError(f"[[layout.{what}]] '{item.get('body')}': unknown key(s) {extra} "
                                      f"(known: {', '.join(sorted(fields))})", source=source)
             kw = dict(item)
-            if "points" in kw:
-                kw["points"] = tuple(kw["points"])
+            for key in ("points", "axis"):
+                if key in kw:
+                    kw[key] = tuple(kw[key])
             out.append(cls(**kw))
         return tuple(out)
 
@@ -216,6 +285,7 @@ def layout_from_dict(raw: dict, *, source=None) -> Layout:
     return Layout(
         links=make(Link, raw.get("links"), "links", ("body", "inner", "outer")),
         arms=make(Arm, raw.get("arms"), "arms", ("body", "front", "rear")),
+        joints=make(Joint, raw.get("joints"), "joints", ("type", "body1", "body2", "at")),
         strut=strut,
         knuckle_points=tuple(raw.get("knuckle_points", ())),
         chassis_points=tuple(raw.get("chassis_points", ())),
