@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import ModelFileError
 from .model import Suspension, suspension_from_urdf
-from .urdf import NS, PREFIX, extension_elements, fmt, fmt_vec, parse_urdf
+from .urdf import NS, PREFIX, fmt, fmt_vec, parse_urdf
 
 CORNERS = ("left", "right")
 _REF_ATTRS = ("frame_i", "frame_j", "frame1", "frame2", "frame", "point_frame", "line_frame", "tree_joint",

@@ -154,7 +154,7 @@ class Linearization:
 
     def contact_point_jacobian(self) -> np.ndarray:
         """[3, nv]: velocity of the (moving) contact point per dv."""
-        from .conventions import contact_point, contact_point_jacobian
+        from .conventions import contact_point_jacobian
 
         a = self.spin_axis
         U, W = self.kin.body(self.wheel.joint)

@@ -485,13 +485,12 @@ def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
     """Opposite wheel travel at constant total vertical load: for each body-roll angle phi
     the rig holds ``z_left = h + (t/2) tan(phi)``, ``z_right = h - (t/2) tan(phi)`` (t the
     design track), with the heave ``h`` found so that the two rig forces add up to their
-    value at phi = 0. Positive phi lifts the left wheel (body rolls right, to the -x side
-    view right-hand sense about +x)."""
+    value at phi = 0. Positive phi lifts the left wheel relative to the body (bump on the
+    left, rebound on the right)."""
     if not axle.is_axle:
         raise InputError("the roll test needs an axle (kcsusp.axle.load_axle)")
     cl, cr = axle.corner("left"), axle.corner("right")
     t = float(_design_cp(axle, cl)[1] - _design_cp(axle, cr)[1])
-    rows = []
     base = solve(axle, wheel_travel={"left": 0.0, "right": 0.0})
     if not base.converged:
         return TestResult(f"roll_{axle.mode}", "roll", axle.mode, axle.name, "roll_deg",
