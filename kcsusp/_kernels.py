@@ -25,6 +25,8 @@ def _skew(v):
 
 @njit(cache=True)
 def _c_coeff(t):
+    """kinematics._c_coeff, compiled (numba cannot call the Python one); the kernel tests
+    compare the two paths."""
     if t < SERIES_BELOW:
         t2 = t * t
         return (1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 ** 3 / 1209600.0 + t2 ** 4 / 47900160.0,

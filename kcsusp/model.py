@@ -376,36 +376,19 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         ja = joint_of(fi)
         elements.append(Bushing(name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
                                 k_trans=kt, k_rot=kr, mount=name if ja == 0 else None))
-    for el in extension_elements(root, "ball"):
-        name = attr_str(el, "name", source=source)
-        f1, f2 = frame(attr_str(el, "frame1"), f"ball '{name}'"), frame(attr_str(el, "frame2"), f"ball '{name}'")
-        ja = joint_of(f1)
-        closures.append(BallJoint(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=joint_of(f2),
-                                  mount=name if ja == 0 else None))
-
-    for el in extension_elements(root, "point_on_line"):
-        name = attr_str(el, "name", source=source)
-        fp = frame(attr_str(el, "point_frame"), f"point_on_line '{name}'")
-        fl = frame(attr_str(el, "line_frame"), f"point_on_line '{name}'")
-        ja = joint_of(fp)
-        closures.append(PointOnLine(name, point_frame=fp, line_frame=fl, joint_a=ja, joint_b=joint_of(fl),
-                                    mount=name if ja == 0 else None))
-
-    for el in extension_elements(root, "axis_alignment"):
-        name = attr_str(el, "name", source=source)
-        f1 = frame(attr_str(el, "frame1"), f"axis_alignment '{name}'")
-        f2 = frame(attr_str(el, "frame2"), f"axis_alignment '{name}'")
-        ja = joint_of(f1)
-        closures.append(AxisAlignment(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=joint_of(f2),
-                                      mount=name if ja == 0 else None))
-    for el in extension_elements(root, "distance"):
-        name = attr_str(el, "name", source=source)
-        f1 = frame(attr_str(el, "frame1"), f"distance '{name}'")
-        f2 = frame(attr_str(el, "frame2"), f"distance '{name}'")
-        ja = joint_of(f1)
-        closures.append(DistanceLink(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=joint_of(f2),
-                                     length=attr_float(el, "length", source=source),
-                                     mount=name if ja == 0 else None))
+    # loop-closing rows between two frames: (tag, class, attribute names of the two frames)
+    for tag, cls, (k1, k2) in (("ball", BallJoint, ("frame1", "frame2")),
+                               ("point_on_line", PointOnLine, ("point_frame", "line_frame")),
+                               ("axis_alignment", AxisAlignment, ("frame1", "frame2")),
+                               ("distance", DistanceLink, ("frame1", "frame2"))):
+        for el in extension_elements(root, tag):
+            name = attr_str(el, "name", source=source)
+            f1 = frame(attr_str(el, k1, source=source), f"{tag} '{name}'")
+            f2 = frame(attr_str(el, k2, source=source), f"{tag} '{name}'")
+            ja = joint_of(f1)
+            extra = {"length": attr_float(el, "length", source=source)} if cls is DistanceLink else {}
+            closures.append(cls(name, **{k1: f1, k2: f2}, joint_a=ja, joint_b=joint_of(f2),
+                                mount=name if ja == 0 else None, **extra))
 
     model_side = model_el.get("side", "left")
     springs = {}

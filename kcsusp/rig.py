@@ -192,6 +192,18 @@ def _design_cp(susp: Suspension, corner) -> np.ndarray:
     return cache[key]
 
 
+def _axle_row(res: Equilibrium, extra: dict, keys) -> dict:
+    """One row of an axle test: ``extra``, the solve status, and ``keys`` of each corner's
+    :func:`corner_row` prefixed ``left_`` / ``right_``."""
+    row = dict(extra)
+    row["converged"], row["status"], row["message"] = True, res.status, res.message
+    for side in ("left", "right"):
+        r = corner_row(res, side)
+        for k in keys:
+            row[f"{side}_{k}"] = r[k]
+    return row
+
+
 def design_load(susp: Suspension, corner=None) -> float:
     """The corner's design vertical load [N] (the file's spring design_load, or the spring
     force of the design pose otherwise)."""
@@ -525,12 +537,8 @@ def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
         if res is None or not res.converged:
             out[i] = _nan_row(extra, res)
         else:
-            row = dict(extra)
-            row["converged"], row["status"], row["message"] = True, res.status, res.message
-            for side in ("left", "right"):
-                r = corner_row(res, side)
-                for k in ("toe_deg", "camber_deg", "rig_force_N", "wc_dz_mm", "spring_force_N", "track_change_mm"):
-                    row[f"{side}_{k}"] = r[k]
+            row = _axle_row(res, extra, ("toe_deg", "camber_deg", "rig_force_N", "wc_dz_mm", "spring_force_N",
+                                         "track_change_mm"))
             row["roll_moment_Nm"] = 0.5 * t * (row["left_rig_force_N"] - row["right_rig_force_N"])
             row["total_vertical_load_N"] = row["left_rig_force_N"] + row["right_rig_force_N"]
             out[i] = row
@@ -645,13 +653,7 @@ def axle_load_sweep(axle: Suspension, kind: str, *, values=None, progress=None) 
             if not res.converged:
                 part[i] = _nan_row(extra, res)
             else:
-                row = dict(extra)
-                row["converged"], row["status"], row["message"] = True, res.status, res.message
-                for side in ("left", "right"):
-                    r = corner_row(res, side)
-                    for k in ("toe_deg", "camber_deg", "wc_dx_mm", "wc_dy_mm", "wc_dz_mm"):
-                        row[f"{side}_{k}"] = r[k]
-                part[i] = row
+                part[i] = _axle_row(res, extra, ("toe_deg", "camber_deg", "wc_dx_mm", "wc_dy_mm", "wc_dz_mm"))
                 warm["up" if i >= i0 else "down"] = res
                 if i == i0:
                     warm["centre"] = res
