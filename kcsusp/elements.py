@@ -187,6 +187,12 @@ class CoilSpring(ForceElement):
     def support_joints(self):
         return (self.joint_a, self.joint_b)
 
+    def with_free_length(self, free_length: float) -> "CoilSpring":
+        """The same spring with another free length [m]."""
+        return CoilSpring(self.name, frame1=self.frame1, frame2=self.frame2, joint_a=self.joint_a,
+                          joint_b=self.joint_b, rate=self.rate, free_length=free_length, mount=self.mount,
+                          sizing=self.sizing)
+
     def length(self, kin) -> float:
         return float(np.linalg.norm(kin.oMf[self.frame2].translation - kin.oMf[self.frame1].translation))
 

@@ -60,6 +60,9 @@ class Corner:
     side: str
     wheel: Wheel
     spring: CoilSpring
+    #: vertical contact-point load [N] that holds the design pose of the kinematic model:
+    #: the file's ``design_load``, or the load that a ``free_length`` / ``preload`` spring implies
+    design_load: float = float("nan")
 
     @property
     def s(self) -> int:
@@ -293,18 +296,18 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
     root = parse_urdf(text, source=source)
     kin_susp = _build(root, "kinematic", source, text)
     _check_mobility(kin_susp, source)
-    free_length = _resolve_free_length(kin_susp, source)
+    free_length, design_load = _resolve_springs(kin_susp, source)
     if mode == "kinematic":
         susp = kin_susp
     else:
         susp = _build(parse_urdf(text, source=source), "compliant", source, text)
     corners, elements = [], list(susp.elements)
-    for corner, L0 in zip(susp.corners, free_length):
+    for corner, L0, fz in zip(susp.corners, free_length, design_load):
         sp = corner.spring
         resolved = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
                               rate=sp.rate, free_length=L0, mount=sp.mount, sizing=sp.sizing)
         elements = [resolved if e is sp else e for e in elements]
-        corners.append(Corner(corner.name, corner.side, corner.wheel, resolved))
+        corners.append(Corner(corner.name, corner.side, corner.wheel, resolved, fz))
     return _replace(susp, elements=tuple(elements), corners=tuple(corners))
 
 
@@ -374,8 +377,13 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                 closures.append(BallJoint(name, frame1=fi, frame2=fj, joint_a=joint_of(fi), joint_b=joint_of(fj)))
             continue
         ja = joint_of(fi)
-        elements.append(Bushing(name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
-                                k_trans=kt, k_rot=kr, mount=name if ja == 0 else None))
+        bushing = Bushing(name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
+                          k_trans=kt, k_rot=kr, mount=name if ja == 0 else None)
+        # its rigid kinematic equivalent (axes in frame I), for the assembly-branch check
+        bushing.kinematic = b.get("kinematic")
+        bushing.kinematic_axes = tuple(attr_vec(b, k, source=source) for k in ("axis1", "axis2")
+                                       if b.get(k) is not None)
+        elements.append(bushing)
     # loop-closing rows between two frames: (tag, class, attribute names of the two frames)
     for tag, cls, (k1, k2) in (("ball", BallJoint, ("frame1", "frame2")),
                                ("point_on_line", PointOnLine, ("point_frame", "line_frame")),
@@ -545,52 +553,62 @@ def design_constraint_jacobian(susp: Suspension, kin) -> np.ndarray:
     return np.vstack(rows) if rows else np.zeros((0, susp.nv))
 
 
-def _resolve_free_length(kin_susp: Suspension, source) -> list:
-    """Spring free lengths [m], one per corner, from the file's design_load, free_length or
-    preload. Design loads: one linear statics solve of the kinematic model at design for the
-    compression forces of every design-load-sized spring at once (each corner's design load
-    vertical at its contact point)."""
+def _resolve_springs(kin_susp: Suspension, source) -> tuple:
+    """Spring free lengths [m] and design loads [N], one each per corner, from the file's
+    ``design_load``, ``free_length`` or ``preload``: the one place the design load comes from.
+
+    One linear statics solve of the kinematic model at design: the spring compression
+    forces ``S = M F`` that unit vertical contact-point loads ``F`` imply (``M`` [-], one
+    column per corner). A corner sized by its design load gives ``F``; one sized by free
+    length or preload gives ``S`` (``rate * (L0 - L)``); the other follows from ``M``."""
     kin = kin_susp.kinematics(kin_susp.neutral())
-    L0 = {}
-    unknown = []
-    Q = np.zeros(kin_susp.nv)
-    for corner in kin_susp.corners:
-        spring = corner.spring
-        given = spring.sizing
-        L = spring.length(kin)
-        if "free_length" in given:
-            L0[corner.name] = float(given["free_length"])
-        elif "preload" in given:
-            L0[corner.name] = L + float(given["preload"]) / spring.rate
-        elif "design_load" in given:
-            unknown.append(corner)
-            q_c, _ = generalized_force(kin_susp, kin, WheelLoad.from_engineering(fz=float(given["design_load"])),
-                                       hessian=False, wheel=corner.wheel)
-            Q += q_c
-        else:
-            raise ModelFileError(f"spring '{spring.name}': give one of design_load, free_length or preload",
+    corners = kin_susp.corners
+    for corner in corners:
+        if not any(k in corner.spring.sizing for k in ("design_load", "free_length", "preload")):
+            raise ModelFileError(f"spring '{corner.spring.name}': give one of design_load, free_length or preload",
                                  source=source)
-    if unknown:
-        for corner in kin_susp.corners:
-            if corner.name in L0:  # a sized spring's known force is a load on the rest
-                sp = corner.spring
-                Q -= sp.rate * (sp.length(kin) - L0[corner.name]) * sp.length_gradient(kin)
-        J = design_constraint_jacobian(kin_susp, kin)
-        A = np.hstack([-np.column_stack([c.spring.length_gradient(kin) for c in unknown]), J.T])
-        if A.shape[0] != A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
-            raise GeometryError("the kinematic mechanism at design does not determine the spring force "
-                                "(check the topology: each corner must have exactly one free motion, wheel "
-                                "travel)", source=source)
-        S = np.linalg.solve(A, Q)[:len(unknown)]
-        for corner, force in zip(unknown, S):
-            L0[corner.name] = corner.spring.length(kin) + force / corner.spring.rate
-    out = []
-    for corner in kin_susp.corners:
-        if not L0[corner.name] > 0:
-            raise GeometryError(f"spring '{corner.spring.name}' free length would be {L0[corner.name] * 1e3:.4g} mm: "
+    J = design_constraint_jacobian(kin_susp, kin)
+    A = np.hstack([-np.column_stack([c.spring.length_gradient(kin) for c in corners]), J.T])
+    if A.shape[0] != A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
+        raise GeometryError("the kinematic mechanism at design does not determine the spring force "
+                            "(check the topology: each corner must have exactly one free motion, wheel "
+                            "travel)", source=source)
+    unit = np.column_stack([generalized_force(kin_susp, kin, WheelLoad.from_engineering(fz=1.0), hessian=False,
+                                              wheel=c.wheel)[0] for c in corners])
+    n = len(corners)
+    M = np.linalg.solve(A, unit)[:n]  # spring compression [N] per N of each corner's load
+    lengths = np.array([c.spring.length(kin) for c in corners])
+    rates = np.array([c.spring.rate for c in corners])
+    by_load = np.array(["design_load" in c.spring.sizing and "free_length" not in c.spring.sizing
+                        and "preload" not in c.spring.sizing for c in corners])
+    F = np.zeros(n)
+    S = np.zeros(n)
+    for i, c in enumerate(corners):
+        given = c.spring.sizing
+        if by_load[i]:
+            F[i] = float(given["design_load"])
+        elif "free_length" in given:
+            S[i] = rates[i] * (float(given["free_length"]) - lengths[i])
+        else:
+            S[i] = float(given["preload"])
+    k, d = ~by_load, by_load
+    if k.any():
+        Mkk = M[np.ix_(k, k)]
+        if np.linalg.matrix_rank(Mkk) < k.sum():
+            raise GeometryError("the vertical wheel load does not move the spring at design: a spring "
+                                "given by free length or preload cannot imply a design load", source=source)
+        F[k] = np.linalg.solve(Mkk, S[k] - M[np.ix_(k, d)] @ F[d])
+    S[d] = M[d] @ F
+    free_length, design_load = [], []
+    for i, c in enumerate(corners):
+        sizing = c.spring.sizing
+        L0 = float(sizing["free_length"]) if "free_length" in sizing else float(lengths[i] + S[i] / rates[i])
+        if not L0 > 0:
+            raise GeometryError(f"spring '{c.spring.name}' free length would be {L0 * 1e3:.4g} mm: "
                                 "the design load cannot be held by this spring", source=source)
-        out.append(L0[corner.name])
-    return out
+        free_length.append(L0)
+        design_load.append(float(F[i]))
+    return free_length, design_load
 
 
 def mobility(susp: Suspension) -> dict:

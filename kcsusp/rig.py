@@ -205,10 +205,10 @@ def _axle_row(res: Equilibrium, extra: dict, keys) -> dict:
 
 
 def design_load(susp: Suspension, corner=None) -> float:
-    """The corner's design vertical load [N] (the file's spring design_load, or the spring
-    force of the design pose otherwise)."""
+    """The corner's design vertical load [N]: the file's spring ``design_load``, or the
+    load that a ``free_length`` / ``preload`` spring implies (:attr:`Corner.design_load`)."""
     c = corner or susp.corners[0]
-    return float(c.spring.sizing.get("design_load", 0.0))
+    return float(c.design_load)
 
 
 # ---------------------------------------------------------------------- sweeps
@@ -232,13 +232,12 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
     rows = [None] * len(values)
     eqs = [None] * len(values)
     warm = {}
-    prev = {}
     for i in order:
         v = values[i]
         branch = "up" if i >= i0 else "down"
         start = warm.get(branch, warm.get("centre"))
         try:
-            res = solve(susp, warm_start=start, previous=prev.get(branch), **make_kwargs(v))
+            res = solve(susp, warm_start=start, **make_kwargs(v))
         except KcsuspError as exc:
             rows[i] = _nan_row(extra(v), None, str(exc))
             continue
@@ -250,7 +249,6 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
             eqs[i] = res
             if i == i0:
                 warm["centre"] = res
-            prev[branch] = start if start is not None and start is not res else None
             warm[branch] = res
         else:
             rows[i] = _nan_row(extra(v), res)

@@ -33,25 +33,36 @@ from .elements import JointSpring
 from .errors import InputError, NoEquilibrium
 from .kinematics import cross3
 from .loads import WheelLoad, generalized_force, load_wrench
+from . import stability
 from .model import L_REF, Suspension
 
 F_REF_MIN = 1000.0  # [N] residual force scale floor
+BUSHING_ROTATION_LIMIT_DEG = 10.0  # small-angle validity of a linear bushing (as Adams documents its BUSHING)
 
 
 @dataclass(frozen=True)
 class SolveOptions:
-    """Newton-KKT settings. ``tolerance`` is relative to the force scale of the problem."""
+    """Solver settings. ``tolerance`` is relative to the force scale of the problem.
 
-    max_iterations: int = 40
+    The answer is followed along a path of inputs from the design state (see
+    ``docs/solver.md``): each path step moves no hardpoint more than ``path_step_mm`` and
+    no body more than ``path_step_deg`` (predicted from the tangent, checked after the
+    correction), and a fold's limit is bracketed to ``limit_tolerance`` of the inputs.
+    """
+
+    max_iterations: int = 40  # Newton iterations of a free-standing correction
+    corrector_iterations: int = 12  # Newton iterations of one path step
     tolerance: float = 1e-10
-    min_step: float = 2.0 ** -12
-    continuation: bool = True
-    max_continuation_steps: int = 200
-    min_continuation_step: float = 2.0 ** -14
+    min_step: float = 2.0 ** -12  # smallest line-search step
+    max_continuation_steps: int = 600
+    path_step_mm: float = 10.0  # [mm] at any hardpoint per path step
+    path_step_deg: float = 5.0  # [deg] at any body per path step
+    limit_tolerance: float = 1e-3  # relative bracket of a fold's limit (0.1 %)
     stability_tolerance: float = 1e-7  # relative to the largest reduced stiffness
-    lockup_tolerance: float = 1e-8  # smallest / largest singular value of J
+    lockup_tolerance: float = 1e-6  # smallest / largest scaled singular value of the constraint rows
     max_rotation_step: float = 0.2  # [rad] per Newton step
     max_translation_step: float = 0.05  # [m] per Newton step
+    snap_through: bool = True  # past a fold, look for the equilibrium beyond it (information only)
 
 
 @dataclass(frozen=True)
@@ -152,9 +163,13 @@ def _grouped(items, batched: bool, cache: dict | None = None):
 class _Problem:
     """The elements, constraint rows and bounds of one solve."""
 
-    def __init__(self, susp: Suspension, inputs: Inputs, *, batched: bool = True):
+    def __init__(self, susp: Suspension, inputs: Inputs, *, batched: bool = True, preload: float = 1.0):
+        """``preload`` [-]: the share of each corner spring's design preload applied (its free
+        length moved from the design spring length toward its own free length by that
+        share); 1 is the model as given (the design-state homotopy uses 0..1)."""
         self.susp = susp
         self.inputs = inputs
+        self.preload = preload
         rack = susp.rack
         if rack is None and inputs.rack_travel != 0.0:
             raise InputError(f"model '{susp.name}' has no steering rack: rack travel must be 0")
@@ -162,8 +177,13 @@ class _Problem:
             raise InputError(f"rack travel {inputs.rack_travel * 1e3:.4g} mm is beyond the rack's travel "
                              f"limit of +/-{rack.travel_limit * 1e3:.4g} mm")
         elements = []
+        springs = {c.spring: c for c in susp.corners} if preload != 1.0 else {}
         for e in susp.elements:
-            elements.append(e.with_reference(inputs.rack_travel) if isinstance(e, JointSpring) else e)
+            if isinstance(e, JointSpring):
+                e = e.with_reference(inputs.rack_travel)
+            elif e in springs:
+                e = e.with_free_length(e.free_length + (1.0 - preload) * (_design_spring_length(susp, e) - e.free_length))
+            elements.append(e)
         self.elements = elements
         cons = list(susp.closures)
         self.bounds = []
@@ -250,6 +270,25 @@ class _Problem:
                         Hf[rk.flat] += hc.reshape(-1)
         return V, g, H, phi, J
 
+    def input_residual(self, kin):
+        """The parts of ``r`` [nv] and ``phi`` [m] that the inputs set (both are linear in
+        the inputs): wheel loads, the compliant rack's commanded travel, the rig and rack
+        driver targets. The difference between two problems' is the path's rate."""
+        g = np.zeros(kin.nv)
+        for corner, load in zip(self.susp.corners, self.inputs.loads):
+            rk = kin.restricted((corner.wheel.joint,))
+            g[rk.idx] -= generalized_force(self.susp, rk, load, hessian=False, wheel=corner.wheel)[0]
+        for e in self.elements:
+            if isinstance(e, JointSpring):
+                g[e.idx_v] -= e.rate * e.reference
+        phi = np.zeros(self.m)
+        k = 0
+        for c, n in zip(self.constraints, self.sizes):
+            if isinstance(c, (JointDriver, WheelCentreHeight)):
+                phi[k] = -c.target
+            k += n
+        return g, phi
+
     def merit(self, r, phi, bound_violation=0.0):
         rw = r * self.r_weight
         pw = phi * self.phi_weight
@@ -285,6 +324,19 @@ class Equilibrium:
     tangent: tuple | None = field(default=None, repr=False)
     last_equilibrium: "Equilibrium | None" = field(default=None, repr=False)
     reached_fraction: float = 1.0
+    #: where the path from the design state ends when it cannot reach the inputs (fold,
+    #: lock-up, instability): ``fraction`` of the way, the ``inputs`` there, the bracket
+    limit: dict | None = field(default=None, repr=False)
+    #: past a fold: the equilibrium beyond the snap-through, where one was found (never the answer)
+    snap_through: "Equilibrium | None" = field(default=None, repr=False)
+    #: how many motions the constraints leave free (0: the rig and rack hold every motion)
+    free_motions: int = -1
+    #: path steps taken (0: the start point was the answer)
+    path_steps: int = 0
+    notes: tuple = ()
+    #: the converged point's Newton diagnostics (tangent, active bounds, reduced stiffness):
+    #: a path continues from here without solving again
+    _diag: dict | None = field(default=None, repr=False, compare=False)
 
     # ------------------------------------------------------------------ geometry
     def kinematics(self):
@@ -421,6 +473,20 @@ class Equilibrium:
         kin = self.kinematics()
         return {b.name: b.report(kin) for b in self.suspension.bushings}
 
+    @property
+    def warnings(self) -> list:
+        """What a reader should know before the numbers: each bushing rotated beyond the
+        10 deg small-angle limit of a linear bushing, and the solver's own notes."""
+        out = list(self.notes)
+        kin = self.kinematics()
+        for b in self.suspension.bushings:
+            _, theta = b.deflection(kin)
+            deg = math.degrees(float(np.linalg.norm(theta)))
+            if deg > BUSHING_ROTATION_LIMIT_DEG:
+                out.append(f"bushing '{b.name}' is rotated {deg:.1f} deg, beyond the "
+                           f"{BUSHING_ROTATION_LIMIT_DEG:.0f} deg small-angle limit of a linear bushing")
+        return out
+
     # ------------------------------------------------------------------ output
     def to_dict(self) -> dict:
         """One JSON-ready dict in mm, N, N*m, deg (CONVENTIONS.md). For an axle the
@@ -446,17 +512,45 @@ class Equilibrium:
         d["bushings"] = self.bushings()
         if susp.is_axle:
             d["corners"] = {v.corner.name: v.to_dict() for v in views}
+        d["warnings"] = self.warnings
         d["residuals"] = {"force_N": self.force_residual, "constraint_mm": self.constraint_residual * 1e3,
                           "scaled": self.residual}
-        d["stability"] = {"stiffness_margin_N_per_mm": self.stiffness_margin * 1e-3,
+        margin = self.stiffness_margin
+        d["stability"] = {"stiffness_margin_N_per_mm": None if not np.isfinite(margin) else margin * 1e-3,
+                          "free_motions": self.free_motions,
                           "constraint_rank_margin": self.rank_margin}
         d["reached_fraction"] = self.reached_fraction
+        d["path_steps"] = self.path_steps
+        if self.limit is not None:
+            d["limit"] = _limit_eng(self.limit)
+        if self.snap_through is not None:
+            st = self.snap_through
+            view = {k: v for k, v in st.to_dict().items()
+                    if k in ("toe_deg", "camber_deg", "wheel_centre_displacement_mm", "spring_force_N", "corners")}
+            d["snap_through"] = {"note": "the equilibrium beyond the snap-through: information, not the answer",
+                                 **view}
         return d
 
     def raise_for_status(self) -> "Equilibrium":
         if not self.converged:
             raise NoEquilibrium(self.message, self)
         return self
+
+
+def _limit_eng(limit: dict) -> dict:
+    out = {"kind": limit["kind"], "fraction": limit["fraction"], "bracket": list(limit["bracket"]),
+           "inputs": _inputs_eng(limit["inputs"])}
+    if "snap" in limit:
+        out["snap_direction"] = limit["snap"]
+    if "mode" in limit:
+        out["mode"] = limit["mode"]
+    return out
+
+
+def _inputs_eng(inp: "Inputs") -> dict:
+    return {"rack_mm": inp.rack_travel * 1e3,
+            "corners": [{**ld.to_dict(), "wheel_travel_mm": None if wt is None else wt * 1e3}
+                        for ld, wt in zip(inp.loads, inp.wheel_travels)]}
 
 
 def _reaction(name, point, f, n_origin):
@@ -560,6 +654,14 @@ class CornerResult:
             "applied_load": {"force_N": f.tolist(), "moment_Nm": m.tolist(), "point_mm": (c * 1e3).tolist(),
                              "load_point": self.load.load_point},
         }
+
+
+def _design_spring_length(susp: Suspension, spring) -> float:
+    """A spring's length [m] at the design pose (cached on the suspension)."""
+    cache = susp._support_cache.setdefault("design_spring_length", {})
+    if spring.name not in cache:
+        cache[spring.name] = spring.length(susp.kinematics(susp.neutral()))
+    return cache[spring.name]
 
 
 def _design_wheel_centres(susp: Suspension) -> list:
@@ -752,59 +854,85 @@ def _multiplier_signs_ok(active, mu):
     return all((m_ >= -1e-9 if which > 0 else m_ <= 1e-9) for (_, which), m_ in zip(active, mu))
 
 
-def _stability(prob: _Problem, diag, opts: SolveOptions):
-    """(stiffness margin [N/m], rank margin, status) of a converged point."""
+def _constraint_rows(prob: _Problem, diag) -> np.ndarray:
+    """The constraint rows of a converged point: ``J`` and one row per active bound."""
     H, J = diag["H"], diag["J"]
-    active = diag["active"]
-    scale = prob.susp.coordinate_scale
     rows = [J]
-    for (iq, iv, lo, hi), _ in active:
+    for (iq, iv, lo, hi), _ in diag["active"]:
         e = np.zeros((1, H.shape[0]))
         e[0, iv] = 1.0
         rows.append(e)
-    A = np.vstack(rows) * scale[None, :]
-    Hs = H * scale[:, None] * scale[None, :]
-    Hs = 0.5 * (Hs + Hs.T)
-    m = A.shape[0]
-    if m == 0:
-        rank_margin, Z = 1.0, np.eye(H.shape[0])
-    else:
-        # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
-        Q, R = sla.qr(A.T, mode="full", check_finite=False)
-        sv = np.linalg.svd(R[:m], compute_uv=False)
-        rank_margin = float(sv[-1] / sv[0])
-        Z = Q[:, m:]
-    if rank_margin < opts.lockup_tolerance:
-        return float("nan"), rank_margin, "lock-up"
-    if Z.shape[1] == 0:
-        return float("inf"), rank_margin, "ok"
-    ev = np.linalg.eigvalsh(Z.T @ Hs @ Z)
-    margin = float(ev[0])
-    if margin < -opts.stability_tolerance * max(abs(ev[-1]), 1.0):
-        return margin, rank_margin, "unstable"
-    return margin, rank_margin, "ok"
+    return np.vstack(rows)
+
+
+def _stability(prob: _Problem, diag, opts: SolveOptions):
+    """(stiffness margin [N/m], rank margin, status, reduced tangent) of a converged point.
+    The margin is ``nan`` when no motion is free."""
+    red = stability.reduced_tangent(diag["H"], _constraint_rows(prob, diag), prob.susp.coordinate_scale)
+    diag["reduced"] = red
+    margin = stability.stiffness_margin(red)
+    if red.rank_margin < opts.lockup_tolerance:
+        return margin, red.rank_margin, "lock-up", red
+    if stability.is_unstable(red, opts.stability_tolerance):
+        return margin, red.rank_margin, "unstable", red
+    return margin, red.rank_margin, "ok", red
 
 
 def _finish(prob, inputs, it, ok, msg, diag, opts, *, reached=1.0, last=None) -> Equilibrium:
+    """The Equilibrium of a Newton result, its status from the stability check."""
     susp = prob.susp
     if ok:
-        margin, rank_margin, status = _stability(prob, diag, opts)
+        margin, rank_margin, status, red = _stability(prob, diag, opts)
         r, phi = diag["r"], diag["phi"]
         converged = status == "ok"
         if status == "unstable":
-            msg = (f"equilibrium found but unstable: the reduced stiffness has a negative eigenvalue "
-                   f"({margin * 1e-3:.4g} N/mm), the solve is past a fold")
+            kin = susp.kinematics(it.q)
+            msg = (f"equilibrium found but unstable: {_mode_text(susp, kin, red, 0)}")
         elif status == "lock-up":
-            msg = (f"mechanism locked up: the constraint Jacobian lost rank (margin {rank_margin:.3g}); "
-                   "a link is at a dead point")
+            msg = (f"mechanism locked up: the constraint rows lost rank (rank margin {rank_margin:.3g}); "
+                   f"{_lockup_text(prob, red)}")
         active = tuple(b for b, _ in diag["active"])
         mu = tuple(float(x) for x in diag["mu"])
         return Equilibrium(susp, inputs, it.q, it.lam, converged, status, msg, it.iterations,
                            diag["merit"], float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
                            float(np.max(np.abs(phi), initial=0.0)), margin, rank_margin, active, mu,
-                           (diag["H"], diag["J"]), last, reached)
+                           (diag["H"], diag["J"]), last, reached, free_motions=int(red.modes.shape[1]),
+                           _diag=diag)
     return Equilibrium(susp, inputs, it.q, it.lam, False, "no-convergence", msg, it.iterations, float("nan"),
                        float("nan"), float("nan"), float("nan"), float("nan"), (), (), None, last, reached)
+
+
+def _stiffness_text(susp, kin, red, k) -> str:
+    """A reduced stiffness in the unit of its motion: N*m/rad for a rotation, N/mm otherwise."""
+    value = float(red.eigenvalues[k])
+    text, kind = stability.describe_mode(susp, kin, red.modes[:, k])
+    if kind == "rotation":
+        return text, f"{value / L_REF ** 2:.4g} N*m/rad"
+    return text, f"{value * 1e-3:.4g} N/mm"
+
+
+def _mode_text(susp, kin, red, k) -> str:
+    text, stiff = _stiffness_text(susp, kin, red, k)
+    return f"{text}, with a negative stiffness of {stiff}"
+
+
+def _lockup_text(prob: _Problem, red) -> str:
+    """The constraints whose rows lose rank together (the links at their dead centre)."""
+    w = np.abs(red.left_null)
+    names = []
+    k = 0
+    for c, n in zip(prob.constraints, prob.sizes):
+        names += [c.name] * n
+        k += n
+    names += ["rack travel stop"] * (len(w) - len(names))
+    order = np.argsort(-w)
+    involved = []
+    for i in order:
+        if w[i] < 0.2 * w[order[0]]:
+            break
+        if names[i] not in involved:
+            involved.append(names[i])
+    return "the rows that lose rank together: " + ", ".join(involved[:6])
 
 
 def _start_multipliers(prob: _Problem, q) -> np.ndarray:
@@ -829,12 +957,9 @@ def _start_multipliers(prob: _Problem, q) -> np.ndarray:
 
 def design_inputs(susp: Suspension) -> Inputs:
     """The inputs that hold the design pose of the kinematic model: each corner's design
-    load at its contact point, rack centred, no rig."""
-    loads = []
-    for c in susp.corners:
-        fz = float(c.spring.sizing.get("design_load", 0.0))
-        loads.append(WheelLoad.from_engineering(fz=fz))
-    return Inputs(tuple(loads), 0.0, (None,) * len(loads))
+    load (:attr:`Corner.design_load`) at its contact point, rack centred, no rig."""
+    loads = tuple(WheelLoad.from_engineering(fz=c.design_load) for c in susp.corners)
+    return Inputs(loads, 0.0, (None,) * len(loads))
 
 
 def _input_vector(inputs: Inputs) -> np.ndarray:
@@ -844,133 +969,34 @@ def _input_vector(inputs: Inputs) -> np.ndarray:
     return np.array(parts)
 
 
-def _secant_start(susp, prob, warm: Equilibrium, previous: Equilibrium, inputs: Inputs):
-    """Secant predictor along a path of inputs: when the new inputs continue the step from
-    ``previous`` to ``warm`` on a straight line, extrapolate ``q`` and ``lambda`` by the same
-    ratio (second-order start instead of first-order). None when it does not apply."""
-    if (previous is None or not previous.converged or previous.suspension is not susp
-            or len(previous.multipliers) != prob.m or len(warm.multipliers) != prob.m):
-        return None
-    d0 = _input_vector(warm.inputs) - _input_vector(previous.inputs)
-    d1 = _input_vector(inputs) - _input_vector(warm.inputs)
-    n0, n1 = np.linalg.norm(d0), np.linalg.norm(d1)
-    if n0 == 0.0 or n1 == 0.0 or d0 @ d1 < (1.0 - 1e-9) * n0 * n1:
-        return None
-    ratio = n1 / n0
-    if ratio > 2.0:
-        return None
-    dq = pin.difference(susp.model, previous.q, warm.q)
-    q = pin.integrate(susp.model, warm.q, ratio * dq)
-    lam = warm.multipliers + ratio * (warm.multipliers - previous.multipliers)
-    return _Iterate(q, lam)
-
-
 def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel=None,
-          warm_start: Equilibrium | None = None, previous: Equilibrium | None = None,
-          options: SolveOptions | None = None) -> Equilibrium:
+          warm_start: Equilibrium | None = None, options: SolveOptions | None = None) -> Equilibrium:
     """Static equilibrium of ``susp`` under a wheel load, rack travel [m] and (optionally)
     a rig holding the wheel centre ``wheel_travel`` [m] above its design height.
 
-    Starts from ``warm_start`` (an earlier equilibrium of the same suspension) or from the
-    design pose. If Newton fails from there, the inputs are continued from the start
-    point's inputs; a request past a fold returns ``converged=False``, ``status='fold'``
-    and the last equilibrium reached. Never raises for a load without equilibrium: check
-    ``result.converged`` or call ``result.raise_for_status()``.
+    The answer is the equilibrium connected to the design state (``docs/solver.md``):
+    the inputs are moved on a straight line from the design state to the requested ones
+    and the equilibrium is followed with limited configuration steps. When the path cannot
+    reach the inputs the result has ``converged=False`` and ``status`` ``fold`` (the load
+    passes the path's limit: ``limit`` says where, ``snap_through`` may hold the
+    equilibrium beyond it, for information), ``lock-up`` (a dead centre), ``unstable`` (a
+    motion loses its stiffness) or ``no-convergence``, with the last equilibrium reached.
+    Never raises for a load without equilibrium: check ``result.converged`` or call
+    ``result.raise_for_status()``.
+
+    ``warm_start``: an earlier result of the same suspension; it shortens the path when its
+    inputs lie on the segment from the design state to the requested inputs (as along a
+    sweep outward from design), and is otherwise not used, so the answer never depends on it.
 
     For an axle, ``load`` and ``wheel_travel`` may be dicts keyed by corner name
     (``{"left": WheelLoad(...), "right": ...}``); a single value applies to every corner.
-    ``previous``: the equilibrium before ``warm_start`` on a sweep; when the new inputs
-    continue that step on a line, the start is extrapolated (a secant predictor).
     """
+    from .path import solve_path
+
     opts = options or SolveOptions()
     inputs = make_inputs(susp, load, rack_travel, wheel_travel)
-    prob = _Problem(susp, inputs)
-    if warm_start is not None and warm_start.suspension is susp and warm_start.converged:
-        start = _Iterate(warm_start.q.copy(), _adapt_multipliers(prob, warm_start))
-        start_inputs = warm_start.inputs
-        predicted = _secant_start(susp, prob, warm_start, previous, inputs)
-        if predicted is not None:
-            ok, msg, it, diag = _newton(prob, predicted, opts)
-            if ok:
-                res = _finish(prob, inputs, it, ok, msg, diag, opts)
-                if res.status == "ok":
-                    return res
-    else:
-        q0 = susp.neutral()
-        start = _Iterate(q0, _start_multipliers(prob, q0))
-        start_inputs = _design_start_inputs(susp, inputs)
-    ok, msg, it, diag = _newton(prob, start, opts)
-    if ok:
-        res = _finish(prob, inputs, it, ok, msg, diag, opts)
-        if res.status != "unstable" or not opts.continuation:
-            return res
-    if not opts.continuation:
-        return _finish(prob, inputs, it, ok, msg, diag, opts)
-    # continue from where the start point is an equilibrium (warm start) or nearly one
-    # (design pose under the design load); its multipliers belong to those inputs
-    start_q = susp.neutral() if warm_start is None else warm_start.q.copy()
-    start_lam = None if warm_start is None else warm_start.multipliers.copy()
-    return _continue(susp, start_inputs, inputs, start_q, start_lam, opts)
-
-
-def _design_start_inputs(susp, inputs: Inputs) -> Inputs:
-    base = design_inputs(susp)
-    loads = tuple(WheelLoad(b.force, np.zeros(3), 0.0, t.load_point) for b, t in zip(base.loads, inputs.loads))
-    wts = tuple(None if w is None else 0.0 for w in inputs.wheel_travels)
-    return Inputs(loads, 0.0, wts)
-
-
-def _adapt_multipliers(prob: _Problem, warm: Equilibrium) -> np.ndarray:
-    if len(warm.multipliers) == prob.m:
-        return warm.multipliers.copy()
-    return _start_multipliers(prob, warm.q)
-
-
-def _continue(susp, start_inputs: Inputs, target: Inputs, start_q, start_lam, opts):
-    """Adaptive continuation from ``start_inputs`` (where ``start_q`` is an equilibrium or
-    close to one) to ``target``."""
-    try:
-        path = lambda s: start_inputs.blend(target, s)  # noqa: E731
-        path(0.5)
-    except InputError:
-        path = lambda s: target  # noqa: E731
-    prob0 = _Problem(susp, path(0.0))
-    lam0 = start_lam if start_lam is not None and len(start_lam) == prob0.m else _start_multipliers(prob0, start_q)
-    ok, msg, it, diag = _newton(prob0, _Iterate(start_q, lam0), opts)
-    if not ok:
-        return _finish(_Problem(susp, target), target, it, False,
-                       f"could not start the continuation from the design pose: {msg}", None, opts)
-    last = _finish(prob0, path(0.0), it, ok, msg, diag, opts)
-    s, ds = 0.0, 0.25
-    steps = 0
-    total_iters = it.iterations
-    while s < 1.0 and steps < opts.max_continuation_steps:
-        steps += 1
-        s_try = min(1.0, s + ds)
-        prob = _Problem(susp, path(s_try))
-        ok, msg, it_new, diag = _newton(prob, _Iterate(last.q.copy(), last.multipliers.copy()), opts)
-        total_iters += it_new.iterations
-        if ok:
-            res = _finish(prob, path(s_try), it_new, ok, msg, diag, opts)
-            if res.status == "ok":
-                last, s = res, s_try
-                ds = min(ds * 2.0, 0.5)
-                continue
-        ds *= 0.5
-        if ds < opts.min_continuation_step:
-            break
-    if s >= 1.0:
-        return replace(last, iterations=total_iters, message="converged (continuation)")
-    reached = _describe_inputs(path(s))
-    margin = last.stiffness_margin
-    return replace(
-        _finish(_Problem(susp, target), target, _Iterate(last.q, last.multipliers, total_iters), False,
-                "", None, opts, reached=s, last=last),
-        status="fold",
-        message=(f"no equilibrium past {100 * s:.1f} % of the way to the requested inputs "
-                 f"(reached {reached}); the reduced stiffness there is {margin * 1e-3:.4g} N/mm: "
-                 "the load is past the mechanism's travel (a fold) or the mechanism locks up; "
-                 "the last equilibrium reached is returned"))
+    _Problem(susp, inputs)  # refuses inputs the model cannot take (rack beyond its stops, corners)
+    return solve_path(susp, inputs, warm_start, opts)
 
 
 def _describe_inputs(inp: Inputs) -> str:
@@ -994,15 +1020,15 @@ def _describe_inputs(inp: Inputs) -> str:
 
 def sweep_wheel_travel(susp: Suspension, travels, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
                        options: SolveOptions | None = None) -> list:
-    """Bounce sweep: the rig holds the wheel centre at each of ``travels`` [m] (in the order
-    given, warm-started from the previous point). A failed point stays in the list with its
-    reason; the next point starts again from the last converged one."""
+    """Bounce sweep: the rig holds the wheel centre at each of ``travels`` [m], in the order
+    given; each point starts from the previous converged one where that lies on its path
+    from the design state. A failed point stays in the list with its reason."""
     out = []
-    warm = previous = None
+    warm = None
     for t in travels:
         res = solve(susp, load=load, rack_travel=rack_travel, wheel_travel=float(t), warm_start=warm,
-                    previous=previous, options=options)
+                    options=options)
         out.append(res)
         if res.converged:
-            warm, previous = res, warm
+            warm = res
     return out

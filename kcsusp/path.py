@@ -1,0 +1,482 @@
+"""Path following: the answer to a solve is the equilibrium connected to the design state.
+
+The definition (``docs/solver.md``): start from the design state of the mode, then move
+the inputs along a straight line to the requested ones, following the equilibrium with a
+predictor-corrector whose steps are limited in configuration change (no hardpoint moves
+more than ``path_step_mm`` and no body turns more than ``path_step_deg`` per step). Every
+accepted point is converged, stable, not locked up and on the design assembly branch
+(:func:`kcsusp.stability.assembly_sign`). Where the path cannot go on:
+
+- **fold**: the load along the path reaches a maximum (a turning point): every input
+  beyond it is a fold, even where an equilibrium exists elsewhere (past a snap-through);
+  the limit is bracketed by bisection to ``limit_tolerance``;
+- **lock-up**: the constraint rows lose rank (a dead centre, the linkage at its end of
+  travel);
+- **unstable**: another motion than the path's loses its stiffness (a bifurcation, or a
+  design state that is itself unstable), named by body and kind of motion.
+
+Design state: the design pose under the inputs that hold it (each free corner's design
+load at its contact point, each rig-held corner at design height with no load, rack
+centred). In kinematic mode the design pose is an exact equilibrium of those inputs. In
+compliant mode it is not (the bushings carry the joint loads); the compliant design state
+is reached from the design pose by a homotopy that fades out the residual force of the
+design pose, ``r(q, lambda) = (1 - t) r0``, t from 0 to 1, followed like any other path.
+
+Global axes, SI (path steps in mm and deg are options at the edge).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+
+from . import stability
+from .kinematics import cross3
+from .loads import WheelLoad
+from .solve import (Equilibrium, Inputs, SolveOptions, _constraint_rows, _describe_inputs, _design_spring_length,
+                    _finish, _Iterate, _input_vector, _lockup_text, _newton, _Problem, _start_multipliers,
+                    _stiffness_text)
+
+#: input-vector floors for relative brackets: rack [m]; per corner Fx, Fy, Fz [N], Mx, My,
+#: Mz [N*m], traction [N], wheel travel [m]
+_FLOOR_CORNER = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0, 100.0, 1e-3])
+
+
+def start_inputs(susp, target: Inputs) -> Inputs:
+    """The design-state inputs for ``target``: a free corner under its design load at its
+    contact point, a rig-held corner at design height with no load, rack centred; the
+    target's load points."""
+    loads, wts = [], []
+    for c, ld, wt in zip(susp.corners, target.loads, target.wheel_travels):
+        if wt is None:
+            loads.append(WheelLoad(np.array([0.0, 0.0, c.design_load]), np.zeros(3), 0.0, ld.load_point))
+        else:
+            loads.append(WheelLoad(load_point=ld.load_point))
+        wts.append(None if wt is None else 0.0)
+    return Inputs(tuple(loads), 0.0, tuple(wts))
+
+
+class _Path:
+    """Inputs ``start -> target`` on a line in ``s`` from 0 to 1. With ``preload_ramp``
+    the springs' design preload comes on with ``s`` as well (the design-state homotopy:
+    at ``s = 0`` the unloaded design pose is an exact equilibrium)."""
+
+    def __init__(self, susp, start: Inputs, target: Inputs, *, preload_ramp: bool = False):
+        self.susp = susp
+        self.start, self.target = start, target
+        self.preload_ramp = preload_ramp
+        self._ends = (_Problem(susp, start), _Problem(susp, target))
+        iv0, iv1 = _input_vector(start), _input_vector(target)
+        self._iv0, self._div = iv0, iv1 - iv0
+        self._floor = np.concatenate([[1e-3]] + [_FLOOR_CORNER] * len(start.loads))
+
+    @property
+    def moves(self) -> bool:
+        return self.preload_ramp or bool(np.any(self._div))
+
+    def inputs(self, s: float) -> Inputs:
+        if s >= 1.0:
+            return self.target
+        return self.start.blend(self.target, s)
+
+    def problem(self, s: float) -> _Problem:
+        return _Problem(self.susp, self.inputs(s), preload=s if self.preload_ramp else 1.0)
+
+    def rates(self, kin):
+        """``d r / d s`` [nv] and ``d phi / d s`` [m] at a configuration (exact: both are
+        linear in the inputs and in the springs' free lengths)."""
+        a, b = self._ends
+        ga, pa = a.input_residual(kin)
+        gb, pb = b.input_residual(kin)
+        dg = gb - ga
+        if self.preload_ramp:
+            for c in self.susp.corners:
+                sp = c.spring
+                dg -= sp.rate * (sp.free_length - _design_spring_length(self.susp, sp)) * sp.length_gradient(kin)
+        return dg, pb - pa
+
+    def relative_width(self, s: float, ds: float) -> float:
+        """A step ``ds`` at ``s`` as a fraction of the inputs there (each input against its own
+        size, with a floor): how well a limit at ``s`` is known."""
+        if self.preload_ramp:
+            return ds
+        here = np.abs(self._iv0 + s * self._div)
+        return float(np.max(np.abs(ds * self._div) / np.maximum(here, self._floor), initial=0.0))
+
+
+def _pose(susp, kin):
+    """Hardpoint positions [n, 3] and body rotations [njoints, 3, 3] of a configuration (copies)."""
+    pts = np.array([kin.oMf[f].translation for f in susp.hardpoints.values()])
+    rots = np.array([kin.oMi[j].rotation for j in range(1, susp.model.njoints)])
+    return pts, rots
+
+
+def _motion(pose_a, pose_b):
+    """(largest hardpoint displacement [m], largest body rotation [rad]) between two poses."""
+    d = float(np.max(np.linalg.norm(pose_a[0] - pose_b[0], axis=1), initial=0.0))
+    ang = 0.0
+    for Ra, Rb in zip(pose_a[1], pose_b[1]):
+        c = (np.trace(Ra.T @ Rb) - 1.0) * 0.5
+        ang = max(ang, math.acos(max(-1.0, min(1.0, c))))
+    return d, ang
+
+
+def _rate_limits(susp, kin, tv):
+    """(largest hardpoint speed [m per unit s], largest body angular speed [rad per unit s])
+    along a tangent ``tv``."""
+    model = susp.model
+    twist = {}
+    wmax = 0.0
+    for j in range(1, model.njoints):
+        U, W = kin.body(j)
+        u, w = U @ tv, W @ tv
+        twist[j] = (u, w)
+        wmax = max(wmax, math.sqrt(float(w @ w)))
+    vmax = 0.0
+    for f in susp.hardpoints.values():
+        j = model.frames[f].parentJoint
+        if j == 0:
+            continue
+        u, w = twist[j]
+        v = u + cross3(w, kin.oMf[f].translation)
+        vmax = max(vmax, math.sqrt(float(v @ v)))
+    return vmax, wmax
+
+
+def _tangent(path: _Path, prob: _Problem, kin, diag):
+    """The path tangent ``(dq/ds, dlambda/ds)`` at a converged point: one solve with the
+    exact KKT matrix (active bounds held)."""
+    H, J = diag["H"], diag["J"]
+    rows = _constraint_rows(prob, diag)
+    nv, m, mr = H.shape[0], J.shape[0], rows.shape[0]
+    dg, dphi = path.rates(kin)
+    K = np.zeros((nv + mr, nv + mr))
+    K[:nv, :nv] = H
+    K[:nv, nv:] = rows.T
+    K[nv:, :nv] = rows
+    rhs = np.concatenate([-dg, -dphi, np.zeros(mr - m)])
+    try:
+        sol = np.linalg.solve(K, rhs)
+    except np.linalg.LinAlgError:
+        return None, None
+    if not np.all(np.isfinite(sol)):
+        return None, None
+    return sol[:nv], sol[nv:nv + m]
+
+
+class _Point:
+    """An accepted point of a path: its parameter, equilibrium, diagnostics and pose."""
+
+    __slots__ = ("s", "eq", "diag", "pose", "prob")
+
+    def __init__(self, s, eq, diag, pose, prob):
+        self.s, self.eq, self.diag, self.pose, self.prob = s, eq, diag, pose, prob
+
+
+def design_sign(susp) -> int:
+    """The assembly sign of the design pose (cached on the suspension)."""
+    cache = susp._support_cache
+    if "design_sign" not in cache:
+        kin = susp.kinematics(susp.neutral())
+        nclos = sum(c.size for c in susp.closures)
+        rows = np.vstack([c.evaluate(kin)[1] for c in susp.closures]) if nclos else np.zeros((0, susp.nv))
+        cache["design_sign"] = stability.assembly_sign(susp, kin, rows)
+    return cache["design_sign"]
+
+
+def _sign_of(susp, kin, prob, J) -> int:
+    nclos = sum(c.size for c in susp.closures)
+    return stability.assembly_sign(susp, kin, J[:nclos])
+
+
+def design_state(susp, start: Inputs, opts: SolveOptions) -> Equilibrium:
+    """The equilibrium of the design state for the inputs ``start`` (cached per rig pattern
+    and load point on the suspension)."""
+    key = ("design_state", tuple(w is None for w in start.wheel_travels),
+           tuple(ld.load_point for ld in start.loads), opts)
+    cache = susp._support_cache
+    if key in cache:
+        return cache[key]
+    prob = _Problem(susp, start)
+    q0 = susp.neutral()
+    lam0 = _start_multipliers(prob, q0)
+    kin = susp.kinematics(q0, susp.scratch_data())
+    _, g, _, _, J = prob.assemble(kin, lam0, hessian=False)
+    r0 = g + J.T @ lam0
+    exact = float(np.max(np.abs(r0 * prob.r_weight), initial=0.0)) < opts.tolerance
+    if exact:  # kinematic mode: the design pose holds the design inputs
+        ok, msg, it, diag = _newton(prob, _Iterate(q0, lam0), opts)
+        res = _finish(prob, start, it, ok, msg, diag, opts)
+    else:  # compliant: the preload and the design loads come on together from the unloaded pose
+        unloaded = Inputs(tuple(WheelLoad(load_point=ld.load_point) for ld in start.loads), 0.0,
+                          start.wheel_travels)
+        path = _Path(susp, unloaded, start, preload_ramp=True)
+        res = _follow(path, 0.0, None, opts, origin="the unloaded design pose",
+                      first=(q0, np.zeros(prob.m)))
+        if res.converged:
+            res = replace(res, message="converged (design state)")
+    if not res.converged and res.status != "no-convergence":
+        res = replace(res, message=f"the design state of the {susp.mode} model cannot be reached: {res.message}")
+    cache[key] = res
+    return res
+
+
+def _on_segment(start: Inputs, target: Inputs, other: Inputs):
+    """``sigma`` in [0, 1] when ``other`` lies on the segment from ``start`` to ``target``
+    (same rig pattern and load points), else None."""
+    if tuple(w is None for w in other.wheel_travels) != tuple(w is None for w in target.wheel_travels):
+        return None
+    if tuple(ld.load_point for ld in other.loads) != tuple(ld.load_point for ld in target.loads):
+        return None
+    a, b, w = _input_vector(start), _input_vector(target), _input_vector(other)
+    d = b - a
+    scale = max(float(np.max(np.abs(a), initial=0.0)), float(np.max(np.abs(b), initial=0.0)), 1e-3)
+    nd = float(d @ d)
+    if nd == 0.0:
+        return 0.0 if float(np.max(np.abs(w - a), initial=0.0)) <= 1e-12 * scale else None
+    sigma = float((w - a) @ d) / nd
+    if sigma < -1e-12 or sigma > 1.0 + 1e-12:
+        return None
+    if float(np.max(np.abs(w - (a + sigma * d)), initial=0.0)) > 1e-12 * scale:
+        return None
+    return min(max(sigma, 0.0), 1.0)
+
+
+def solve_path(susp, inputs: Inputs, warm_start: Equilibrium | None, opts: SolveOptions) -> Equilibrium:
+    """The equilibrium of ``inputs`` on the path from the design state (module docstring).
+    A converged ``warm_start`` is the path's start when its inputs lie on the segment from
+    the design state to ``inputs`` (it is then a point of that same path); otherwise the
+    path starts at the design state."""
+    start = start_inputs(susp, inputs)
+    path = _Path(susp, start, inputs)
+    if (warm_start is not None and warm_start.suspension is susp and warm_start.converged
+            and len(warm_start.multipliers) == path._ends[1].m):
+        sigma = _on_segment(start, inputs, warm_start.inputs)
+        if sigma is not None:
+            if sigma >= 1.0:
+                return warm_start
+            return _follow(path, sigma, warm_start, opts, origin="the warm start")
+    ds = design_state(susp, start, opts)
+    if not ds.converged:
+        return replace(ds, inputs=inputs, converged=False, last_equilibrium=ds.last_equilibrium or None,
+                       reached_fraction=0.0)
+    if not path.moves:
+        return ds
+    return _follow(path, 0.0, ds, opts, origin="the design state")
+
+
+def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOptions, *, origin: str,
+            first=None) -> Equilibrium:
+    """Follow ``path`` from ``s0`` (where ``start_eq`` is its equilibrium; or ``first = (q,
+    lambda)``, an exact solution at ``s0``) to 1."""
+    susp = path.susp
+    data = susp.scratch_data()
+    step_m, step_rad = opts.path_step_mm * 1e-3, math.radians(opts.path_step_deg)
+    corrector = replace(opts, max_iterations=opts.corrector_iterations)
+    prob = path.problem(s0)
+    if start_eq is not None and start_eq._diag is not None:
+        eq, diag, total_iters = start_eq, start_eq._diag, 0
+    else:
+        q, lam = (start_eq.q, start_eq.multipliers) if start_eq is not None else first
+        ok, msg, it, diag = _newton(prob, _Iterate(q.copy(), lam.copy()), opts)
+        total_iters = it.iterations
+        if not ok:
+            res = _finish(prob, path.inputs(s0), it, ok, msg, diag, opts)
+            return replace(res, inputs=path.target, message=f"could not start the path at {origin}: {msg}",
+                           reached_fraction=s0)
+        eq = _finish(prob, path.inputs(s0), it, ok, msg, diag, opts)
+    kin = susp.kinematics(eq.q, data)
+    sign0 = design_sign(susp)
+    if eq.status != "ok":
+        return _stall_result(path, [_Point(s0, eq, diag, _pose(susp, kin), prob)], s0, 0.0,
+                             [eq.status], opts, total_iters, 0, origin=origin)
+    points = [_Point(s0, eq, diag, _pose(susp, kin), prob)]
+    history = []  # (s, path-mode stiffness, other softest stiffness, rank margin)
+    s, ds = s0, 1.0 - s0
+    reasons = []
+    steps = attempts = 0
+    while s < 1.0:
+        cur = points[-1]
+        kin = susp.kinematics(cur.eq.q, data)
+        tv, tl = _tangent(path, cur.prob, kin, cur.diag)
+        if tv is None:
+            reasons.append("singular")
+            return _stall_result(path, points, s, ds, reasons, opts, total_iters, steps, origin=origin)
+        if not history or history[-1][0] != s:
+            history.append(_indicators(susp, cur, tv))
+        vmax, wmax = _rate_limits(susp, kin, tv)
+        ds_cfg = min(step_m / vmax if vmax > 0 else math.inf, step_rad / wmax if wmax > 0 else math.inf)
+        while True:
+            attempts += 1
+            if attempts > opts.max_continuation_steps:
+                reasons.append("steps")
+                return _stall_result(path, points, s, ds, reasons, opts, total_iters, steps, origin=origin)
+            ds_try = min(ds, ds_cfg, 1.0 - s)
+            s_new = 1.0 if 1.0 - (s + ds_try) < 1e-12 else s + ds_try
+            prob_new = path.problem(s_new)
+            q_pred = pin.integrate(susp.model, cur.eq.q, (s_new - s) * tv)
+            lam_pred = cur.eq.multipliers + (s_new - s) * tl
+            ok, msg, it, diag = _newton(prob_new, _Iterate(q_pred, lam_pred), corrector)
+            total_iters += it.iterations
+            why = "newton"
+            if ok:
+                new = _finish(prob_new, path.inputs(s_new), it, ok, msg, diag, opts)
+                kin_new = susp.kinematics(new.q, data)
+                pose = _pose(susp, kin_new)
+                moved, turned = _motion(cur.pose, pose)
+                if new.status != "ok":
+                    why = new.status
+                elif sign0 and _sign_of(susp, kin_new, prob_new, diag["J"]) != sign0:
+                    why = "branch"
+                elif moved > 2.0 * step_m or turned > 2.0 * step_rad:
+                    why = "motion"
+                else:
+                    points.append(_Point(s_new, new, diag, pose, prob_new))
+                    points = points[-3:]
+                    steps += 1
+                    s = s_new
+                    ds = min(2.0 * ds_try, 1.0)
+                    reasons = []
+                    break
+            reasons.append(why)
+            ds = 0.5 * ds_try
+            if path.relative_width(s, ds) < 0.5 * opts.limit_tolerance or ds < 1e-10:
+                return _stall_result(path, points, s, 2.0 * ds, reasons, opts, total_iters, steps, origin=origin,
+                                     history=history, tangent=tv)
+    last = points[-1].eq
+    message = "converged" if steps <= 1 else f"converged (path of {steps} steps from {origin})"
+    return replace(last, iterations=total_iters, message=message, path_steps=steps)
+
+
+def _indicators(susp, point: _Point, tv):
+    """(s, 1 / |tangent|, stiffness along the tangent, softest reduced stiffness, rank
+    margin) at a point, in scaled coordinates. At a turning point of the path the tangent
+    grows without bound (``1 / |tangent| -> 0``); at a dead centre the rank margin goes to
+    zero as well."""
+    y = tv / susp.coordinate_scale
+    ny = float(np.linalg.norm(y))
+    red = point.diag.get("reduced")
+    H = point.diag["H"]
+    Hs = H * susp.coordinate_scale[:, None] * susp.coordinate_scale[None, :]
+    kappa = float(y @ (0.5 * (Hs + Hs.T)) @ y) / (ny * ny) if ny > 0 else math.nan
+    lam_min = float(red.eigenvalues[0]) if red is not None and len(red.eigenvalues) else math.nan
+    rank = red.rank_margin if red is not None else math.nan
+    return (point.s, 1.0 / ny if ny > 0 else math.inf, kappa, lam_min, rank)
+
+
+def _ratio(history, col):
+    vals = [h[col] for h in history if np.isfinite(h[col])]
+    if len(vals) < 2 or max(vals) <= 0:
+        return math.inf
+    return vals[-1] / max(vals)
+
+
+def _classify(reasons, history) -> str:
+    """What stopped the path: ``fold``, ``lock-up``, ``unstable`` or ``no-convergence``.
+    A corrector that lands on another assembly branch or loses the constraint rank says
+    lock-up; one that lands on an unstable point says unstable; otherwise the trend of the
+    last points decides: the rank margin falling toward zero is a dead centre, the tangent
+    growing without bound a fold (the load's turning point), the softest stiffness falling
+    toward zero an instability."""
+    if "lock-up" in reasons or "branch" in reasons:
+        return "lock-up"
+    if _ratio(history, 4) < 0.3:
+        return "lock-up"
+    if _ratio(history, 1) < 0.3:
+        return "fold"
+    if "unstable" in reasons or _ratio(history, 3) < 0.3:
+        return "unstable"
+    return "no-convergence"
+
+
+def _stall_result(path, points, s, ds_fail, reasons, opts, total_iters, steps, *, origin, history=(),
+                  tangent=None) -> Equilibrium:
+    """The result where the path stops short of s = 1: the last equilibrium reached, the
+    status and the limit there."""
+    susp = path.susp
+    last = points[-1]
+    eq = last.eq
+    kind = eq.status if eq.status in ("unstable", "lock-up") else _classify(reasons, list(history))
+    target = path.target
+    kin = susp.kinematics(eq.q)
+    width = path.relative_width(s, ds_fail)
+    reached = (_describe_inputs(path.inputs(s)) if not path.preload_ramp
+               else f"{100 * s:.1f} % of the spring preload and design load")
+    limit = {"kind": kind, "fraction": s, "bracket": (s, min(1.0, s + ds_fail)), "inputs": path.inputs(s)}
+    red = last.diag.get("reduced")
+    where = f"{100 * s:.2f} % of the way from {origin} to the requested inputs (at {reached})"
+    snap = None
+    if kind == "fold":
+        k_path = history[-1][2] if history else math.nan
+        text = f"{k_path * 1e-3:.4g} N/mm" if np.isfinite(k_path) else "unknown"
+        snap = _snap_direction(susp, kin, tangent)
+        limit["snap"] = snap
+        message = (f"fold: no equilibrium on the design branch past {where}; the load along the path reaches "
+                   f"its limit there (bracketed to {100 * width:.2g} % of the inputs) with a stiffness along "
+                   f"the path of {text}; beyond it the suspension would snap through in {snap}; the last "
+                   "equilibrium reached is returned")
+    elif kind == "lock-up":
+        rm = eq.rank_margin
+        detail = _lockup_text(last.prob, red) if red is not None else ""
+        message = (f"lock-up: the linkage reaches a dead centre at {where}: the constraint rows lose rank "
+                   f"(rank margin {rm:.3g}); {detail}; the last equilibrium reached is returned")
+    elif kind == "unstable":
+        mode_text = ""
+        if red is not None and len(red.eigenvalues):
+            text, stiff = _stiffness_text(susp, kin, red, 0)
+            mode_text = f"{text}, stiffness {stiff}"
+            limit["mode"] = text
+        first = " the start of the path is itself unstable:" if s == points[0].s and len(points) == 1 else ""
+        message = (f"unstable:{first} the equilibrium loses its stability at {where}: {mode_text}; the last "
+                   "equilibrium reached is returned")
+    else:
+        message = (f"no convergence: the path could not be followed past {where} "
+                   f"(last failure: {reasons[-1] if reasons else 'none'}); the last equilibrium reached is returned")
+    res = replace(eq, inputs=target, converged=False, status=kind, message=message, iterations=total_iters,
+                  last_equilibrium=eq, reached_fraction=s, limit=limit, path_steps=steps)
+    if kind == "fold" and opts.snap_through and not path.preload_ramp:
+        beyond = _snap_through(path, eq, opts)
+        if beyond is not None:
+            res = replace(res, snap_through=beyond, message=res.message + "; an equilibrium beyond the "
+                          "snap-through exists (snap_through, information only)")
+    return res
+
+
+def _snap_direction(susp, kin, tangent) -> str:
+    """``bump`` or ``rebound``: where the wheel centre goes as the path runs into the fold."""
+    if tangent is None:
+        return "an unknown direction"
+    from .kinematics import point_jacobian
+
+    best = 0.0
+    for c in susp.corners:
+        U, W = kin.body(c.wheel.joint)
+        dz = float(point_jacobian(U, W, kin.oMf[c.wheel.centre_frame].translation)[2] @ tangent)
+        if abs(dz) > abs(best):
+            best = dz
+    return "bump" if best > 0 else "rebound"
+
+
+def _snap_through(path, eq, opts) -> Equilibrium | None:
+    """A stable equilibrium of the requested inputs on the design assembly branch beyond
+    the fold, by a globalised Newton solve from the fold (information only)."""
+    susp = path.susp
+    prob = path.problem(1.0)
+    ok, msg, it, diag = _newton(prob, _Iterate(eq.q.copy(), eq.multipliers.copy()), opts)
+    if not ok:
+        return None
+    res = _finish(prob, path.target, it, ok, msg, diag, opts)
+    if res.status != "ok":
+        return None
+    kin = susp.kinematics(res.q)
+    sign0 = design_sign(susp)
+    if sign0 and _sign_of(susp, kin, prob, diag["J"]) != sign0:
+        return None
+    return replace(res, converged=False, status="snap-through",
+                   message="the equilibrium beyond the snap-through (information, not the answer)")
+
+
+__all__ = ["solve_path", "start_inputs", "design_state", "design_sign"]

@@ -1,0 +1,216 @@
+"""What a converged point is: stable, at a fold, locked up, and on which assembly branch.
+
+Functions of a suspension, a configuration's :class:`~kcsusp.model.Kinematics` and the
+exact tangent ``H`` / constraint Jacobian ``J`` of the solve (tangent coordinates, SI,
+global axes). They know elements and constraints only through the suspension's data.
+
+- **Reduced stiffness**: ``Z^T H Z`` on the null space ``Z`` of the scaled constraint
+  Jacobian (rotational coordinates scaled by ``L_REF`` so that N/m and N*m/rad compare).
+  Its smallest eigenvalue is the stiffness margin; a negative one is an unstable
+  equilibrium, and the eigenvector names the motion (body and kind).
+- **Rank margin**: smallest / largest singular value of the scaled constraint Jacobian;
+  below the lock-up tolerance the constraints no longer determine the motion (a dead
+  centre).
+- **Assembly sign**: the sign of ``det A`` of the square matrix of the kinematic
+  mechanism with every corner's wheel-centre height and the rack held (in compliant mode
+  also each bushing's directions that are rigid in kinematic mode). ``det A`` is a
+  continuous function of the configuration that vanishes only at a singular pose, so the
+  sign is the same on one assembly branch and differs on the mirror assembly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .kinematics import cross3, point_jacobian
+
+
+@dataclass(frozen=True)
+class Reduced:
+    """The reduced tangent at a point: eigen-decomposition and null-space basis (scaled)."""
+
+    eigenvalues: np.ndarray  # [N/m] of the scaled reduced stiffness, ascending
+    modes: np.ndarray  # scaled tangent directions [nv, k], one per eigenvalue
+    rank_margin: float  # smallest / largest singular value of the scaled constraint rows
+    left_null: np.ndarray  # row combination of the smallest singular value
+
+
+def reduced_tangent(H, rows, scale) -> Reduced:
+    """Eigen-decomposition of the symmetric part of the scaled tangent on the null space
+    of the scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
+    nv = H.shape[0]
+    A = rows * scale[None, :]
+    Hs = H * scale[:, None] * scale[None, :]
+    Hs = 0.5 * (Hs + Hs.T)
+    m = A.shape[0]
+    if m == 0:
+        Z = np.eye(nv)
+        rank_margin, left = 1.0, np.zeros(0)
+    else:
+        # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
+        Q, R = sla.qr(A.T, mode="full", check_finite=False)
+        _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
+        rank_margin = float(sv[-1] / sv[0]) if sv[0] > 0 else 0.0
+        left = vt[-1]  # A = R^T Q^T and R = U S V^T: A's left singular vectors are V's columns
+        Z = Q[:, m:]
+    if Z.shape[1] == 0:
+        return Reduced(np.zeros(0), np.zeros((nv, 0)), rank_margin, left)
+    ev, vec = np.linalg.eigh(Z.T @ Hs @ Z)
+    return Reduced(ev, Z @ vec, rank_margin, left)
+
+
+def stiffness_margin(red: Reduced) -> float:
+    """Smallest reduced stiffness [N/m] (scaled); ``nan`` when no motion is free (the rig
+    and the rack hold every motion: there is nothing that could be unstable)."""
+    return float(red.eigenvalues[0]) if len(red.eigenvalues) else float("nan")
+
+
+def is_unstable(red: Reduced, tolerance: float) -> bool:
+    ev = red.eigenvalues
+    return bool(len(ev) and ev[0] < -tolerance * max(abs(ev[-1]), 1.0))
+
+
+# ---------------------------------------------------------------------- naming motions
+
+def describe_mode(susp, kin, mode_scaled) -> str:
+    """Which body moves in a tangent direction (scaled coordinates), and how: ``("the
+    lower_rear spins about its own axis (97 % of the mode)", "rotation")``."""
+    v = np.asarray(mode_scaled, float) * susp.coordinate_scale
+    model = susp.model
+    best, best_j = -1.0, 0
+    share = np.zeros(model.njoints)
+    vs = np.asarray(mode_scaled, float)
+    for j in range(1, model.njoints):
+        i, n = model.idx_vs[j], model.nvs[j]
+        share[j] = float(vs[i:i + n] @ vs[i:i + n])
+    # a massless cross of a universal joint belongs to its link
+    owner = {}
+    for j in range(1, model.njoints):
+        name = susp.body_names.get(j)
+        owner[j] = j if name is not None else _named_child(susp, j)
+    acc = {}
+    for j in range(1, model.njoints):
+        acc[owner[j]] = acc.get(owner[j], 0.0) + share[j]
+    for j, s in acc.items():
+        if s > best:
+            best, best_j = s, j
+    name = susp.body_names.get(best_j, f"joint {best_j}")
+    U, W = kin.body(best_j)
+    omega = W @ v
+    points = [kin.oMf[f].translation for f in _body_frames(susp, best_j)]
+    vel = [point_jacobian(U, W, p) @ v for p in points] or [U @ v]
+    rot = float(np.linalg.norm(omega)) * 0.3  # [m/s-equivalent at L_REF]
+    trans = max(float(np.linalg.norm(x)) for x in vel)
+    total = 100.0 * best / max(float(vs @ vs), 1e-300)
+    if rot > 2.0 * trans and len(points) >= 2:
+        a, b = _farthest_pair(points)
+        axis = (b - a) / max(np.linalg.norm(b - a), 1e-12)
+        ang = math.degrees(math.acos(min(1.0, abs(float(axis @ omega)) / max(np.linalg.norm(omega), 1e-300))))
+        if ang < 15.0:
+            return f"the {name} spins about its own axis ({total:.0f} % of the mode)", "rotation"
+        return (f"the {name} rotates about an axis {ang:.0f} deg off its own ({total:.0f} % of the mode)",
+                "rotation")
+    if rot > 2.0 * trans:
+        k = int(np.argmax(np.abs(omega)))
+        return f"the {name} rotates about {'xyz'[k]} ({total:.0f} % of the mode)", "rotation"
+    u = vel[int(np.argmax([np.linalg.norm(x) for x in vel]))]
+    k = int(np.argmax(np.abs(u)))
+    return f"the {name} moves along {'xyz'[k]} ({total:.0f} % of the mode)", "translation"
+
+
+def _named_child(susp, j):
+    model = susp.model
+    for c in range(j + 1, model.njoints):
+        if model.parents[c] == j and susp.body_names.get(c) is not None:
+            return c
+    return j
+
+
+def _body_frames(susp, joint):
+    return [f for f in susp.hardpoints.values() if susp.model.frames[f].parentJoint == joint]
+
+
+def _farthest_pair(points):
+    best, pair = -1.0, (points[0], points[-1])
+    for i in range(len(points)):
+        for k in range(i + 1, len(points)):
+            d = float(np.linalg.norm(points[i] - points[k]))
+            if d > best:
+                best, pair = d, (points[i], points[k])
+    return pair
+
+
+# ---------------------------------------------------------------------- assembly branch
+
+def assembly_matrix(susp, kin, closure_rows) -> np.ndarray | None:
+    """Rows of the kinematic mechanism with its free motions held: the closure rows
+    ``closure_rows`` [k, nv] (as the solve assembled them), the rack, every wheel-centre
+    height, and in compliant mode each bushing's rigid-in-kinematic-mode directions.
+    None when the rows do not make a square matrix (a redundant closure)."""
+    rows = [closure_rows]
+    nv = susp.nv
+    if susp.rack is not None:
+        e = np.zeros((1, nv))
+        e[0, susp.rack.idx_v] = 1.0
+        rows.append(e)
+    for c in susp.corners:
+        U, W = kin.body(c.wheel.joint)
+        rows.append(point_jacobian(U, W, kin.oMf[c.wheel.centre_frame].translation)[2:3])
+    for b in susp.bushings:
+        r = _bushing_rigid_rows(b, kin)
+        if r is not None:
+            rows.append(r)
+    A = np.vstack(rows)
+    if A.shape[0] != A.shape[1]:
+        return None
+    return A * susp.coordinate_scale[None, :]
+
+
+def assembly_sign(susp, kin, closure_rows) -> int:
+    """+1 / -1: the assembly branch (sign of ``det A``); 0 when undetermined (a singular
+    pose, or no square matrix for this topology)."""
+    A = assembly_matrix(susp, kin, closure_rows)
+    if A is None:
+        return 0
+    sign, logdet = np.linalg.slogdet(A)
+    return int(sign) if np.isfinite(logdet) else 0
+
+
+def _bushing_rigid_rows(b, kin):
+    """The bushing's relative velocity components (in its frame I) that its kinematic
+    equivalent holds rigid: translations for a ball, plus the link spin for a universal
+    joint, plus the two cross rotations for a revolute, all six for a fixed joint."""
+    kind = getattr(b, "kinematic", None)
+    if kind in (None, "none"):
+        return None
+    oMi, oMj = kin.oMf[b.frame_i], kin.oMf[b.frame_j]
+    Ri = oMi.rotation
+    p = oMj.translation
+    Ub, Wb = kin.body(b.joint_b)
+    Ua, Wa = kin.body(b.joint_a)
+    vel = Ri.T @ (point_jacobian(Ub, Wb, p) - point_jacobian(Ua, Wa, p))
+    ang = Ri.T @ (Wb - Wa)
+    axes = getattr(b, "kinematic_axes", ())
+    if kind == "ball":
+        return vel
+    if kind == "fixed":
+        return np.vstack([vel, ang])
+    if kind == "universal":
+        a1, a2 = axes
+        e = cross3(a1, a2)
+        return np.vstack([vel, (e / np.linalg.norm(e)) @ ang])
+    if kind == "revolute":
+        a = axes[0] / np.linalg.norm(axes[0])
+        n1 = cross3(a, np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0]))
+        n1 /= np.linalg.norm(n1)
+        n2 = cross3(a, n1)
+        return np.vstack([vel, n1 @ ang, n2 @ ang])
+    return None
+
+
+__all__ = ["Reduced", "reduced_tangent", "stiffness_margin", "is_unstable", "describe_mode",
+           "assembly_matrix", "assembly_sign"]
