@@ -211,6 +211,10 @@ def design_state(susp, start: Inputs, opts: SolveOptions) -> Equilibrium:
         ok, msg, it, diag = _newton(prob, _Iterate(q0, lam0), opts)
         res = _finish(prob, start, it, ok, msg, diag, opts)
     else:  # compliant: the preload and the design loads come on together from the unloaded pose
+        unstable = _design_pose_instability(susp, prob, q0, lam0, opts)
+        if unstable is not None:
+            cache[key] = unstable
+            return unstable
         unloaded = Inputs(tuple(WheelLoad(load_point=ld.load_point) for ld in start.loads), 0.0,
                           start.wheel_travels)
         path = _Path(susp, unloaded, start, preload_ramp=True)
@@ -221,6 +225,32 @@ def design_state(susp, start: Inputs, opts: SolveOptions) -> Equilibrium:
     if not res.converged and res.status != "no-convergence":
         res = replace(res, message=f"the design state of the {susp.mode} model cannot be reached: {res.message}")
     cache[key] = res
+    return res
+
+
+def _design_pose_instability(susp, prob, q0, lam0, opts) -> Equilibrium | None:
+    """The design pose's stiffness under its design inputs (the joint loads of the
+    kinematic design state, ``lam0``): a negative reduced stiffness there means a motion
+    the design load drives away from the design pose (a link's torsion bushing against a
+    spring seat off the link's axis): the design cannot hold its own load. Returns that
+    ``unstable`` result, or None."""
+    kin = susp.kinematics(q0)
+    V, g, H, phi, J = prob.assemble(kin, lam0)
+    red = stability.reduced_tangent(H, J, susp.coordinate_scale)
+    if not stability.is_unstable(red, opts.stability_tolerance):
+        return None
+    text, stiff = _stiffness_text(susp, kin, red, 0)
+    n_neg = int(np.sum(red.eigenvalues < 0))
+    r = g + J.T @ lam0
+    res = Equilibrium(susp, prob.inputs, q0.copy(), lam0.copy(), False, "unstable",
+                      f"unstable: the design pose cannot hold its own design load in {susp.mode} mode: {text} "
+                      f"with a negative stiffness of {stiff} ({n_neg} unstable motion{'s' if n_neg > 1 else ''}); "
+                      "the design pose is returned", 0, float("nan"),
+                      float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
+                      float(np.max(np.abs(phi), initial=0.0)), stability.stiffness_margin(red), red.rank_margin,
+                      tangent=(H, J), reached_fraction=0.0, free_motions=int(red.modes.shape[1]),
+                      limit={"kind": "unstable", "fraction": 0.0, "bracket": (0.0, 0.0), "inputs": prob.inputs,
+                             "mode": text})
     return res
 
 
@@ -256,8 +286,10 @@ def solve_path(susp, inputs: Inputs, warm_start: Equilibrium | None, opts: Solve
             and len(warm_start.multipliers) == path._ends[1].m):
         sigma = _on_segment(start, inputs, warm_start.inputs)
         if sigma is not None:
-            if sigma >= 1.0:
-                return warm_start
+            if sigma >= 1.0:  # the warm start's inputs are these: check it, polished, and keep it
+                point = _Point(1.0, warm_start, warm_start._diag, None, path.problem(1.0))
+                res, iters = _polish(path, point, opts)
+                return replace(res, iterations=iters, message="converged (at the warm start)")
             return _follow(path, sigma, warm_start, opts, origin="the warm start")
     ds = design_state(susp, start, opts)
     if not ds.converged:
@@ -346,9 +378,22 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
             if path.relative_width(s, ds) < 0.5 * opts.limit_tolerance or ds < 1e-10:
                 return _stall_result(path, points, s, 2.0 * ds, reasons, opts, total_iters, steps, origin=origin,
                                      history=history, tangent=tv)
-    last = points[-1].eq
+    last = points[-1]
+    polished, iters = _polish(path, last, opts)
     message = "converged" if steps <= 1 else f"converged (path of {steps} steps from {origin})"
-    return replace(last, iterations=total_iters, message=message, path_steps=steps)
+    return replace(polished, iterations=total_iters + iters, message=message, path_steps=steps)
+
+
+def _polish(path, point: _Point, opts):
+    """One or two more Newton iterations at the end of a path, to round-off: the answer
+    then does not depend on the route (steps, warm starts) that reached it. Keeps the point
+    when round-off stops the iteration first."""
+    tight = replace(opts, tolerance=opts.tolerance * 1e-3, max_iterations=2)
+    ok, msg, it, diag = _newton(point.prob, _Iterate(point.eq.q.copy(), point.eq.multipliers.copy()), tight)
+    if not ok:
+        return point.eq, 0
+    res = _finish(point.prob, point.eq.inputs, it, ok, msg, diag, opts)
+    return (res, it.iterations) if res.status == "ok" else (point.eq, 0)
 
 
 def _indicators(susp, point: _Point, tv):

@@ -8,9 +8,9 @@ global axes). They know elements and constraints only through the suspension's d
   Jacobian (rotational coordinates scaled by ``L_REF`` so that N/m and N*m/rad compare).
   Its smallest eigenvalue is the stiffness margin; a negative one is an unstable
   equilibrium, and the eigenvector names the motion (body and kind).
-- **Rank margin**: smallest / largest singular value of the scaled constraint Jacobian;
-  below the lock-up tolerance the constraints no longer determine the motion (a dead
-  centre).
+- **Rank margin**: smallest singular value of the scaled constraint Jacobian over the
+  largest (or over 1, when the largest is smaller); below the lock-up tolerance the
+  constraints no longer determine the motion (a dead centre).
 - **Assembly sign**: the sign of ``det A`` of the square matrix of the kinematic
   mechanism with every corner's wheel-centre height and the rack held (in compliant mode
   also each bushing's directions that are rigid in kinematic mode). ``det A`` is a
@@ -35,7 +35,7 @@ class Reduced:
 
     eigenvalues: np.ndarray  # [N/m] of the scaled reduced stiffness, ascending
     modes: np.ndarray  # scaled tangent directions [nv, k], one per eigenvalue
-    rank_margin: float  # smallest / largest singular value of the scaled constraint rows
+    rank_margin: float  # smallest singular value of the scaled constraint rows / max(largest, 1)
     left_null: np.ndarray  # row combination of the smallest singular value
 
 
@@ -54,7 +54,9 @@ def reduced_tangent(H, rows, scale) -> Reduced:
         # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
         Q, R = sla.qr(A.T, mode="full", check_finite=False)
         _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
-        rank_margin = float(sv[-1] / sv[0]) if sv[0] > 0 else 0.0
+        # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes at
+        # a dead centre counts, as a ratio of singular values would not
+        rank_margin = float(sv[-1] / max(sv[0], 1.0))
         left = vt[-1]  # A = R^T Q^T and R = U S V^T: A's left singular vectors are V's columns
         Z = Q[:, m:]
     if Z.shape[1] == 0:

@@ -160,11 +160,12 @@ def test_pair_table_checks_every_pair_not_joined_directly(kinematic):
 
 
 def test_failed_grid_point_is_recorded_not_fatal(kinematic):
-    """A wheel travel of 500 mm is past the mechanism's range (a fold): that grid point is
+    """A wheel travel of 500 mm is past the mechanism's range (the rig drives the linkage
+    into its dead centre at the end of travel, about 381 mm: a lock-up): that grid point is
     recorded with its status and reason, the others still give the table."""
     res = clearance.sweep(kinematic, travels_m=[0.0, 0.05, 0.5], racks_m=[0.0])
     pts = res.points.set_index("wheel_travel_mm")
-    assert not pts.at[500.0, "converged"] and pts.at[500.0, "status"] == "fold" and pts.at[500.0, "message"]
+    assert not pts.at[500.0, "converged"] and pts.at[500.0, "status"] == "lock-up" and pts.at[500.0, "message"]
     assert pts.loc[[0.0, 50.0], "converged"].all()
     assert res.table["min_distance_mm"].notna().all()
     assert set(res.distances["wheel_travel_mm"]) == {0.0, 50.0}

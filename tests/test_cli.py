@@ -307,5 +307,5 @@ def test_kc_failed_point_is_data(tmp_path, monkeypatch):
         assert cases.loc["Fy+3000", "converged"]
     summary = (tmp_path / "summary.txt").read_text()
     assert "failed points: 2" in summary and "load_cases_kinematic" in summary
-    assert "no equilibrium past" in (tmp_path / "report.html").read_text()
+    assert "no equilibrium on the design branch past" in (tmp_path / "report.html").read_text()
     assert len(pd.read_csv(tmp_path / "tables" / "load_cases_compliant.csv")) == 3

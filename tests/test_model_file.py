@@ -177,5 +177,5 @@ def test_load_without_equilibrium_is_reported(kinematic):
     last = res.last_equilibrium
     assert last is not None and last.converged
     assert 10000.0 < last.inputs.load.force[2] < 20000.0
-    with pytest.raises(kcsusp.NoEquilibrium, match="no equilibrium past"):
+    with pytest.raises(kcsusp.NoEquilibrium, match="no equilibrium on the design branch past"):
         res.raise_for_status()
