@@ -207,6 +207,11 @@ def format_equilibrium(d: dict) -> str:
     state = "converged" if d["converged"] else f"NOT CONVERGED ({d['status']})"
     lines = [f"{d['model']} ({d['mode']} mode, {d['side']} side): {state}, {d['iterations']} iterations",
              f"  {d['message']}"]
+    for w in d.get("warnings", []):
+        lines.append(f"  warning: {w}")
+    if not d["converged"]:
+        lines.append(f"  below: the last equilibrium reached ({100 * d.get('reached_fraction', 0.0):.2f} % of the way "
+                     "from the design state), with the requested inputs")
     al = d["applied_load"]
     lines.append(f"load             F [N]   {vec(al['force_N'], '{:10.1f}')}   at {al['load_point']} point "
                  f"[mm] {vec(al['point_mm'], '{:.3f}')}")

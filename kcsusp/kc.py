@@ -248,6 +248,15 @@ def summary_text(results, mdf, tables, suite_seconds, plot_seconds) -> str:
     for model, name, row in failed:
         x = {k: v for k, v in row.items() if k.endswith(("_mm", "_N", "_Nm", "_deg")) and isinstance(v, float)}
         lines.append(f"  {model} {name} {x}: {row['status']}: {row['message']}")
+    warned = {}
+    for r in results:
+        for name, test in r.tests.items():
+            for row in test.rows:
+                for w in filter(None, str(row.get("warnings") or "").split("; ")):
+                    warned.setdefault((r.model, name, w.split(" is rotated")[0]), []).append(w)
+    lines.append(f"points with warnings: {sum(len(v) for v in warned.values())}")
+    for (model, name, what), ws in warned.items():
+        lines.append(f"  {model} {name}: {len(ws)} point(s): {ws[0]}")
     for r in results:
         for note in r.notes:
             lines.append(f"note ({r.model}): {note}")

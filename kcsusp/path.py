@@ -248,7 +248,7 @@ def _design_pose_instability(susp, prob, q0, lam0, opts) -> Equilibrium | None:
                       "the design pose is returned", 0, float("nan"),
                       float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
                       float(np.max(np.abs(phi), initial=0.0)), stability.stiffness_margin(red), red.rank_margin,
-                      tangent=(H, J), reached_fraction=0.0, free_motions=int(red.modes.shape[1]),
+                      tangent=(H, J), reached_fraction=0.0, free_motions=red.free_motions,
                       limit={"kind": "unstable", "fraction": 0.0, "bracket": (0.0, 0.0), "inputs": prob.inputs,
                              "mode": text})
     return res
@@ -389,6 +389,10 @@ def _polish(path, point: _Point, opts):
     then does not depend on the route (steps, warm starts) that reached it. Keeps the point
     when round-off stops the iteration first."""
     tight = replace(opts, tolerance=opts.tolerance * 1e-3, max_iterations=2)
+    d = point.diag
+    if (np.max(np.abs(d["r"] * point.prob.r_weight), initial=0.0) < tight.tolerance
+            and np.max(np.abs(d["phi"]), initial=0.0) * point.prob.phi_weight < tight.tolerance):
+        return point.eq, 0  # already at round-off
     ok, msg, it, diag = _newton(point.prob, _Iterate(point.eq.q.copy(), point.eq.multipliers.copy()), tight)
     if not ok:
         return point.eq, 0

@@ -149,7 +149,7 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
     cp = view.contact_point
     f, m, _ = view.applied_wrench()
     row = {
-        "converged": True, "status": res.status, "message": res.message,
+        "converged": True, "status": res.status, "message": res.message, "warnings": "; ".join(res.warnings),
         "wc_x_mm": wc[0] * 1e3, "wc_y_mm": wc[1] * 1e3, "wc_z_mm": wc[2] * 1e3,
         "wc_dx_mm": (wc - wc0)[0] * 1e3, "wc_dy_mm": (wc - wc0)[1] * 1e3, "wc_dz_mm": (wc - wc0)[2] * 1e3,
         "toe_deg": math.degrees(view.toe) + 0.0, "camber_deg": math.degrees(view.camber) + 0.0,
@@ -197,6 +197,7 @@ def _axle_row(res: Equilibrium, extra: dict, keys) -> dict:
     :func:`corner_row` prefixed ``left_`` / ``right_``."""
     row = dict(extra)
     row["converged"], row["status"], row["message"] = True, res.status, res.message
+    row["warnings"] = "; ".join(res.warnings)
     for side in ("left", "right"):
         r = corner_row(res, side)
         for k in keys:

@@ -337,10 +337,17 @@ class Equilibrium:
     #: the converged point's Newton diagnostics (tangent, active bounds, reduced stiffness):
     #: a path continues from here without solving again
     _diag: dict | None = field(default=None, repr=False, compare=False)
+    _memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     # ------------------------------------------------------------------ geometry
     def kinematics(self):
-        return self.suspension.kinematics(self.q)
+        """The forward kinematics of this equilibrium's configuration (one snapshot with its
+        own Pinocchio Data, made once and shared by every output)."""
+        key = ("kinematics", self.q.tobytes())
+        kin = self._memo.get(key)
+        if kin is None:
+            kin = self._memo[key] = self.suspension.kinematics(self.q)
+        return kin
 
     def corner(self, name: str) -> "CornerResult":
         """The results of one corner (``left``/``right`` of an axle)."""
@@ -896,7 +903,7 @@ def _finish(prob, inputs, it, ok, msg, diag, opts, *, reached=1.0, last=None) ->
         return Equilibrium(susp, inputs, it.q, it.lam, converged, status, msg, it.iterations,
                            diag["merit"], float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
                            float(np.max(np.abs(phi), initial=0.0)), margin, rank_margin, active, mu,
-                           (diag["H"], diag["J"]), last, reached, free_motions=int(red.modes.shape[1]),
+                           (diag["H"], diag["J"]), last, reached, free_motions=red.free_motions,
                            _diag=diag)
     return Equilibrium(susp, inputs, it.q, it.lam, False, "no-convergence", msg, it.iterations, float("nan"),
                        float("nan"), float("nan"), float("nan"), float("nan"), (), (), None, last, reached)

@@ -21,27 +21,43 @@ global axes). They know elements and constraints only through the suspension's d
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.linalg as sla
 
 from .kinematics import cross3, point_jacobian
 
 
-@dataclass(frozen=True)
 class Reduced:
-    """The reduced tangent at a point: eigen-decomposition and null-space basis (scaled)."""
+    """The reduced tangent at a point: its eigenvalues [N/m, scaled] and, on demand, the
+    modes (scaled tangent directions), with the rank margin of the constraint rows."""
 
-    eigenvalues: np.ndarray  # [N/m] of the scaled reduced stiffness, ascending
-    modes: np.ndarray  # scaled tangent directions [nv, k], one per eigenvalue
-    rank_margin: float  # smallest singular value of the scaled constraint rows / max(largest, 1)
-    left_null: np.ndarray  # row combination of the smallest singular value
+    __slots__ = ("eigenvalues", "rank_margin", "left_null", "_Z", "_Hr", "_modes")
+
+    def __init__(self, eigenvalues, rank_margin, left_null, Z, Hr):
+        self.eigenvalues = eigenvalues  # ascending
+        self.rank_margin = rank_margin  # smallest singular value of the scaled rows / max(largest, 1)
+        self.left_null = left_null  # row combination of the smallest singular value
+        self._Z, self._Hr, self._modes = Z, Hr, None
+
+    @property
+    def free_motions(self) -> int:
+        return int(self._Z.shape[1])
+
+    @property
+    def modes(self) -> np.ndarray:
+        """[nv, k] scaled tangent directions, one per eigenvalue (computed when asked)."""
+        if self._modes is None:
+            if self._Z.shape[1] == 0:
+                self._modes = np.zeros((self._Z.shape[0], 0))
+            else:
+                _, vec = np.linalg.eigh(self._Hr)
+                self._modes = self._Z @ vec
+        return self._modes
 
 
 def reduced_tangent(H, rows, scale) -> Reduced:
-    """Eigen-decomposition of the symmetric part of the scaled tangent on the null space
-    of the scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
+    """Eigenvalues of the symmetric part of the scaled tangent on the null space of the
+    scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
     nv = H.shape[0]
     A = rows * scale[None, :]
     Hs = H * scale[:, None] * scale[None, :]
@@ -60,9 +76,9 @@ def reduced_tangent(H, rows, scale) -> Reduced:
         left = vt[-1]  # A = R^T Q^T and R = U S V^T: A's left singular vectors are V's columns
         Z = Q[:, m:]
     if Z.shape[1] == 0:
-        return Reduced(np.zeros(0), np.zeros((nv, 0)), rank_margin, left)
-    ev, vec = np.linalg.eigh(Z.T @ Hs @ Z)
-    return Reduced(ev, Z @ vec, rank_margin, left)
+        return Reduced(np.zeros(0), rank_margin, left, Z, np.zeros((0, 0)))
+    Hr = Z.T @ Hs @ Z
+    return Reduced(np.linalg.eigvalsh(Hr), rank_margin, left, Z, Hr)
 
 
 def stiffness_margin(red: Reduced) -> float:

@@ -1,12 +1,17 @@
 """Benchmarks of the equilibrium solver on the shipped five-link corner (prints figures).
 
-Run: python scripts/bench.py [--repeat N]
+Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only]
 
 Medians on this machine for: a cold compliant solve (design pose to Fz = 6000 N), a warm
 solve (one 250 N step from an equilibrium), a 41-point compliant and a 41-point kinematic
 bounce sweep (-100..+100 mm, rig holds the wheel centre), each next to a naive baseline:
 scipy.optimize.root on the same residual (r, phi) with a finite-difference Jacobian, in
-the same tangent chart, from the same start.
+the same tangent chart, from the same start; the share of a warm solve spent on the path's
+branch check and step control; and, with ``--fuzz N``, N random loads (forces, moments,
+traction, rack and wheel travel) per shipped model in both modes: how many converged,
+folded, locked up, were unstable or failed, the solve times (p50, p99, max), and the count
+of unflagged wrong answers (a converged result that does not balance to 1e-9 or is off the
+design assembly branch), which must be 0.
 """
 
 from __future__ import annotations
@@ -53,10 +58,97 @@ def naive_root(susp, inputs: Inputs, q0, lam0):
     return sol
 
 
+def path_overhead(susp, base, load, rounds=200):
+    """Share of a warm solve's time spent in the path's checks: the assembly-branch sign,
+    the configuration-step limits and the pose bookkeeping."""
+    from kcsusp import path as P
+
+    spent = [0.0]
+    originals = {name: getattr(P, name) for name in ("_sign_of", "_rate_limits", "_motion", "_pose")}
+
+    def timed(fun):
+        def wrapper(*a, **k):
+            t = time.perf_counter()
+            try:
+                return fun(*a, **k)
+            finally:
+                spent[0] += time.perf_counter() - t
+        return wrapper
+
+    for name, fun in originals.items():
+        setattr(P, name, timed(fun))
+    try:
+        t = time.perf_counter()
+        for _ in range(rounds):
+            solve(susp, load=load, warm_start=base)
+        total = time.perf_counter() - t
+    finally:
+        for name, fun in originals.items():
+            setattr(P, name, fun)
+    return spent[0] / total, total / rounds
+
+
+def fuzz(n: int, seed: int = 20261216):
+    """Random loads on every shipped model in both modes; prints one table row per model and
+    mode. Returns the number of unflagged wrong answers (must be 0)."""
+    from kcsusp import path as P
+
+    rng = np.random.default_rng(seed)
+    W = kcsusp.WheelLoad.from_engineering
+    models = sorted((MODEL.parent).glob("*.toml"))
+    print(f"\nrandom loads: {n} per model and mode (Fx, Fy +-4 kN, Fz -2..12 kN, Mz +-300 N*m, traction "
+          "+-3 kN, rack +-30 mm, wheel travel free or +-120 mm)")
+    print(f"{'model':28s} {'mode':10s} {'ok':>6s} {'fold':>6s} {'lockup':>6s} {'unstab':>6s} {'failed':>6s} "
+          f"{'p50 ms':>8s} {'p99 ms':>8s} {'max ms':>8s} {'unflagged':>9s}")
+    bad_total = 0
+    for path in models:
+        for mode in ("kinematic", "compliant"):
+            susp = kcsusp.load_model(path, mode=mode)
+            counts = dict.fromkeys(("ok", "fold", "lock-up", "unstable", "no-convergence"), 0)
+            times, bad = [], 0
+            sign0 = P.design_sign(susp)
+            nclos = sum(c.size for c in susp.closures)
+            for _ in range(n):
+                travel = None if rng.random() < 0.6 else float(rng.uniform(-0.12, 0.12))
+                load = W(fx=rng.uniform(-4000, 4000), fy=rng.uniform(-4000, 4000),
+                         fz=0.0 if travel is not None else rng.uniform(-2000, 12000), mz=rng.uniform(-300, 300),
+                         traction=rng.uniform(-3000, 3000))
+                rack = float(rng.uniform(-0.03, 0.03)) if susp.rack is not None else 0.0
+                t = time.perf_counter()
+                res = solve(susp, load=load, rack_travel=rack, wheel_travel=travel)
+                times.append(time.perf_counter() - t)
+                counts[res.status if res.status in counts else "no-convergence"] += 1
+                if res.converged:
+                    ok = True
+                    if travel is None:
+                        f, m, c = res.applied_wrench()
+                        rx = res.chassis_reactions()
+                        tf = sum(r["force"] for r in rx)
+                        tm = sum(r["moment"] + np.cross(r["point"] - c, r["force"]) for r in rx)
+                        scale = max(np.linalg.norm(f), 1.0)
+                        ok = np.linalg.norm(tf - f) < 1e-9 * scale and np.linalg.norm(tm - m) < 1e-9 * scale
+                    J = res.tangent[1][:nclos] if nclos else np.zeros((0, susp.nv))
+                    ok = ok and (not sign0 or P._sign_of(susp, susp.kinematics(res.q), None, J) == sign0)
+                    bad += not ok
+                elif not res.message:
+                    bad += 1
+            ms = np.array(times) * 1e3
+            bad_total += bad
+            print(f"{path.stem:28s} {mode:10s} {counts['ok']:6d} {counts['fold']:6d} {counts['lock-up']:6d} "
+                  f"{counts['unstable']:6d} {counts['no-convergence']:6d} {np.percentile(ms, 50):8.2f} "
+                  f"{np.percentile(ms, 99):8.2f} {ms.max():8.2f} {bad:9d}")
+    print(f"unflagged wrong answers: {bad_total}")
+    return bad_total
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--fuzz", type=int, default=10000, help="random loads per model and mode (0: none)")
+    ap.add_argument("--fuzz-only", action="store_true", help="only the random-load table")
     args = ap.parse_args(argv)
+    if args.fuzz_only:
+        return 1 if fuzz(args.fuzz) else 0
     R = args.repeat
     comp = kcsusp.load_model(MODEL, mode="compliant")
     kin = kcsusp.load_model(MODEL, mode="kinematic")
@@ -115,9 +207,13 @@ def main(argv=None):
     for name, t, note in rows:
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
-    print("targets (issue 2): warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms; "
-          "(issue 4): full corner suite < 1 s without plots")
+    share, per = path_overhead(comp, base, W(fz=4250.0))
+    print(f"path checks (assembly branch sign, step limits, poses) in a warm 250 N solve: {100 * share:.1f} % "
+          f"of {per * 1e3:.2f} ms")
+    if args.fuzz:
+        return 1 if fuzz(args.fuzz) else 0
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
