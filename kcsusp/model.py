@@ -190,9 +190,10 @@ class Suspension:
 
     def describe(self) -> str:
         where = f"{self.side} side" if not self.is_axle else f"axle ({', '.join(c.name for c in self.corners)})"
+        loads = ", ".join(f"{c.design_load:.1f} N" for c in self.corners)
         return (f"{self.name}: {self.template}, {where}, {self.mode} mode, "
                 f"{self.model.nv} coordinates, {sum(c.size for c in self.closures)} closure rows, "
-                f"{len(self.bushings)} bushings")
+                f"{len(self.bushings)} bushings, design load {loads}")
 
 
 class Kinematics:

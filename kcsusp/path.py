@@ -328,8 +328,9 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
     points = [_Point(s0, eq, diag, _pose(susp, kin), prob)]
     history = []  # (s, path-mode stiffness, other softest stiffness, rank margin)
     s, ds = s0, 1.0 - s0
-    reasons = []
+    reasons, trust_steps = [], []
     steps = attempts = 0
+    tried_trust_region = False
     while s < 1.0:
         cur = points[-1]
         kin = susp.kinematics(cur.eq.q, data)
@@ -353,35 +354,108 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
             lam_pred = cur.eq.multipliers + (s_new - s) * tl
             ok, msg, it, diag = _newton(prob_new, _Iterate(q_pred, lam_pred), corrector)
             total_iters += it.iterations
-            why = "newton"
-            if ok:
-                new = _finish(prob_new, path.inputs(s_new), it, ok, msg, diag, opts)
-                kin_new = susp.kinematics(new.q, data)
-                pose = _pose(susp, kin_new)
-                moved, turned = _motion(cur.pose, pose)
-                if new.status != "ok":
-                    why = new.status
-                elif sign0 and _sign_of(susp, kin_new, prob_new, diag["J"]) != sign0:
-                    why = "branch"
-                elif moved > 2.0 * step_m or turned > 2.0 * step_rad:
-                    why = "motion"
-                else:
-                    points.append(_Point(s_new, new, diag, pose, prob_new))
-                    points = points[-3:]
-                    steps += 1
-                    s = s_new
-                    ds = min(2.0 * ds_try, 1.0)
-                    reasons = []
-                    break
+            why, new = _accept(path, cur, s_new, prob_new, ok, msg, it, diag, opts, sign0, data)
+            stalling = path.relative_width(s, 0.5 * ds_try) < 0.5 * opts.limit_tolerance or ds_try < 2e-10
+            if new is None and why == "newton" and stalling and not tried_trust_region \
+                    and _classify(reasons + [why], history) == "no-convergence":
+                # Newton from the predictor keeps failing where nothing says fold, lock-up or
+                # instability: one try with a trust-region corrector on the merit
+                tried_trust_region = True
+                ok, msg, it, diag = _trust_region(prob_new, q_pred, lam_pred, opts)
+                total_iters += it.iterations
+                why, new = _accept(path, cur, s_new, prob_new, ok, msg, it, diag, opts, sign0, data)
+                if new is not None:
+                    trust_steps.append(s_new)
+            if new is not None:
+                points.append(new)
+                points = points[-3:]
+                steps += 1
+                s = s_new
+                ds = min(2.0 * ds_try, 1.0)
+                reasons = []
+                tried_trust_region = False
+                break
             reasons.append(why)
             ds = 0.5 * ds_try
             if path.relative_width(s, ds) < 0.5 * opts.limit_tolerance or ds < 1e-10:
-                return _stall_result(path, points, s, 2.0 * ds, reasons, opts, total_iters, steps, origin=origin,
-                                     history=history, tangent=tv)
+                res = _stall_result(path, points, s, 2.0 * ds, reasons, opts, total_iters, steps, origin=origin,
+                                    history=history, tangent=tv)
+                return replace(res, notes=_trust_notes(trust_steps)) if trust_steps else res
     last = points[-1]
     polished, iters = _polish(path, last, opts)
     message = "converged" if steps <= 1 else f"converged (path of {steps} steps from {origin})"
-    return replace(polished, iterations=total_iters + iters, message=message, path_steps=steps)
+    notes = _trust_notes(trust_steps)
+    if notes:
+        message += "; " + "; ".join(notes)
+    return replace(polished, iterations=total_iters + iters, message=message, path_steps=steps,
+                   notes=tuple(notes))
+
+
+def _trust_notes(trust_steps) -> tuple:
+    if not trust_steps:
+        return ()
+    return (f"a trust-region corrector carried {len(trust_steps)} path step(s) (first at "
+            f"{100 * trust_steps[0]:.2f} % of the way) where Newton from the predictor failed",)
+
+
+def _accept(path, cur: _Point, s_new, prob_new, ok, msg, it, diag, opts, sign0, data):
+    """(reason, None) for a rejected correction, ("", point) for an accepted one: converged,
+    stable, full rank, on the design assembly branch, within twice the step limits."""
+    if not ok:
+        return "newton", None
+    susp = path.susp
+    new = _finish(prob_new, path.inputs(s_new), it, ok, msg, diag, opts)
+    if new.status != "ok":
+        return new.status, None
+    kin_new = susp.kinematics(new.q, data)
+    if sign0 and _sign_of(susp, kin_new, prob_new, diag["J"]) != sign0:
+        return "branch", None
+    pose = _pose(susp, kin_new)
+    moved, turned = _motion(cur.pose, pose)
+    if moved > 2e-3 * opts.path_step_mm or turned > 2.0 * math.radians(opts.path_step_deg):
+        return "motion", None
+    return "", _Point(s_new, new, diag, pose, prob_new)
+
+
+def _trust_region(prob, q0, lam0, opts):
+    """A trust-region (scipy ``least_squares``, 'trf') solve of the scaled residual
+    ``[r / (F_ref s); phi / L_REF]`` in the chart at ``q0``, then Newton to verify and polish.
+    Returns what :func:`_newton` returns."""
+    import scipy.optimize
+
+    susp = prob.susp
+    nv, m = susp.nv, prob.m
+    data = susp.scratch_data()
+    memo = {}
+
+    def evaluate(x):
+        key = x.tobytes()
+        if key not in memo:
+            memo.clear()
+            q = pin.integrate(susp.model, q0, x[:nv])
+            lam = x[nv:]
+            _, g, H, phi, J = prob.assemble(susp.kinematics(q, data), lam)
+            memo[key] = (g + J.T @ lam, phi, H, J)
+        return memo[key]
+
+    def fun(x):
+        r, phi, _, _ = evaluate(x)
+        return np.concatenate([r * prob.r_weight, phi * prob.phi_weight])
+
+    def jac(x):
+        _, _, H, J = evaluate(x)
+        top = np.hstack([H, J.T]) * prob.r_weight[:, None]
+        bottom = np.hstack([J, np.zeros((m, m))]) * prob.phi_weight
+        return np.vstack([top, bottom])
+
+    try:
+        sol = scipy.optimize.least_squares(fun, np.concatenate([np.zeros(nv), lam0]), jac=jac, method="trf",
+                                           xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=100)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        return False, f"trust region failed: {exc}", _Iterate(q0, lam0), None
+    q = pin.integrate(susp.model, q0, sol.x[:nv])
+    ok, msg, it, diag = _newton(prob, _Iterate(q, sol.x[nv:].copy()), opts)
+    return ok, msg, _Iterate(it.q, it.lam, it.iterations + int(sol.nfev)), diag
 
 
 def _polish(path, point: _Point, opts):

@@ -301,3 +301,23 @@ def test_path_steps_are_limited_in_configuration():
     assert small.converged and big.converged
     assert small.path_steps >= 7 > big.path_steps
     _pose_close(small, big)
+
+
+def test_trust_region_fallback_when_newton_fails(kinematic, monkeypatch):
+    """Where Newton from the predictor fails and nothing says fold, lock-up or instability,
+    a trust-region corrector carries the path, the message says so, and the answer is the
+    same as Newton's."""
+    from kcsusp import path as P
+
+    ref = solve(kinematic, load=W(fz=4600.0))
+    real = P._newton
+
+    def crippled(prob, it, opts):  # every path corrector fails; other Newton solves work
+        if opts.max_iterations == SolveOptions().corrector_iterations:
+            return False, "forced failure", it, None
+        return real(prob, it, opts)
+
+    monkeypatch.setattr(P, "_newton", crippled)
+    res = solve(kinematic, load=W(fz=4600.0))
+    assert res.converged and "trust-region corrector" in res.message and res.notes
+    _pose_close(res, ref)
