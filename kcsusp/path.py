@@ -459,15 +459,11 @@ def _trust_region(prob, q0, lam0, opts):
 
 
 def _polish(path, point: _Point, opts):
-    """One or two more Newton iterations at the end of a path, to round-off: the answer
-    then does not depend on the route (steps, warm starts) that reached it. Keeps the point
-    when round-off stops the iteration first."""
-    tight = replace(opts, tolerance=opts.tolerance * 1e-3, max_iterations=2)
-    d = point.diag
-    if (np.max(np.abs(d["r"] * point.prob.r_weight), initial=0.0) < tight.tolerance
-            and np.max(np.abs(d["phi"]), initial=0.0) * point.prob.phi_weight < tight.tolerance):
-        return point.eq, 0  # already at round-off
-    ok, msg, it, diag = _newton(point.prob, _Iterate(point.eq.q.copy(), point.eq.multipliers.copy()), tight)
+    """Newton iterations at the end of a path while each halves the residual (at most three),
+    down to round-off: the answer then does not depend on the route (steps, warm starts)
+    that reached it."""
+    ok, msg, it, diag = _newton(point.prob, _Iterate(point.eq.q.copy(), point.eq.multipliers.copy()),
+                                replace(opts, max_iterations=4), polish=3)
     if not ok:
         return point.eq, 0
     res = _finish(point.prob, point.eq.inputs, it, ok, msg, diag, opts)

@@ -149,7 +149,7 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
     cp = view.contact_point
     f, m, _ = view.applied_wrench()
     row = {
-        "converged": True, "status": res.status, "message": res.message, "warnings": "; ".join(res.warnings),
+        "converged": True, "status": res.status, "message": res.message,
         "wc_x_mm": wc[0] * 1e3, "wc_y_mm": wc[1] * 1e3, "wc_z_mm": wc[2] * 1e3,
         "wc_dx_mm": (wc - wc0)[0] * 1e3, "wc_dy_mm": (wc - wc0)[1] * 1e3, "wc_dz_mm": (wc - wc0)[2] * 1e3,
         "toe_deg": math.degrees(view.toe) + 0.0, "camber_deg": math.degrees(view.camber) + 0.0,
@@ -163,6 +163,8 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
         "fx_N": f[0], "fy_N": f[1], "fz_N": f[2], "mz_Nm": m[2],
         "rack_mm": res.inputs.rack_travel * 1e3,
     }
+    if res.warnings:  # a column only where some point has one
+        row["warnings"] = "; ".join(res.warnings)
     if lin is not None:
         try:
             axis = lin.steer_axis()
@@ -197,7 +199,8 @@ def _axle_row(res: Equilibrium, extra: dict, keys) -> dict:
     :func:`corner_row` prefixed ``left_`` / ``right_``."""
     row = dict(extra)
     row["converged"], row["status"], row["message"] = True, res.status, res.message
-    row["warnings"] = "; ".join(res.warnings)
+    if res.warnings:  # a column only where some point has one
+        row["warnings"] = "; ".join(res.warnings)
     for side in ("left", "right"):
         r = corner_row(res, side)
         for k in keys:

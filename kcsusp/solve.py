@@ -744,8 +744,10 @@ def _qp_active_set(prob: _Problem, H, J, r, phi, q):
     return active
 
 
-def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
-    """Newton-KKT from ``it``. Returns (converged, message, iterate, diagnostics)."""
+def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions, *, polish: int = 0):
+    """Newton-KKT from ``it``. Returns (converged, message, iterate, diagnostics). With
+    ``polish``, up to that many more iterations after convergence while each halves the
+    residual at least (down to round-off); the best point is returned."""
     susp = prob.susp
     model = susp.model
     data = susp.scratch_data()
@@ -754,6 +756,7 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
     mu = np.zeros(0)
     lu = None
     merit0 = None
+    best = None  # the converged point, while polishing
     cached = None  # the accepted line-search point, assembled with its Hessian
     for k in range(opts.max_iterations + 1):
         if cached is None:
@@ -773,8 +776,16 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
         done = (np.max(np.abs(r * prob.r_weight), initial=0.0) < opts.tolerance
                 and np.max(np.abs(phi), initial=0.0) * prob.phi_weight < opts.tolerance)
         if done and _multiplier_signs_ok(active, mu):
-            it = _Iterate(q, lam, it.iterations + k)
-            return True, "converged", it, dict(H=H, J=J, r=r, phi=phi, active=active, mu=mu, lu=lu, merit=merit)
+            point = (True, "converged", _Iterate(q, lam, it.iterations + k),
+                     dict(H=H, J=J, r=r, phi=phi, active=active, mu=mu, lu=lu, merit=merit))
+            if best is not None and not merit < 0.5 * best[3]["merit"]:
+                return best
+            best = point
+            if polish <= 0 or k == opts.max_iterations:
+                return best
+            polish -= 1
+        elif best is not None:
+            return best
         if k == opts.max_iterations:
             break
         g_only = r - (J.T @ lam) - _bound_force(active, mu, H.shape[0])
@@ -834,6 +845,8 @@ def _newton(prob: _Problem, it: _Iterate, opts: SolveOptions):
                 break
             alpha *= 0.5
             if alpha < opts.min_step:
+                if best is not None:  # polishing: round-off stops the descent
+                    return best
                 return (False, f"line search failed at iteration {k} (scaled residual {merit:.3g})",
                         _Iterate(q, lam, it.iterations + k), None)
         q, lam, mu = q_try, lam_try, mu_try

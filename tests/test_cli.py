@@ -241,7 +241,8 @@ def test_kc_columns_carry_units(kc_report):
         pq = pd.read_parquet(out / "tables" / f"{name}.parquet")
         assert list(csv.columns) == list(pq.columns)
         for col in csv.columns:
-            if col in ("model", "mode", "case", "converged", "status", "message", "load_point", "motion_ratio"):
+            if col in ("model", "mode", "case", "converged", "status", "message", "warnings", "load_point",
+                       "motion_ratio"):
                 continue
             assert col.endswith(units), f"{name}.csv column {col!r} has no unit"
         num = csv.select_dtypes("number").columns

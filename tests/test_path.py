@@ -312,10 +312,10 @@ def test_trust_region_fallback_when_newton_fails(kinematic, monkeypatch):
     ref = solve(kinematic, load=W(fz=4600.0))
     real = P._newton
 
-    def crippled(prob, it, opts):  # every path corrector fails; other Newton solves work
+    def crippled(prob, it, opts, **kw):  # every path corrector fails; other Newton solves work
         if opts.max_iterations == SolveOptions().corrector_iterations:
             return False, "forced failure", it, None
-        return real(prob, it, opts)
+        return real(prob, it, opts, **kw)
 
     monkeypatch.setattr(P, "_newton", crippled)
     res = solve(kinematic, load=W(fz=4600.0))
