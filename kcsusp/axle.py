@@ -27,17 +27,12 @@ CHASSIS = "chassis"
 
 def axle_urdf(path, *, source: str | None = None) -> str:
     """URDF text of the axle built from a corner hardpoint file."""
-    import tomllib
-
-    from .spec import spec_from_dict
+    from .spec import read_toml, spec_from_dict
     from .topologies import build_urdf
 
     path = Path(path)
     source = source or str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError("file not found", source=source) from None
+    raw = read_toml(path)
     specs = {c: spec_from_dict(raw, source=source, side=c) for c in CORNERS}
     texts = {c: build_urdf(specs[c]) for c in CORNERS}
     free = {c: suspension_from_urdf(texts[c], mode="kinematic", source=source).spring.free_length for c in CORNERS}

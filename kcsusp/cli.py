@@ -233,7 +233,7 @@ def format_equilibrium(d: dict) -> str:
     for r in d["chassis_reactions"]:
         f, m = r["force_N"], r["moment_Nm"]
         total = [a + b for a, b in zip(total, f)]
-        lines.append(f"  {r['joint']:<20}" + "".join(f"{x:11.1f}" for x in f) + "".join(f"{x:11.2f}" for x in m))
+        lines.append(f"  {str(r['joint']):<20}" + "".join(f"{x:11.1f}" for x in f) + "".join(f"{x:11.2f}" for x in m))
     lines.append(f"  {'sum':<20}" + "".join(f"{x:11.1f}" for x in total))
     if d["bushings"]:
         lines += ["", "bushings: deflection in the bushing frame I"]

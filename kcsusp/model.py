@@ -279,11 +279,9 @@ def load_model(path, *, mode: str = "compliant", side: str | None = None) -> Sus
     if side is not None:
         raise ModelFileError("--side applies to hardpoint files; a URDF is already one side",
                              source=str(path))
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ModelFileError("file not found", source=str(path)) from None
-    return suspension_from_urdf(text, mode=mode, source=str(path))
+    from .files import read_xml_text
+
+    return suspension_from_urdf(read_xml_text(path), mode=mode, source=str(path))
 
 
 def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | None = None) -> Suspension:
@@ -385,10 +383,11 @@ def _build(root, mode: str, source, text: str) -> Suspension:
             name = attr_str(el, "name", source=source)
             f1 = frame(attr_str(el, k1, source=source), f"{tag} '{name}'")
             f2 = frame(attr_str(el, k2, source=source), f"{tag} '{name}'")
-            ja = joint_of(f1)
+            ja, jb = joint_of(f1), joint_of(f2)
             extra = {"length": attr_float(el, "length", source=source)} if cls is DistanceLink else {}
-            closures.append(cls(name, **{k1: f1, k2: f2}, joint_a=ja, joint_b=joint_of(f2),
-                                mount=name if ja == 0 else None, **extra))
+            # a joint with either frame on the chassis is a chassis attachment, named in reactions
+            closures.append(cls(name, **{k1: f1, k2: f2}, joint_a=ja, joint_b=jb,
+                                mount=name if 0 in (ja, jb) else None, **extra))
 
     model_side = model_el.get("side", "left")
     springs = {}
@@ -400,8 +399,8 @@ def _build(root, mode: str, source, text: str) -> Suspension:
             raise ModelFileError(f"spring '{sname}': rate must be finite and positive, got {rate}", source=source)
         spring = CoilSpring(sname, frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
                             rate=rate, free_length=float("nan"), mount=sp.get("mount"),
-                            sizing={k: float(sp.get(k)) for k in ("design_load", "free_length", "preload")
-                                    if sp.get(k) is not None})
+                            sizing={k: attr_float(sp, k, source=source) for k in ("design_load", "free_length",
+                                                                                  "preload") if sp.get(k) is not None})
         springs[sp.get("corner", model_side)] = spring
         elements.append(spring)
     for el in extension_elements(root, "anti_roll_bar"):
@@ -432,10 +431,13 @@ def _build(root, mode: str, source, text: str) -> Suspension:
             raise ModelFileError(f"rack joint '{rname}' is not in the tree", source=source)
         rj = model.getJointId(rname)
         axis_world = data.oMi[rj].rotation @ _prismatic_axis(model, rj)
-        stiffness = rk.get("stiffness")
-        rack = Rack(rj, model.idx_qs[rj], model.idx_vs[rj], axis_world,
-                    attr_float(rk, "travel_limit", source=source),
-                    float(stiffness) if stiffness is not None and mode == "compliant" else None)
+        stiffness = attr_float(rk, "stiffness", source=source) if rk.get("stiffness") is not None else None
+        travel_limit = attr_float(rk, "travel_limit", source=source)
+        if not travel_limit > 0 or (stiffness is not None and not stiffness > 0):
+            raise ModelFileError("<kcsusp:rack>: travel_limit and stiffness must be positive, got "
+                                 f"{travel_limit}, {stiffness}", source=source)
+        rack = Rack(rj, model.idx_qs[rj], model.idx_vs[rj], axis_world, travel_limit,
+                    stiffness if mode == "compliant" else None)
         if rack.stiffness is not None:
             elements.append(JointSpring("rack", joint=rj, idx_q=rack.idx_q, idx_v=rack.idx_v,
                                         axis_world=axis_world, rate=rack.stiffness, mount="rack"))
@@ -462,9 +464,11 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         cname = wh.get("corner", model_side)
         if cname not in springs:
             raise ModelFileError(f"corner '{cname}' has a wheel but no spring", source=source)
-        tyre = wh.get("tyre_rate")
+        tyre = attr_float(wh, "tyre_rate", source=source) if wh.get("tyre_rate") is not None else None
+        if tyre is not None and not tyre > 0:
+            raise ModelFileError(f"<kcsusp:wheel>: tyre_rate must be positive, got {tyre}", source=source)
         corners.append(Corner(cname, wh.get("side", model_side),
-                              Wheel(kj, wc, radius, axis, oMk.actInv(cp), float(tyre) if tyre else None),
+                              Wheel(kj, wc, radius, axis, oMk.actInv(cp), tyre),
                               springs[cname]))
 
     hardpoints = {}

@@ -8,7 +8,6 @@ converted to SI here and nowhere else. Hardpoints are given in the global ISO fr
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +16,6 @@ import numpy as np
 
 from .conventions import MIRROR, SIDES, mirror_rotation, rotation_zyx
 from .errors import GeometryError, ModelFileError
-from .units import UnitSystem
 
 
 @dataclass(frozen=True)
@@ -89,190 +87,65 @@ class SuspensionSpec:
         return SIDES[self.side]
 
 
-def _number(value, where: str, source, *, positive=False, finite=True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ModelFileError(f"{where} must be a number, got {value!r}", source=source)
-    x = float(value)
-    if finite and not math.isfinite(x):
-        raise ModelFileError(f"{where} must be finite, got {value!r}", source=source)
-    if positive and not x > 0.0:
-        raise ModelFileError(f"{where} must be positive, got {value!r}", source=source)
-    return x
+def read_toml(path) -> dict:
+    """The parsed TOML of ``path`` (a regular UTF-8 file of bounded size), or a one-line
+    :class:`ModelFileError` naming the file."""
+    from .files import read_utf8
 
-
-def _vector(value, where: str, source, *, positive=False) -> np.ndarray:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ModelFileError(f"{where} must be a list of 3 numbers, got {value!r}", source=source)
-    return np.array([_number(v, f"{where}[{i}]", source, positive=positive) for i, v in enumerate(value)])
+    source = str(path)
+    text = read_utf8(path, what="a TOML model file")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(f"not valid TOML: {exc}", source=source) from None
+    except RecursionError:
+        raise ModelFileError("not a model file: arrays or tables nested too deeply", source=source) from None
 
 
 def load_spec(path, *, side: str | None = None) -> SuspensionSpec:
     """Read and validate a hardpoint file; ``side`` overrides ``[model].side``."""
-    path = Path(path)
-    source = str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError("file not found", source=source) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelFileError(f"not valid TOML: {exc}", source=source) from None
-    return spec_from_dict(raw, source=source, side=side)
+    return spec_from_dict(read_toml(path), source=str(path), side=side)
 
 
 def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = None) -> SuspensionSpec:
-    model = raw.get("model")
-    if not isinstance(model, dict):
-        raise ModelFileError("the file has no [model] table", source=source)
-    template = model.get("template")
-    if not isinstance(template, str):
-        raise ModelFileError("[model].template is missing (e.g. template = \"five_link\")", source=source)
-    if "units" not in model:
-        raise ModelFileError(
-            "[model].units is missing: state the unit system once, e.g. units = { length = \"mm\", "
-            "force = \"N\", angle = \"deg\", rotational_stiffness = \"N*mm/rad\" }",
-            source=source,
-        )
-    units = UnitSystem(model["units"], source=source)
-    side = side or model.get("side", "left")
+    """Validate a parsed hardpoint file (:func:`kcsusp.schema.check_file`) and build its spec
+    in SI, mirrored when ``side`` (or ``[model].side``) is ``"right"``."""
+    from .schema import check_file
+
+    f = check_file(raw, source=source)
+    model = f["model"]
+    side = side or model["side"]
     if side not in SIDES:
-        raise ModelFileError(f"[model].side must be 'left' or 'right', got {side!r}", source=source)
+        raise ModelFileError(f"side must be 'left' or 'right', got {side!r}", source=source)
     mirror = side == "right"
-
-    hp_raw = raw.get("hardpoints")
-    if not isinstance(hp_raw, dict) or not hp_raw:
-        raise ModelFileError("the file has no [hardpoints] table", source=source)
     hardpoints = {}
-    for name, value in hp_raw.items():
-        p = _vector(value, f"hardpoint '{name}'", source) * units.length
+    for name, p in f["hardpoints"].items():
+        p = np.array(p)
         hardpoints[name] = MIRROR @ p if mirror else p
-
-    w = raw.get("wheel")
-    if not isinstance(w, dict):
-        raise ModelFileError("the file has no [wheel] table (radius, toe, camber)", source=source)
-    if "radius" not in w:
-        raise ModelFileError("[wheel].radius is missing", source=source)
-    wheel = WheelSpec(
-        radius=_number(w["radius"], "[wheel].radius", source, positive=True) * units.length,
-        toe=_number(w.get("toe", 0.0), "[wheel].toe", source) * units.angle,
-        camber=_number(w.get("camber", 0.0), "[wheel].camber", source) * units.angle,
-        tyre_rate=_number(w["tyre_rate"], "[wheel].tyre_rate", source, positive=True) * units.stiffness
-        if "tyre_rate" in w else None,
-    )
-    for key in w:
-        if key not in ("radius", "toe", "camber", "tyre_rate"):
-            raise ModelFileError(f"[wheel]: unknown key '{key}' (known: radius, toe, camber, tyre_rate)",
-                                 source=source)
-
-    sp = raw.get("spring")
-    if not isinstance(sp, dict):
-        raise ModelFileError("the file has no [spring] table (body, rate, design_load)", source=source)
-    for key in ("body", "rate"):
-        if key not in sp:
-            raise ModelFileError(f"[spring].{key} is missing", source=source)
-    given = [k for k in ("design_load", "free_length", "preload") if k in sp]
-    if len(given) != 1:
-        raise ModelFileError(
-            "[spring] must give exactly one of design_load [force], free_length [length] or "
-            f"preload [force]; it gives {given or 'none'}",
-            source=source,
-        )
-    spring = SpringSpec(
-        body=str(sp["body"]),
-        rate=_number(sp["rate"], "[spring].rate", source, positive=True) * units.stiffness,
-        design_load=_number(sp["design_load"], "[spring].design_load", source) * units.force
-        if "design_load" in sp else None,
-        free_length=_number(sp["free_length"], "[spring].free_length", source, positive=True) * units.length
-        if "free_length" in sp else None,
-        preload=_number(sp["preload"], "[spring].preload", source) * units.force if "preload" in sp else None,
-    )
-
+    w = f["wheel"]
+    wheel = WheelSpec(radius=w["radius"], toe=w["toe"], camber=w["camber"], tyre_rate=w.get("tyre_rate"))
+    sp = f["spring"]
+    spring = SpringSpec(body=sp["body"], rate=sp["rate"], design_load=sp.get("design_load"),
+                        free_length=sp.get("free_length"), preload=sp.get("preload"))
     bushings = {}
-    for name, b in (raw.get("bushings") or {}).items():
-        if not isinstance(b, dict):
-            raise ModelFileError(f"[bushings.{name}] must be a table", source=source)
-        for key in ("k_trans", "k_rot"):
-            if key not in b:
-                raise ModelFileError(f"bushing '{name}': {key} is missing", source=source)
-        for key in b:
-            if key not in ("k_trans", "k_rot", "orientation_zyx"):
-                raise ModelFileError(
-                    f"bushing '{name}': unknown key '{key}' (known: k_trans, k_rot, orientation_zyx)",
-                    source=source,
-                )
-        kt = _vector(b["k_trans"], f"bushing '{name}' k_trans", source, positive=True) * units.stiffness
-        kr = _vector(b["k_rot"], f"bushing '{name}' k_rot", source, positive=True) * units.rot_stiffness
-        rot = rotation_zyx(_vector(b.get("orientation_zyx", [0.0, 0.0, 0.0]),
-                                   f"bushing '{name}' orientation_zyx", source) * units.angle)
-        bushings[name] = BushingSpec(name, kt, kr, mirror_rotation(rot) if mirror else rot)
-
-    rk = raw.get("rack") or {}
-    rack = RackSpec(
-        travel_limit=_number(rk.get("travel_limit", 100.0), "[rack].travel_limit", source, positive=True)
-        * units.length,
-        stiffness=_number(rk["stiffness"], "[rack].stiffness", source, positive=True) * units.stiffness
-        if "stiffness" in rk else None,
-    )
-    known_tables = {"model", "hardpoints", "wheel", "spring", "bushings", "rack", "layout", "vehicle",
-                    "anti_roll_bar"}
-    for key in raw:
-        if key not in known_tables:
-            raise ModelFileError(f"unknown table [{key}] (known: {', '.join(sorted(known_tables))})",
-                                 source=source)
-    extra = {k: raw[k] for k in ("layout",) if k in raw}
-    if "anti_roll_bar" in raw:
-        extra["anti_roll_bar"] = _anti_roll_bar(raw["anti_roll_bar"], units, source)
-    if "vehicle" in raw:
-        extra["vehicle"] = _vehicle(raw["vehicle"], units, source)
+    for name, b in f.get("bushings", {}).items():
+        rot = rotation_zyx(np.array(b["orientation_zyx"]))
+        bushings[name] = BushingSpec(name, np.array(b["k_trans"]), np.array(b["k_rot"]),
+                                     mirror_rotation(rot) if mirror else rot)
+    rk = f.get("rack", {"travel_limit": 0.1})
+    rack = RackSpec(travel_limit=rk["travel_limit"], stiffness=rk.get("stiffness"))
+    extra = {}
+    if "layout" in f:
+        extra["layout"] = f["layout"]
+    if "anti_roll_bar" in f:
+        extra["anti_roll_bar"] = dict(f["anti_roll_bar"])
+    if "vehicle" in f:
+        extra["vehicle"] = dict(f["vehicle"])
     return SuspensionSpec(
-        template=template, name=str(model.get("name", template)), side=side, hardpoints=hardpoints,
-        wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source, extra=extra,
+        template=model["template"], name=model.get("name", model["template"]), side=side,
+        hardpoints=hardpoints, wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source,
+        extra=extra,
     )
-
-
-def _anti_roll_bar(raw, units, source) -> dict:
-    """[anti_roll_bar]: rate [rotational stiffness unit], lever [length], point (hardpoint on
-    the body the drop link acts on; default spring_lower)."""
-    if not isinstance(raw, dict):
-        raise ModelFileError("[anti_roll_bar] must be a table (rate, lever, point)", source=source)
-    for key in raw:
-        if key not in ("rate", "lever", "point"):
-            raise ModelFileError(f"[anti_roll_bar]: unknown key '{key}' (known: rate, lever, point)", source=source)
-    for key in ("rate", "lever"):
-        if key not in raw:
-            raise ModelFileError(f"[anti_roll_bar].{key} is missing", source=source)
-    return {"rate": _number(raw["rate"], "[anti_roll_bar].rate", source, positive=True) * units.rot_stiffness,
-            "lever": _number(raw["lever"], "[anti_roll_bar].lever", source, positive=True) * units.length,
-            "point": str(raw.get("point", "spring_lower"))}
-
-
-VEHICLE_KEYS = {"wheelbase": "length", "cg_height": "length", "track": "length",
-                "brake_fraction": None, "drive_fraction": None, "axle": "name", "drive": "name",
-                "rack_ratio": "length"}
-
-
-def _vehicle(raw, units, source) -> dict:
-    """[vehicle]: wheelbase, cg_height [length]; brake_fraction, drive_fraction [-] of this
-    axle; axle = "front" | "rear"; drive = "chassis" | "hub"; rack_ratio [length per rad of
-    handwheel, optional]."""
-    if not isinstance(raw, dict):
-        raise ModelFileError("[vehicle] must be a table", source=source)
-    out = {}
-    for key, value in raw.items():
-        if key not in VEHICLE_KEYS:
-            raise ModelFileError(f"[vehicle]: unknown key '{key}' (known: {', '.join(sorted(VEHICLE_KEYS))})",
-                                 source=source)
-        kind = VEHICLE_KEYS[key]
-        if kind == "name":
-            out[key] = str(value)
-        elif kind == "length":
-            out[key] = _number(value, f"[vehicle].{key}", source, positive=True) * units.length
-        else:
-            out[key] = _number(value, f"[vehicle].{key}", source)
-    if out.get("axle", "front") not in ("front", "rear"):
-        raise ModelFileError(f"[vehicle].axle must be 'front' or 'rear', got {out['axle']!r}", source=source)
-    if out.get("drive", "chassis") not in ("chassis", "hub"):
-        raise ModelFileError(f"[vehicle].drive must be 'chassis' or 'hub', got {out['drive']!r}", source=source)
-    return out
 
 
 def check_distinct(points: dict, pairs, *, what: str, source, tol=1e-3):

@@ -13,6 +13,7 @@ entity expansion).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -97,28 +98,44 @@ class UrdfBuilder:
         self.extensions.append((tag, attrs))
 
     def to_xml(self, *, comment: str | None = None) -> str:
-        lines = ['<?xml version="1.0"?>']
-        if comment:
-            lines.append(f"<!-- {comment} -->")
-        lines.append(f'<robot name="{self.name}" xmlns:{PREFIX}="{NS}">')
+        """The URDF text, written by an XML writer: names and text are escaped by
+        construction, so no name can break the document or add markup to it."""
+        import xml.etree.ElementTree as ET
+
+        robot = ET.Element("robot", {"name": self.name, f"xmlns:{PREFIX}": NS})
+        robot.text = "\n  "
+        items = []
         for body in self.bodies:
-            lines.append(f'  <link name="{body}"/>')
+            items.append(ET.Element("link", {"name": body}))
         for j in self.joints:
-            lines.append(f'  <joint name="{j["name"]}" type="{j["type"]}">')
-            lines.append(f'    <parent link="{j["parent"]}"/>')
-            lines.append(f'    <child link="{j["child"]}"/>')
-            lines.append(f'    <origin xyz="{fmt_vec(j["xyz"])}" rpy="{fmt_vec(j["rpy"])}"/>')
+            el = ET.Element("joint", {"name": j["name"], "type": j["type"]})
+            ET.SubElement(el, "parent", {"link": j["parent"]})
+            ET.SubElement(el, "child", {"link": j["child"]})
+            ET.SubElement(el, "origin", {"xyz": fmt_vec(j["xyz"]), "rpy": fmt_vec(j["rpy"])})
             if j["axis"] is not None:
-                lines.append(f'    <axis xyz="{fmt_vec(j["axis"])}"/>')
+                ET.SubElement(el, "axis", {"xyz": fmt_vec(j["axis"])})
             if j["type"] in ("revolute", "prismatic"):
                 lo, hi = j["limit"] if j["limit"] is not None else (-math.pi, math.pi)
-                lines.append(f'    <limit lower="{fmt(lo)}" upper="{fmt(hi)}" effort="0" velocity="0"/>')
-            lines.append("  </joint>")
+                ET.SubElement(el, "limit", {"lower": fmt(lo), "upper": fmt(hi), "effort": "0", "velocity": "0"})
+            items.append(el)
         for tag, attrs in self.extensions:
-            text = " ".join(f'{k}="{_attr(v)}"' for k, v in attrs.items() if v is not None)
-            lines.append(f"  <{PREFIX}:{tag} {text}/>")
-        lines.append("</robot>")
-        return "\n".join(lines) + "\n"
+            items.append(ET.Element(f"{PREFIX}:{tag}", {k: _attr(v) for k, v in attrs.items() if v is not None}))
+        robot.extend(items)
+        ET.indent(robot, space="  ")
+        # ElementTree writes empty elements as "<a />"; attribute values never hold a raw ">"
+        body = ET.tostring(robot, encoding="unicode").replace(" />", "/>")
+        head = '<?xml version="1.0"?>\n'
+        if comment:
+            head += f"<!-- {comment_text(comment)} -->\n"
+        return head + body + "\n"
+
+
+def comment_text(text: str) -> str:
+    """``text`` made safe inside an XML comment: one line, no ``--`` and no trailing ``-``
+    (which the XML rules forbid there), so that it cannot end the comment."""
+    text = " ".join(str(text).split())
+    text = re.sub(r"-(?=-)", "- ", text)
+    return text + " " if text.endswith("-") else text
 
 
 def _attr(v) -> str:
@@ -158,9 +175,9 @@ def attr_vec(el, key: str, n: int = 3, *, source=None) -> np.ndarray:
     except (AttributeError, ValueError):
         raise ModelFileError(f"<{_local(el.tag)} name='{el.get('name')}'>: attribute {key} must be "
                              f"{n} numbers, got {raw!r}", source=source) from None
-    if v.shape != (n,):
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
         raise ModelFileError(f"<{_local(el.tag)} name='{el.get('name')}'>: attribute {key} must be "
-                             f"{n} numbers, got {raw!r}", source=source)
+                             f"{n} finite numbers, got {raw!r}", source=source)
     return v
 
 
@@ -172,10 +189,13 @@ def attr_float(el, key: str, *, source=None, default=None):
         raise ModelFileError(f"<{_local(el.tag)} name='{el.get('name')}'>: attribute {key} is missing",
                              source=source)
     try:
-        return float(raw)
+        x = float(raw)
     except ValueError:
+        x = math.nan
+    if not math.isfinite(x):
         raise ModelFileError(f"<{_local(el.tag)} name='{el.get('name')}'>: attribute {key} must be a "
-                             f"number, got {raw!r}", source=source) from None
+                             f"finite number, got {raw!r}", source=source)
+    return x
 
 
 def attr_str(el, key: str, *, source=None) -> str:

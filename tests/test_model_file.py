@@ -88,7 +88,7 @@ def test_unknown_hardpoint_named(tmp_path):
 def test_bad_bushing_rate_named(tmp_path, bad):
     p = _variant(tmp_path, lambda t: t.replace("k_trans = [2200.0, 2200.0, 250.0]",
                                                 f"k_trans = [{bad}, 2200.0, 250.0]", 1))
-    with pytest.raises(kcsusp.ModelFileError, match=r"bushing 'upper_front_inner' k_trans\[0\]"):
+    with pytest.raises(kcsusp.ModelFileError, match=r"\[bushings.upper_front_inner\].k_trans\[0\]"):
         kcsusp.load_model(p)
 
 

@@ -92,6 +92,7 @@ class Layout:
         for j in self.joints:
             names += [j.at] + ([j.to] if j.to else []) + list(j.axis or ())
         names += list(self.knuckle_points) + list(self.chassis_points) + list(self.knuckle_pivot or ())
+        names += [self.rack_at] if self.rack_at else []
         seen = []
         for n in names:
             if n not in seen:
