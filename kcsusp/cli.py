@@ -1,4 +1,5 @@
-"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``view`` and ``clearance``.
+"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``models``, ``new``, ``view`` and
+``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -85,13 +86,32 @@ def _parser() -> argparse.ArgumentParser:
                                    "view.html and summary.txt. Two or more models: overlaid plots and a "
                                    "delta column against the first.")
     k.add_argument("model", metavar="MODEL", nargs="*", default=None,
-                   help="hardpoint files (.toml) or .urdf (default: the shipped models/five_link.toml)")
+                   help="hardpoint files (.toml) or .urdf (default: the shipped five_link.toml, see 'kcsusp models')")
     k.add_argument("--tests", metavar="LIST", default=",".join(ALL_TESTS),
                    help=f"comma-separated tests (default all: {','.join(ALL_TESTS)})")
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
     k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
+    k.add_argument("--force", action="store_true",
+                   help="replace DIR when it holds an earlier kcsusp report (a folder holding anything else "
+                        "is never replaced)")
     k.set_defaults(func=_cmd_kc)
+
+    m = sub.add_parser("models", help="list the shipped sample models",
+                       description="List the sample models shipped with kcsusp (name, template, model name, "
+                                   "file). Any of them runs as kcsusp kc $(kcsusp models --path NAME).")
+    m.add_argument("--path", metavar="NAME", default=None, help="print only the file of the shipped model NAME")
+    m.set_defaults(func=_cmd_models)
+
+    n = sub.add_parser("new", help="write an annotated starter model file for a template",
+                       description="Write an annotated model file for TEMPLATE (five_link, four_link, "
+                                   "integral_link, double_wishbone, macpherson, generic) or a shipped model's "
+                                   "name: a complete sample with every key explained, which loads and solves "
+                                   "as written. Edit the numbers, then kcsusp solve FILE.")
+    n.add_argument("template", metavar="TEMPLATE", help="template or shipped model name")
+    n.add_argument("--out", metavar="FILE", default=None, help="output file (default stdout)")
+    n.add_argument("--force", action="store_true", help="overwrite FILE when it exists")
+    n.set_defaults(func=_cmd_new)
 
     v = sub.add_parser("view", help="3D view of a suspension in Meshcat (live, or a standalone HTML file)",
                        description="Open the suspension in Meshcat: bodies, wheel and tyre, spring, bushings "
@@ -274,10 +294,40 @@ def _cmd_kc(args) -> int:
     if unknown:
         raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
     out = Path(args.out)
-    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots)
+    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")
+    return EXIT_OK
+
+
+def _cmd_models(args) -> int:
+    from .shipped import describe_models, model_path
+
+    if args.path is not None:
+        print(model_path(args.path))
+        return EXIT_OK
+    rows = describe_models()
+    width = max(len(r[0]) for r in rows)
+    for stem, template, name, path in rows:
+        print(f"{stem:<{width}}  {template:<16} {name:<28} {path}")
+    return EXIT_OK
+
+
+def _cmd_new(args) -> int:
+    from .shipped import starter_text
+
+    text = starter_text(args.template)
+    if args.out is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    out = Path(args.out)
+    if (out.exists() or out.is_symlink()) and not args.force:
+        raise InputError(f"--out {out}: exists; give --force to overwrite it")
+    if out.is_symlink() or (out.exists() and not out.is_file()):
+        raise InputError(f"--out {out}: is not a regular file")
+    out.write_text(text)
+    print(f"{PROG}: wrote {out} (template {args.template}); try: {PROG} solve {out} --fz 4000", file=sys.stderr)
     return EXIT_OK
 
 

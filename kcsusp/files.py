@@ -19,12 +19,13 @@ from .errors import ModelFileError
 MAX_MODEL_BYTES = 4 * 1024 * 1024
 
 
-def read_bytes(path, *, limit: int = MAX_MODEL_BYTES) -> bytes:
+def read_bytes(path, *, limit: int | None = None) -> bytes:
     """The bytes of the regular file ``path`` (at most ``limit`` bytes, else an error).
 
     Raises :class:`~kcsusp.errors.ModelFileError` naming the file when it does not exist,
     is not a regular file (a directory, device, FIFO or socket) or is larger than ``limit``.
     """
+    limit = MAX_MODEL_BYTES if limit is None else limit
     path = Path(path)
     source = str(path)
     try:
@@ -49,7 +50,7 @@ def read_bytes(path, *, limit: int = MAX_MODEL_BYTES) -> bytes:
     return data
 
 
-def read_utf8(path, *, what: str = "a TOML file", limit: int = MAX_MODEL_BYTES) -> str:
+def read_utf8(path, *, what: str = "a TOML file", limit: int | None = None) -> str:
     """The text of ``path``, which must be UTF-8 (an optional byte-order mark is dropped)."""
     data = read_bytes(path, limit=limit)
     if data.startswith(codecs.BOM_UTF8):
@@ -61,7 +62,7 @@ def read_utf8(path, *, what: str = "a TOML file", limit: int = MAX_MODEL_BYTES) 
                              f"offset {exc.start}", source=str(path)) from None
 
 
-def read_xml_text(path, *, limit: int = MAX_MODEL_BYTES) -> str:
+def read_xml_text(path, *, limit: int | None = None) -> str:
     """The text of an XML file in UTF-8 or UTF-16 (told by its byte-order mark), with the
     encoding declaration dropped so that the text parses as the string it now is."""
     import re

@@ -27,23 +27,12 @@ MODES = ("kinematic", "compliant")
 
 
 def default_model_path() -> Path:
-    """The shipped sample model ``models/five_link.toml``.
+    """The shipped sample model ``five_link.toml`` (:func:`kcsusp.shipped.model_path`): in
+    ``kcsusp/models`` of an installed package or ``models/`` of a source checkout. Raises
+    :class:`~kcsusp.errors.InputError` naming both places when neither has it."""
+    from .shipped import model_path
 
-    It lives in the repository next to the package (an editable install finds it there);
-    a non-editable install does not ship it, so the ``models/`` folder of the current
-    directory is tried next. Raises :class:`~kcsusp.errors.InputError` naming both places
-    when neither has it.
-    """
-    import kcsusp
-
-    candidates = [Path(kcsusp.__file__).resolve().parents[1] / "models" / "five_link.toml",
-                  Path.cwd() / "models" / "five_link.toml"]
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise InputError("the default model models/five_link.toml was not found (looked in "
-                     f"{' and '.join(str(p) for p in candidates)}); give the model file explicitly: "
-                     "kcsusp kc MODEL")
+    return model_path()
 
 
 def _vehicle(path: Path) -> dict:
@@ -86,16 +75,24 @@ def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -
     return result
 
 
-def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, plots: bool = True) -> list:
-    """Run the K&C suite on each model file and write the report into ``out_dir``.
+def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, plots: bool = True,
+           force: bool = False) -> list:
+    """Run the K&C suite on each model file and write the report into the folder ``out_dir``.
+
+    The report is written into a temporary folder beside ``out_dir`` and moved into place
+    when complete, with a ``manifest.json`` (:mod:`kcsusp.outdir`). ``out_dir`` may be new or
+    empty; one that holds an earlier report is replaced only with ``force``; one that
+    holds anything else, or symlinks, is refused (:class:`~kcsusp.errors.InputError`).
 
     Returns the :class:`~kcsusp.rig.KCResult` of each model (``.tests[name].to_dataframe()``,
     ``.metrics_dataframe()``, ``.plot(test, column)``)."""
+    from .outdir import ReportFolder
+
     if isinstance(model_paths, (str, Path)):
         model_paths = [model_paths]
     paths = [Path(p) for p in model_paths]
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    folder = ReportFolder(out_dir, force=force)
+    folder.check()  # before the suite: a refused folder should not cost a run
     bar = None
     if not quiet:
         from tqdm import tqdm
@@ -114,7 +111,15 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
         if bar is not None:
             bar.close()
     t_suite = time.perf_counter() - t0
-    write_report(results, paths, out, plots=plots, suite_seconds=t_suite)
+    stage = folder.stage()
+    try:
+        write_report(results, paths, stage, plots=plots, suite_seconds=t_suite)
+        n_failed = sum(len(r.failed_points()) for r in results)
+        folder.commit(models=paths, status="complete" if not n_failed else f"complete, {n_failed} points "
+                      "without equilibrium (listed in summary.txt)",
+                      extra={"model_names": [r.model for r in results], "tests": list(tests)})
+    finally:
+        folder.discard()
     return results
 
 
@@ -184,7 +189,9 @@ def _write_metrics(results, out: Path):
 
 
 def _write_compliance(results, out: Path):
-    for r in results:
+    from .outdir import safe_slug, unique_slugs
+
+    for r, slug in zip(results, unique_slugs(r.model for r in results)):
         for key, C in r.compliance.items():
             n = C.shape[0]
             labels = ["x_m", "y_m", "z_m", "rx_rad", "ry_rad", "rz_rad"] * (n // 6)
@@ -192,7 +199,7 @@ def _write_compliance(results, out: Path):
                 labels = [f"{s}.{l}" for s in ("left", "right") for l in labels[:6]]
             head = "row," + ",".join(f"per_{l.replace('_m', '_N').replace('_rad', '_Nm')}" for l in labels)
             lines = [head] + [labels[i] + "," + ",".join(repr(float(x)) for x in C[i]) for i in range(n)]
-            (out / f"compliance_{r.model}_{key}.csv").write_text("\n".join(lines) + "\n")
+            (out / f"compliance_{slug}_{safe_slug(key)}.csv").write_text("\n".join(lines) + "\n")
 
 
 def write_report(results, paths, out: Path, *, plots=True, suite_seconds=float("nan")):

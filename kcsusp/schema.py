@@ -129,8 +129,8 @@ MODEL = Block("model", "table", "What the file describes.", required=True, keys=
 
 HARDPOINTS = Block(
     "hardpoints", "points", "Hardpoint coordinates [x, y, z] of the left-side corner at design "
-    "position. Which names a template needs is listed under Templates below; a generic layout "
-    "needs the names it uses.", required=True,
+    "position. The names each template needs are listed in docs/model-file.md (Templates); a generic "
+    "layout needs the names it uses.", required=True,
     frame="global ISO 8855 vehicle frame: x forward, y left, z up; origin anywhere on the vehicle "
           "(coordinates within 10 m of it; one corner's points within 3 m of each other)",
     keys=(Key("<name>", "vector", "a hardpoint: x, y, z", unit="length", size=3,
@@ -515,10 +515,11 @@ def check_file(raw: dict, *, source: str | None = None) -> dict:
     for block in BLOCKS:
         if block.name in raw:
             out[block.name] = check_block(block, raw[block.name], units, source)
+            if block is HARDPOINTS:  # first: a wrong length unit shows here most plainly
+                _check_hardpoints(out["hardpoints"], units, source)
         elif block.required:
             raise ModelFileError(f"the file has no [{block.name}] block ({block.meaning.split('.')[0]})",
                                  source=source)
-    _check_hardpoints(out["hardpoints"], units, source)
     return out
 
 

@@ -131,9 +131,10 @@ class UrdfBuilder:
 
 
 def comment_text(text: str) -> str:
-    """``text`` made safe inside an XML comment: one line, no ``--`` and no trailing ``-``
-    (which the XML rules forbid there), so that it cannot end the comment."""
-    text = " ".join(str(text).split())
+    """``text`` made safe inside an XML comment: one line, no markup characters, no ``--``
+    and no trailing ``-`` (which the XML rules forbid there), so that it cannot end the
+    comment or look like markup."""
+    text = re.sub(r"[<>&]", "_", " ".join(str(text).split()))
     text = re.sub(r"-(?=-)", "- ", text)
     return text + " " if text.endswith("-") else text
 

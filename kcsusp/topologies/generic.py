@@ -12,6 +12,7 @@ mount), the **spring**, the optional steering **rack**, and extra points on any 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -172,8 +173,9 @@ def build(spec, layout: Layout, *, template: str) -> str:
     for k, joint in enumerate(layout.joints):
         _add_joint(b, spec, joint, k)
     base.add_spring(b, spec, upper_body=layout.spring_upper_body)
-    return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from "
-                            f"{spec.source or 'a hardpoint spec'}; SI units")
+    origin = Path(spec.source).name if spec.source else "a hardpoint spec"
+    return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from {origin}; "
+                            "SI units")
 
 
 def _add_joint(b: UrdfBuilder, spec, j: Joint, k: int):

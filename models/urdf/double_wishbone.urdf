@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp double_wishbone model 'double_wishbone_example' (left), generated from models/double_wishbone.toml; SI units -->
+<!-- kcsusp double_wishbone model 'double_wishbone_example' (left), generated from double_wishbone.toml; SI units -->
 <robot name="double_wishbone_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp five_link model 'five_link_example' (left), generated from models/five_link.toml; SI units -->
+<!-- kcsusp five_link model 'five_link_example' (left), generated from five_link.toml; SI units -->
 <robot name="five_link_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

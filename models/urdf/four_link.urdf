@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp four_link model 'four_link_example' (left), generated from models/four_link.toml; SI units -->
+<!-- kcsusp four_link model 'four_link_example' (left), generated from four_link.toml; SI units -->
 <robot name="four_link_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

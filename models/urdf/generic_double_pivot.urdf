@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp generic model 'double_pivot_example' (left), generated from models/generic_double_pivot.toml; SI units -->
+<!-- kcsusp generic model 'double_pivot_example' (left), generated from generic_double_pivot.toml; SI units -->
 <robot name="double_pivot_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

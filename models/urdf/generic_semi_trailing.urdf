@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp generic model 'semi_trailing_example' (left), generated from models/generic_semi_trailing.toml; SI units -->
+<!-- kcsusp generic model 'semi_trailing_example' (left), generated from generic_semi_trailing.toml; SI units -->
 <robot name="semi_trailing_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

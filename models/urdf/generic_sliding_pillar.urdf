@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp generic model 'sliding_pillar_example' (left), generated from models/generic_sliding_pillar.toml; SI units -->
+<!-- kcsusp generic model 'sliding_pillar_example' (left), generated from generic_sliding_pillar.toml; SI units -->
 <robot name="sliding_pillar_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp integral_link model 'integral_link_example' (left), generated from models/integral_link.toml; SI units -->
+<!-- kcsusp integral_link model 'integral_link_example' (left), generated from integral_link.toml; SI units -->
 <robot name="integral_link_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>

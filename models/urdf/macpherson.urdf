@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp macpherson model 'macpherson_example' (left), generated from models/macpherson.toml; SI units -->
+<!-- kcsusp macpherson model 'macpherson_example' (left), generated from macpherson.toml; SI units -->
 <robot name="macpherson_example" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>
