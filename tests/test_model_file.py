@@ -12,6 +12,7 @@ from kcsusp.spec import load_spec
 from kcsusp.topologies import build_urdf
 
 from conftest import FIVE_LINK_TOML, FIVE_LINK_URDF
+from urdf_compare import assert_same_model
 
 W = kcsusp.WheelLoad.from_engineering
 
@@ -26,11 +27,21 @@ def _variant(tmp_path, edit, name="variant.toml"):
 
 
 def test_shipped_urdf_equals_regeneration():
-    """models/urdf/five_link.urdf is exactly what the template writes from the hardpoint file."""
-    regenerated = build_urdf(load_spec(FIVE_LINK_TOML))
-    # the comment names the source path; compare the model, not where it was built from
-    strip = lambda s: re.sub(r"<!--.*?-->", "", s)  # noqa: E731
-    assert strip(FIVE_LINK_URDF.read_text()) == strip(regenerated)
+    """models/urdf/five_link.urdf is what the template writes from the hardpoint file: the
+    same elements and names, numbers equal to 1e-12 relative (urdf_compare says why)."""
+    assert_same_model(FIVE_LINK_URDF.read_text(), build_urdf(load_spec(FIVE_LINK_TOML)))
+
+
+def test_model_comparison_can_fail():
+    """The comparison sees a changed number, a changed name and a missing element."""
+    text = FIVE_LINK_URDF.read_text()
+    m = re.search(r'xyz="([-0-9.e]+) ', text)
+    bumped = text[:m.start(1)] + repr(float(m.group(1)) * (1 + 1e-9) + 1e-9) + text[m.end(1):]
+    for other in (bumped, text.replace('name="knuckle"', 'name="knuckle2"', 1),
+                  text.replace('  <link name="rack"/>\n', "", 1)):
+        assert other != text
+        with pytest.raises(AssertionError):
+            assert_same_model(text, other)
 
 
 def test_urdf_loads_in_yourdfpy_and_pinocchio():

@@ -219,14 +219,18 @@ def test_one_bushing_on_an_arm_is_refused(tmp_path):
 
 
 def test_shipped_urdfs_equal_regeneration():
-    """Every shipped models/urdf/<name>.urdf is what its hardpoint file generates."""
+    """Every shipped models/urdf/<name>.urdf is what its hardpoint file generates (same
+    elements and names, numbers to 1e-12 relative: tests/urdf_compare.py), and every
+    shipped hardpoint file has its URDF."""
     from kcsusp.spec import load_spec
     from kcsusp.topologies import build_urdf
+    from urdf_compare import assert_same_model
 
-    strip = lambda s: re.sub(r"<!--.*?-->", "", s)  # noqa: E731
-    for name in ["five_link", "four_link", "integral_link", "double_wishbone", "macpherson",
-                 "generic_double_pivot", "generic_semi_trailing", "generic_sliding_pillar"]:
-        assert strip((MODELS / "urdf" / f"{name}.urdf").read_text()) == strip(build_urdf(load_spec(MODELS / f"{name}.toml"))), name
+    names = sorted(p.stem for p in MODELS.glob("*.toml"))
+    assert names == sorted(p.stem for p in (MODELS / "urdf").glob("*.urdf"))
+    for name in names:
+        assert_same_model((MODELS / "urdf" / f"{name}.urdf").read_text(),
+                          build_urdf(load_spec(MODELS / f"{name}.toml")), label=f"{name}: ")
 
 
 # ---------------------------------------------------------------- a trailing-arm layout
