@@ -41,7 +41,7 @@ class UnknownHardpoint(ModelFileError):
         self.known = sorted(known)
         super().__init__(
             f"unknown hardpoint '{name}' for template '{template}' "
-            f"(known: {', '.join(self.known)})",
+            f"(known: {', '.join(self.known)}; an extra point on a body is listed in [hardpoint_bodies])",
             source=source,
         )
 

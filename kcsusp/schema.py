@@ -184,8 +184,12 @@ BUSHINGS = Block("bushings", "named", "[bushings.<hardpoint>]: a linear 6-DoF bu
     Key("k_rot", "vector", "rotational rates about the bushing frame's x, y, z", unit="rot_stiffness",
         size=3, default=REQUIRED, positive=True),
     Key("orientation_zyx", "vector", "bushing frame relative to global: yaw about z, then pitch about the "
-        "new y, then roll about the new x", unit="angle", size=3, default=(0.0, 0.0, 0.0),
-        default_text="[0, 0, 0]", limits=_deg(-360, 360, "an angle beyond one turn")),
+        "new y, then roll about the new x (or give z_axis and x_axis instead)", unit="angle", size=3,
+        default_text="[0, 0, 0] (global axes)", limits=_deg(-360, 360, "an angle beyond one turn")),
+    Key("z_axis", "vector", "the bushing frame's z axis in global axes (any length; e.g. along the bushing's "
+        "sleeve), instead of orientation_zyx", size=3),
+    Key("x_axis", "vector", "with z_axis: a direction the bushing frame's x axis lies towards (its part "
+        "normal to z_axis is used)", size=3, default_text="global x (global y when z_axis is along x)"),
 ))
 
 ANTI_ROLL_BAR = Block("anti_roll_bar", "table", "An anti-roll bar between the left and right corners "
@@ -222,6 +226,12 @@ VEHICLE = Block("vehicle", "table", "Vehicle data for the K&C report's force tes
     Key("rack_ratio", "number", "rack travel per radian of handwheel (adds handwheel angle to the "
         "steer test)", unit="length_per_angle", positive=True, limits=_rev(20, 200)),
 ))
+
+HARDPOINT_BODIES = Block(
+    "hardpoint_bodies", "points", "Extra hardpoints carried on a body: <hardpoint> = \"<body>\" for a "
+    "hardpoint in [hardpoints] the template or layout does not use (a damper mount, a sensor point, a "
+    "point for clearance checks). Bodies: chassis, knuckle, rack and the template's or layout's bodies.",
+    keys=(Key("<name>", "name", "the body the hardpoint is on"),))
 
 LINK = Block("layout.links", "array", "A two-point link from inner (on parent) to outer (on to): a "
              "universal joint or bushing inside, a ball joint or bushing outside.", keys=(
@@ -280,7 +290,7 @@ LAYOUT = Block("layout", "table", "template = \"generic\": the bodies and how th
 ))
 
 #: the top-level blocks, in the order the reference page and starter files show them
-BLOCKS = (MODEL, HARDPOINTS, WHEEL, SPRING, RACK, BUSHINGS, ANTI_ROLL_BAR, VEHICLE, LAYOUT)
+BLOCKS = (MODEL, HARDPOINTS, HARDPOINT_BODIES, WHEEL, SPRING, RACK, BUSHINGS, ANTI_ROLL_BAR, VEHICLE, LAYOUT)
 BY_NAME = {b.name: b for b in BLOCKS}
 
 
@@ -448,7 +458,8 @@ def check_block(block: Block, raw, units: Units, source, *, where: str | None = 
         if not isinstance(raw, dict):
             raise ModelFileError(f"{where} must be a table of name = [x, y, z], got {_show(raw)}", source=source)
         key = block.keys[0]
-        return {_name(n, f"{where} name '{n}'", source): _check_value(key, v, f"hardpoint '{n}'", units, source)
+        what = "hardpoint '{}'" if block is HARDPOINTS else f"[{block.name}].{{}}"
+        return {_name(n, f"{where} name '{n}'", source): _check_value(key, v, what.format(n), units, source)
                 for n, v in raw.items()}
     return _check_table(block, raw, units, source, where)
 
@@ -623,7 +634,9 @@ def reference_markdown() -> str:
     lines += ["## Templates", "", "The hardpoints each template needs (every name must be given; no "
               "others are accepted):", ""]
     for name, mod in sorted(TEMPLATES.items()):
-        lines.append(f"- `{name}`: " + ", ".join(f"`{h}`" for h in mod.HARDPOINTS))
+        optional = [f"`{h}` (on {body})" for h, body in mod.LAYOUT.optional_points]
+        lines.append(f"- `{name}`: " + ", ".join(f"`{h}`" for h in mod.HARDPOINTS)
+                     + (f"; optional: {', '.join(optional)}" if optional else ""))
     lines += ["- `generic`: the names its `[layout]` uses, plus `wheel_centre`, `spring_upper`, "
               "`spring_lower`.", ""]
     return "\n".join(lines)

@@ -1,7 +1,8 @@
 """Hardpoint files (TOML): reading, unit conversion and validation.
 
 A hardpoint file states its unit system once in ``[model].units``; every number in it is
-converted to SI here and nowhere else. Hardpoints are given in the global ISO frame
+checked and converted to SI by :func:`kcsusp.schema.check_file` (the one declaration of every
+block and key) and nowhere else. Hardpoints are given in the global ISO frame
 (x forward, y left, z up) for the **left** side; ``side = "right"`` builds the mirror
 ``y -> -y``. The result is a :class:`SuspensionSpec` that a template turns into a URDF.
 """
@@ -10,7 +11,6 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -129,12 +129,15 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
                         free_length=sp.get("free_length"), preload=sp.get("preload"))
     bushings = {}
     for name, b in f.get("bushings", {}).items():
-        rot = rotation_zyx(np.array(b["orientation_zyx"]))
+        rot = _bushing_rotation(b, f"[bushings.{name}]", source)
         bushings[name] = BushingSpec(name, np.array(b["k_trans"]), np.array(b["k_rot"]),
                                      mirror_rotation(rot) if mirror else rot)
     rk = f.get("rack", {"travel_limit": 0.1})
     rack = RackSpec(travel_limit=rk["travel_limit"], stiffness=rk.get("stiffness"))
-    extra = {}
+    extra = {"hardpoint_bodies": dict(f.get("hardpoint_bodies", {}))}
+    for name in extra["hardpoint_bodies"]:
+        if name not in hardpoints:
+            raise ModelFileError(f"[hardpoint_bodies].{name}: '{name}' is not in [hardpoints]", source=source)
     if "layout" in f:
         extra["layout"] = f["layout"]
     if "anti_roll_bar" in f:
@@ -146,6 +149,32 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         hardpoints=hardpoints, wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source,
         extra=extra,
     )
+
+
+def _bushing_rotation(b: dict, where: str, source) -> np.ndarray:
+    """The rotation (bushing frame I -> global) from orientation_zyx [rad] or from z_axis
+    (and optionally x_axis), as the file gives it (left side)."""
+    if "z_axis" not in b:
+        if "x_axis" in b:
+            raise ModelFileError(f"{where}: x_axis needs z_axis", source=source)
+        return rotation_zyx(np.array(b.get("orientation_zyx", (0.0, 0.0, 0.0))))
+    if "orientation_zyx" in b:
+        raise ModelFileError(f"{where}: give orientation_zyx or z_axis (and x_axis), not both", source=source)
+    z = np.array(b["z_axis"])
+    if np.linalg.norm(z) < 1e-12:
+        raise ModelFileError(f"{where}.z_axis must not be zero", source=source)
+    z = z / np.linalg.norm(z)
+    if "x_axis" in b:
+        x = np.array(b["x_axis"])
+        x = x - (x @ z) * z
+        if np.linalg.norm(x) < 1e-9 * max(1.0, float(np.linalg.norm(b["x_axis"]))):
+            raise ModelFileError(f"{where}.x_axis is parallel to z_axis (or zero): the bushing frame is "
+                                 "undefined", source=source)
+    else:
+        ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        x = ref - (ref @ z) * z
+    x = x / np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
 
 
 def check_distinct(points: dict, pairs, *, what: str, source, tol=1e-3):

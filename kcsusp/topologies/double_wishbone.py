@@ -2,7 +2,7 @@
 
 Upper and lower A-arms, each on two chassis pivots (a revolute pivot axis in kinematic
 mode, two bushings in compliant mode) with a ball joint to the knuckle; a tie rod on the
-rack; the spring (and the damper mount) on the lower arm.
+rack; the spring (and, when given, the damper mount) on the lower arm.
 """
 
 from __future__ import annotations
@@ -13,10 +13,11 @@ NAME = "double_wishbone"
 
 LAYOUT = Layout(
     arms=(Arm("uca", "uca_front", "uca_rear", "uca_outer"),
-          Arm("lca", "lca_front", "lca_rear", "lca_outer", points=("damper_lower",))),
+          Arm("lca", "lca_front", "lca_rear", "lca_outer")),
     links=(Link("tierod", "tierod_inner", "tierod_outer", parent="rack"),),
-    chassis_points=("damper_upper",),
     rack_at="tierod_inner",
+    # the damper mounts are optional: points for views and clearance, no element
+    optional_points=(("damper_upper", "chassis"), ("damper_lower", "lca")),
 )
 HARDPOINTS = LAYOUT.required_hardpoints()
 

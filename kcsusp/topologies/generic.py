@@ -81,6 +81,8 @@ class Layout:
     rack_at: str | None = None
     spring_upper_body: str = base.CHASSIS
     hardpoints: tuple = field(default=())
+    #: (hardpoint, body) pairs a file may give or leave out (e.g. damper mounts)
+    optional_points: tuple = ()
 
     def required_hardpoints(self) -> tuple:
         names = ["wheel_centre", "spring_upper", "spring_lower"]
@@ -107,7 +109,13 @@ class Layout:
 def build(spec, layout: Layout, *, template: str) -> str:
     """URDF text of ``spec`` laid out as ``layout``."""
     required = layout.required_hardpoints()
-    base.check_known_hardpoints(spec, required, errors)
+    extra_points = {n: body for n, body in layout.optional_points if n in spec.hardpoints}
+    for name, body in spec.extra.get("hardpoint_bodies", {}).items():
+        if name in required:
+            raise ModelFileError(f"[hardpoint_bodies].{name}: '{name}' is a hardpoint of template '{template}' "
+                                 "already (its body is fixed by the template)", source=spec.source)
+        extra_points[name] = body
+    base.check_known_hardpoints(spec, required + tuple(extra_points), errors)
     _check_bodies(spec, layout)
     sites = set()
     for l in layout.links:
@@ -170,6 +178,12 @@ def build(spec, layout: Layout, *, template: str) -> str:
                              "defined before it", source=spec.source)
     if layout.strut:
         base.add_strut(b, spec, layout.strut.top, layout.strut.lower)
+    bodies = [base.CHASSIS, base.KNUCKLE] + ([base.RACK] if layout.rack_at else []) + list(layout.bodies())
+    for name, body in extra_points.items():
+        if body not in bodies:
+            raise ModelFileError(f"[hardpoint_bodies].{name} = '{body}' is not a body of this suspension "
+                                 f"(bodies: {', '.join(bodies)})", source=spec.source)
+        base.add_point(b, name, body, spec)
     for k, joint in enumerate(layout.joints):
         _add_joint(b, spec, joint, k)
     base.add_spring(b, spec, upper_body=layout.spring_upper_body)

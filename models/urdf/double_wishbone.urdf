@@ -4,7 +4,6 @@
   <link name="chassis"/>
   <link name="knuckle"/>
   <link name="wheel_centre"/>
-  <link name="damper_upper"/>
   <link name="rack"/>
   <link name="uca"/>
   <link name="uca_front@chassis"/>
@@ -20,13 +19,14 @@
   <link name="lca_rear"/>
   <link name="lca_outer@lca"/>
   <link name="lca_outer"/>
-  <link name="damper_lower"/>
   <link name="tierod_cross"/>
   <link name="tierod"/>
   <link name="tierod_inner@rack"/>
   <link name="tierod_inner"/>
   <link name="tierod_outer@tierod"/>
   <link name="tierod_outer"/>
+  <link name="damper_upper"/>
+  <link name="damper_lower"/>
   <link name="spring_upper"/>
   <link name="spring_lower"/>
   <joint name="knuckle_free" type="floating">
@@ -38,11 +38,6 @@
     <parent link="knuckle"/>
     <child link="wheel_centre"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-  </joint>
-  <joint name="damper_upper_fixed" type="fixed">
-    <parent link="chassis"/>
-    <child link="damper_upper"/>
-    <origin xyz="-0.025 0.59 0.34" rpy="0 0 0"/>
   </joint>
   <joint name="rack_travel" type="prismatic">
     <parent link="chassis"/>
@@ -121,11 +116,6 @@
     <child link="lca_outer"/>
     <origin xyz="0 -0.030000000000000027 -0.17" rpy="0 0 0"/>
   </joint>
-  <joint name="damper_lower_fixed" type="fixed">
-    <parent link="lca"/>
-    <child link="damper_lower"/>
-    <origin xyz="-0.22 0.27999999999999997 0.0050000000000000044" rpy="0 0 0"/>
-  </joint>
   <joint name="tierod_inner_universal" type="revolute">
     <parent link="rack"/>
     <child link="tierod_cross"/>
@@ -160,6 +150,16 @@
     <child link="tierod_outer"/>
     <origin xyz="-0.14 -0.050000000000000044 -0.03" rpy="0 0 0"/>
   </joint>
+  <joint name="damper_upper_fixed" type="fixed">
+    <parent link="chassis"/>
+    <child link="damper_upper"/>
+    <origin xyz="-0.025 0.59 0.34" rpy="0 0 0"/>
+  </joint>
+  <joint name="damper_lower_fixed" type="fixed">
+    <parent link="lca"/>
+    <child link="damper_lower"/>
+    <origin xyz="-0.22 0.27999999999999997 0.0050000000000000044" rpy="0 0 0"/>
+  </joint>
   <joint name="spring_upper_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="spring_upper"/>
@@ -173,7 +173,6 @@
   <kcsusp:model name="double_wishbone_example" template="double_wishbone" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
   <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.32" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
-  <kcsusp:hardpoint name="damper_upper" frame="damper_upper"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.075"/>
   <kcsusp:mount name="rack" body="rack" point="-0.15 0.38 -0.02"/>
   <kcsusp:bushing name="uca_front" frame_i="uca_front@chassis" frame_j="uca_front" tree_joint="uca_front_bushing" kinematic="revolute" axis1="-0.9985239844353391 0.03840476863212846 0.03840476863212846" k_trans="800000.0 5000000.0 5000000.0" k_rot="400.0 1500.0 1500.0"/>
@@ -190,10 +189,11 @@
   <kcsusp:hardpoint name="lca_rear" frame="lca_rear"/>
   <kcsusp:ball name="lca_outer" frame1="lca_outer@lca" frame2="lca_outer"/>
   <kcsusp:hardpoint name="lca_outer" frame="lca_outer"/>
-  <kcsusp:hardpoint name="damper_lower" frame="damper_lower"/>
   <kcsusp:hardpoint name="tierod_inner" frame="tierod_inner"/>
   <kcsusp:ball name="tierod_outer" frame1="tierod_outer@tierod" frame2="tierod_outer"/>
   <kcsusp:hardpoint name="tierod_outer" frame="tierod_outer"/>
+  <kcsusp:hardpoint name="damper_upper" frame="damper_upper"/>
+  <kcsusp:hardpoint name="damper_lower" frame="damper_lower"/>
   <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="35000.0" design_load="4000.0" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>
   <kcsusp:hardpoint name="spring_lower" frame="spring_lower"/>
