@@ -107,7 +107,7 @@ def main(argv=None):
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        t_full, _ = median_time(lambda: run_kc([MODEL], tmp, quiet=True, plots=True), 1)
+        t_full, _ = median_time(lambda: run_kc([MODEL], tmp, quiet=True, plots=True, force=True), 1)
     rows.append(("kcsusp kc (everything: both modes, axle, plots, HTML)", t_full, "one run"))
 
     print(f"kcsusp {kcsusp.__version__} benchmark, five-link corner ({comp.nv} coordinates compliant, "
