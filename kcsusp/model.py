@@ -23,8 +23,8 @@ from .elements import Bushing, CoilSpring, JointSpring
 from .errors import GeometryError, ModelFileError
 from .kinematics import order_matrix
 from .loads import WheelLoad, generalized_force
-from .urdf import (attr_float, attr_str, attr_vec, extension_elements, parse_urdf,
-                   substitute_fixed, substitute_revolute, substitute_universal)
+from .urdf import (attr_float, attr_str, attr_vec, build_pinocchio_model, extension_elements, local_tag,
+                   parse_urdf, substitute_fixed, substitute_revolute, substitute_universal)
 
 MODES = ("compliant", "kinematic")
 #: what a bushing becomes in kinematic mode: at a tree joint, and in a loop
@@ -324,6 +324,11 @@ def _build(root, mode: str, source, text: str) -> Suspension:
     import xml.etree.ElementTree as ET
 
     model_el = _one(root, "model", source)
+    for el in [model_el] + extension_elements(root, "wheel"):
+        for key in ("side", "corner"):
+            if el.get(key) is not None and el.get(key) not in SIDES:
+                raise ModelFileError(f"<kcsusp:{local_tag(el)}>: {key} must be left or right, got "
+                                     f"{el.get(key)!r}", source=source)
     bushing_els = extension_elements(root, "bushing")
     for b in bushing_els:
         kind = b.get("kinematic")
@@ -341,10 +346,7 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                 substitute_revolute(root, joint, attr_vec(b, "axis1", source=source), source=source)
             else:
                 substitute_fixed(root, joint, source=source)
-    try:
-        model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
-    except (RuntimeError, ValueError) as exc:
-        raise ModelFileError(f"Pinocchio could not build the tree: {exc}", source=source) from None
+    model = build_pinocchio_model(ET.tostring(root, encoding="unicode"), source=source)
     frames = {}
     for fid, fr in enumerate(model.frames):
         if fr.type == pin.FrameType.BODY:
@@ -397,6 +399,8 @@ def _build(root, mode: str, source, text: str) -> Suspension:
         rate = attr_float(sp, "rate", source=source)
         if not (np.isfinite(rate) and rate > 0):
             raise ModelFileError(f"spring '{sname}': rate must be finite and positive, got {rate}", source=source)
+        if joint_of(s1) == joint_of(s2):
+            raise ModelFileError(f"spring '{sname}': both ends are on the same body", source=source)
         spring = CoilSpring(sname, frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
                             rate=rate, free_length=float("nan"), mount=sp.get("mount"),
                             sizing={k: attr_float(sp, k, source=source) for k in ("design_load", "free_length",
@@ -443,6 +447,9 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                                         axis_world=axis_world, rate=rack.stiffness, mount="rack"))
 
     pin.updateFramePlacements(model, data)
+    for sp in springs.values():
+        if np.linalg.norm(data.oMf[sp.frame1].translation - data.oMf[sp.frame2].translation) < 1e-6:
+            raise GeometryError(f"spring '{sp.name}': its two ends coincide at design", source=source)
     corners = []
     wheel_els = extension_elements(root, "wheel")
     if not wheel_els:

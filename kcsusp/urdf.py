@@ -211,6 +211,42 @@ def _local(tag: str) -> str:
     return tag.split("}")[-1]
 
 
+def local_tag(el) -> str:
+    """An element's tag without its namespace."""
+    return _local(el.tag)
+
+
+def build_pinocchio_model(xml: str, *, source=None):
+    """``pin.buildModelFromXML`` with the URDF parser's own console messages (which it
+    writes to the process's stderr) caught and turned into one :class:`ModelFileError` line."""
+    import os
+    import tempfile
+
+    import pinocchio as pin
+
+    with tempfile.TemporaryFile(mode="w+b") as log:
+        try:
+            saved = os.dup(2)
+        except OSError:  # no stderr to redirect
+            saved = None
+        try:
+            if saved is not None:
+                os.dup2(log.fileno(), 2)
+            try:
+                return pin.buildModelFromXML(xml)
+            except (RuntimeError, ValueError) as exc:
+                error = str(exc)
+        finally:
+            if saved is not None:
+                os.dup2(saved, 2)
+                os.close(saved)
+        log.seek(0)
+        said = [line.strip() for line in log.read().decode("utf-8", "replace").splitlines()
+                if line.strip().startswith("Error:")]
+    detail = said[0].removeprefix("Error:").strip() if said else " ".join(error.split())
+    raise ModelFileError(f"the URDF tree is not valid: {detail}", source=source)
+
+
 def substitute_universal(root, joint_name: str, axis1, axis2, *, source=None):
     """Replace the floating joint ``joint_name`` by a universal joint: two revolutes (axes
     ``axis1`` in the joint frame, then ``axis2`` in the child frame) through a massless link.

@@ -1,4 +1,4 @@
-"""Fuzzing the model-file loader: mutations of the shipped model files (a value replaced by
+"""Fuzzing the model-file loaders: mutations of the shipped model files and URDFs (a value replaced by
 one of the wrong type, size or finiteness, a key dropped, misspelt or added, a table made
 a list, bytes flipped or the file cut short) give either a model that solves (or reports
 not converging) or exit 1 with one line naming the file, never an exception that escapes
@@ -7,6 +7,7 @@ runs the same ones (about 10 s)."""
 
 import json
 import math
+import re
 import tomllib
 from pathlib import Path
 
@@ -156,3 +157,33 @@ def test_mutated_bytes(name, data, tmp_path_factory, capsys):
     path = tmp_path_factory.mktemp("fuzzb") / f"bytes_{name}"
     path.write_bytes(bytes(raw))
     check_cli(path, capsys)
+
+
+URDFS = {p.name: p.read_text() for p in sorted((ROOT / "models" / "urdf").glob("*.urdf"))}
+ATTR = re.compile(r'(\w+(?::\w+)?)="([^"]*)"')
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(name=st.sampled_from(sorted(URDFS)), data=st.data())
+def test_mutated_urdf(name, data, tmp_path_factory, capfd):
+    """A shipped URDF with attribute values replaced (numbers made text, non-finite, wrong
+    count; names made unknown) or an element line dropped: a model or one line on the
+    process's stderr (the URDF parser's own console messages are caught too)."""
+    text = URDFS[name]
+    for _ in range(data.draw(st.integers(1, 2))):
+        attrs = list(ATTR.finditer(text))
+        m = attrs[data.draw(st.integers(0, len(attrs) - 1))]
+        value = data.draw(st.sampled_from(["nan", "inf", "-1", "0", "abc", "", "1 2", "1e400", "knuckle",
+                                           "chassis", "x@y", "1 2 3 4", "right", "1e-300 0 0"]))
+        text = text[:m.start(2)] + value + text[m.end(2):]
+    if data.draw(st.booleans()):
+        lines = text.splitlines()
+        del lines[data.draw(st.integers(2, len(lines) - 2))]
+        text = "\n".join(lines)
+    path = tmp_path_factory.mktemp("fuzzu") / f"mutant_{name}"
+    path.write_text(text)
+    code = main(["solve", str(path), "--mode", "kinematic", "--fz", "3000", "--json"])
+    err = capfd.readouterr().err
+    assert code in (0, 1, 2), (code, err)
+    if code == 1:
+        assert err.count("\n") == 1 and err.startswith("kcsusp: error: ") and str(path) in err, err
