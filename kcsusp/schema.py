@@ -167,12 +167,15 @@ SPRING = Block("spring", "table", "The coil spring between hardpoint spring_uppe
 ))
 
 RACK = Block("rack", "table", "The steering rack (templates and layouts with a tie rod on the rack). "
-             "Rack travel is the rack's +y displacement.", keys=(
+             "Rack travel is the rack's displacement along axis (+y unless axis is given; positive to the left).", keys=(
     Key("travel_limit", "number", "travel each way from centre; a solve beyond it is refused",
         unit="length", default=0.1, default_text="100 mm", positive=True,
         limits=_mm(1, 500, "a steering rack's travel each way")),
     Key("stiffness", "number", "steering system stiffness holding the rack about its commanded travel "
         "(compliant mode); rigidly driven when absent", unit="stiffness", positive=True),
+    Key("axis", "vector", "direction the rack slides along, global axes (any length, pointing left: its y "
+        "part positive and the largest); rack travel is the displacement along it. An axle uses the "
+        "left corner's axis for its one rack", size=3, default_text="[0, 1, 0]"),
 ))
 
 BUSHINGS = Block("bushings", "named", "[bushings.<hardpoint>]: a linear 6-DoF bushing at that joint "

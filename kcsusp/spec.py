@@ -65,6 +65,8 @@ class RackSpec:
 
     travel_limit: float
     stiffness: float | None = None
+    #: unit vector the rack slides along (global, this side's corner; y part positive)
+    axis: tuple = (0.0, 1.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -133,7 +135,15 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         bushings[name] = BushingSpec(name, np.array(b["k_trans"]), np.array(b["k_rot"]),
                                      mirror_rotation(rot) if mirror else rot)
     rk = f.get("rack", {"travel_limit": 0.1})
-    rack = RackSpec(travel_limit=rk["travel_limit"], stiffness=rk.get("stiffness"))
+    axis = np.array(rk.get("axis", (0.0, 1.0, 0.0)))
+    n = float(np.linalg.norm(axis))
+    if not (n > 0 and axis[1] / n > 1 / np.sqrt(2)):
+        raise ModelFileError(f"[rack].axis = {list(rk['axis'])} must point left, within 45 deg of +y (a steering "
+                             "rack runs across the car)", source=source)
+    axis = axis / n
+    if mirror:  # the mirror image of the line, turned so that +travel still moves the rack left
+        axis = -(MIRROR @ axis)
+    rack = RackSpec(travel_limit=rk["travel_limit"], stiffness=rk.get("stiffness"), axis=tuple(axis))
     extra = {"hardpoint_bodies": dict(f.get("hardpoint_bodies", {}))}
     for name in extra["hardpoint_bodies"]:
         if name not in hardpoints:

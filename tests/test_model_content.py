@@ -100,3 +100,47 @@ def test_bad_hardpoint_bodies(tmp_path, table, words):
         "[wheel]", f"abs_sensor = [40.0, 700.0, 60.0]\n\n[hardpoint_bodies]\n{table}\n\n[wheel]", 1)
     with pytest.raises(kcsusp.ModelFileError, match=re.escape(words)):
         kcsusp.load_model(_write(tmp_path, text))
+
+
+RACK_TILT = (0.0, 1.0, 0.15)  # a rack rising 0.15 mm per mm to the left
+
+
+def _tilted_rack(tmp_path, axis=RACK_TILT):
+    text = FIVE_LINK_TOML.read_text().replace("travel_limit = 80.0", f"travel_limit = 80.0\naxis = {list(axis)}", 1)
+    return _write(tmp_path, text, "rack.toml")
+
+
+def test_rack_slides_along_its_axis(tmp_path):
+    """With [rack].axis given, rack travel t moves the rack's tie-rod point by t along the
+    unit axis (kinematic mode, wheel held at design: 1e-12 m)."""
+    susp = kcsusp.load_model(_tilted_rack(tmp_path), mode="kinematic")
+    frame = susp.frames["tierod_inner@rack"]
+    p0 = susp.kinematics(susp.neutral()).oMf[frame].translation.copy()
+    a = np.array(RACK_TILT) / np.linalg.norm(RACK_TILT)
+    for t in (-0.03, 0.02):
+        res = solve(susp, load=W(fz=4000.0), rack_travel=t, wheel_travel=0.0)
+        assert res.converged
+        np.testing.assert_allclose(res.kinematics().oMf[frame].translation - p0, t * a, atol=1e-12)
+
+
+def test_tilted_rack_right_side_is_the_mirror(tmp_path):
+    """The right corner of a file with a tilted rack is the mirror image of the left: left at
+    rack travel t and right at -t have the same toe (1e-9 deg) and mirrored wheel centres."""
+    path = _tilted_rack(tmp_path)
+    left = kcsusp.load_model(path, mode="kinematic")
+    right = kcsusp.load_model(path, mode="kinematic", side="right")
+    for t in (-0.02, 0.015):
+        a = solve(left, load=W(fz=4000.0), rack_travel=t, wheel_travel=0.0)
+        b = solve(right, load=W(fz=4000.0), rack_travel=-t, wheel_travel=0.0)
+        assert a.converged and b.converged
+        assert math.degrees(a.toe) == pytest.approx(math.degrees(b.toe), abs=1e-9)
+        np.testing.assert_allclose(a.wheel_centre * [1, -1, 1], b.wheel_centre, atol=1e-12)
+    # the tilt matters: the untilted rack gives another toe at the same travel
+    flat = solve(kcsusp.load_model(FIVE_LINK_TOML, mode="kinematic"), load=W(fz=4000.0), rack_travel=0.015,
+                 wheel_travel=0.0)
+    assert abs(math.degrees(flat.toe - a.toe)) > 1e-3
+
+
+def test_rack_axis_must_run_across(tmp_path):
+    with pytest.raises(kcsusp.ModelFileError, match=r"\[rack\].axis .* within 45 deg of \+y"):
+        kcsusp.load_model(_tilted_rack(tmp_path, (1.0, 0.2, 0.0)))

@@ -64,12 +64,13 @@ def add_knuckle(b: UrdfBuilder, spec, *, pivot=None):
 
 
 def add_rack(b: UrdfBuilder, spec, at_hardpoint: str):
-    """The steering rack: a body on a prismatic joint along global y at ``at_hardpoint``.
-    Rack travel [m] is the rack's +y displacement."""
+    """The steering rack: a body on a prismatic joint along ``[rack].axis`` (default global
+    y) at ``at_hardpoint``. Rack travel [m] is the rack's displacement along that axis
+    (to the left for +travel)."""
     p = spec.hardpoints[at_hardpoint]
     lim = spec.rack.travel_limit
     b.add_body(RACK, parent=CHASSIS, joint="rack_travel", joint_type="prismatic", position=p,
-               axis_world=np.array([0.0, 1.0, 0.0]), limit=(-lim, lim))
+               axis_world=np.array(spec.rack.axis), limit=(-lim, lim))
     b.extension("rack", name="rack", joint="rack_travel", body=RACK, travel_limit=lim,
                 stiffness=spec.rack.stiffness)
     b.extension("mount", name="rack", body=RACK, point=p)
