@@ -57,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--traction", type=float, default=0.0, metavar="N",
                    help="traction force +x at the wheel centre [N] (default 0)")
     s.add_argument("--rack", type=float, default=0.0, metavar="mm",
-                   help="rack travel [mm], the rack's displacement along its axis (+y unless [rack].axis says otherwise) (default 0)")
+                   help="rack travel [mm], the rack's displacement along its axis, +y unless [rack].axis "
+                        "says otherwise (default 0)")
     s.add_argument("--wheel-travel", type=float, default=None, metavar="mm",
                    help="rig holds the wheel centre this far above design [mm] (default: no rig)")
     s.add_argument("--mode", choices=("kinematic", "compliant"), default="compliant",
@@ -148,8 +149,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--travel", metavar="mm", default="-80:80:10",
                    help="wheel travels [mm], + bump (default -80:80:10)")
     c.add_argument("--steer", metavar="mm", default="-40:40:10",
-                   help="rack travels [mm], the rack's displacement along its axis, +y by default (default -40:40:10; 0 for a model "
-                        "without a rack)")
+                   help="rack travels [mm], the rack's displacement along its axis, +y by default "
+                        "(default -40:40:10; 0 for a model without a rack)")
     c.add_argument("--csv", metavar="FILE", default=None, help="write the pair table as CSV")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--link-radius", type=float, default=12.0, metavar="mm",

@@ -167,7 +167,8 @@ SPRING = Block("spring", "table", "The coil spring between hardpoint spring_uppe
 ))
 
 RACK = Block("rack", "table", "The steering rack (templates and layouts with a tie rod on the rack). "
-             "Rack travel is the rack's displacement along axis (+y unless axis is given; positive to the left).", keys=(
+             "Rack travel is the rack's displacement along axis (+y unless axis is given; positive to the "
+             "left).", keys=(
     Key("travel_limit", "number", "travel each way from centre; a solve beyond it is refused",
         unit="length", default=0.1, default_text="100 mm", positive=True,
         limits=_mm(1, 500, "a steering rack's travel each way")),
