@@ -181,7 +181,8 @@ RACK = Block("rack", "table", "The steering rack (templates and layouts with a t
 
 BUSHINGS = Block("bushings", "named", "[bushings.<hardpoint>]: a linear 6-DoF bushing at that joint "
                  "hardpoint (instead of the rigid joint there), used in compliant mode; kinematic mode "
-                 "uses the rigid joint.", frame="bushing frame I: global axes turned by orientation_zyx",
+                 "uses the rigid joint.",
+                 frame="bushing frame I: global axes turned by orientation_zyx, or the axes z_axis and x_axis give",
                  keys=(
     Key("k_trans", "vector", "translational rates along the bushing frame's x, y, z", unit="stiffness",
         size=3, default=REQUIRED, positive=True),
