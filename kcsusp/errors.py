@@ -7,6 +7,14 @@ reading a traceback.
 
 from __future__ import annotations
 
+import difflib
+
+
+def did_you_mean(name: str, known) -> str:
+    """' (did you mean 'x'?)' for the closest known name, or ''."""
+    match = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    return f" (did you mean '{match[0]}'?)" if match else ""
+
 
 class KcsuspError(Exception):
     """Base class of every error kcsusp raises on purpose."""
@@ -23,11 +31,14 @@ class ModelFileError(KcsuspError):
 class MissingHardpoint(ModelFileError):
     """A hardpoint the template needs is not in the file."""
 
-    def __init__(self, name: str, available, *, template: str, source: str | None = None):
+    def __init__(self, name: str, available, *, template: str, source: str | None = None, unknown=()):
         self.name = name
         self.available = sorted(available)
+        # a name the template does not know that is close to the missing one: a typo
+        match = difflib.get_close_matches(name, list(unknown), n=1, cutoff=0.6)
+        hint = f"; the file gives '{match[0]}': misspelt?" if match and match[0] != name else ""
         super().__init__(
-            f"hardpoint '{name}' is missing: template '{template}' needs it "
+            f"hardpoint '{name}' is missing: template '{template}' needs it{hint} "
             f"(the file gives: {', '.join(self.available) or 'none'})",
             source=source,
         )
@@ -40,7 +51,7 @@ class UnknownHardpoint(ModelFileError):
         self.name = name
         self.known = sorted(known)
         super().__init__(
-            f"unknown hardpoint '{name}' for template '{template}' "
+            f"unknown hardpoint '{name}' for template '{template}'{did_you_mean(name, self.known)} "
             f"(known: {', '.join(self.known)}; an extra point on a body is listed in [hardpoint_bodies])",
             source=source,
         )
@@ -51,7 +62,8 @@ class UnknownTemplate(ModelFileError):
         self.name = name
         self.known = sorted(known)
         super().__init__(
-            f"unknown template '{name}' (known: {', '.join(self.known)})", source=source
+            f"unknown template '{name}'{did_you_mean(name, self.known)} (known: {', '.join(self.known)})",
+            source=source
         )
 
 

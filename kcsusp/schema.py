@@ -15,12 +15,11 @@ and one entry in :data:`BLOCKS`.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from dataclasses import dataclass, field
 
-from .errors import ModelFileError, UnitsError
+from .errors import ModelFileError, UnitsError, did_you_mean
 from .units import ANGLE, FORCE, LENGTH, ROT_STIFFNESS
 
 REQUIRED = "required"
@@ -301,10 +300,7 @@ BY_NAME = {b.name: b for b in BLOCKS}
 
 # ---------------------------------------------------------------------------- checking
 
-def suggest(name: str, known) -> str:
-    """' (did you mean 'x'?)' for the nearest known name, or ''."""
-    match = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
-    return f" (did you mean '{match[0]}'?)" if match else ""
+suggest = did_you_mean
 
 
 def _unknown(what: str, name, known, source):

@@ -173,6 +173,8 @@ def _variant(tmp_path, old, new, name="variant.toml"):
     ("wheelbase = 2800.0", "wheel_base = 2800.0", ["[vehicle]: unknown key 'wheel_base'", "'wheelbase'"]),
     ("[wheel]", "[wheels]", ["unknown block [wheels]", "'wheel'"]),
     ('force = "N"', 'forces = "N"', ["[model].units", "force"]),
+    ('template = "five_link"', 'template = "five_lnk"', ["unknown template 'five_lnk'", "'five_link'"]),
+    ("tierod_outer      =", "tierod_outr      =", ["hardpoint 'tierod_outer' is missing", "the file gives 'tierod_outr': misspelt?"]),
 ])
 def test_unknown_keys_suggest_the_nearest(capsys, tmp_path, old, new, words):
     """A mistyped key in any block is an error that names the nearest known key."""

@@ -37,9 +37,11 @@ def universal_axes(inner: np.ndarray, outer: np.ndarray):
 
 def check_known_hardpoints(spec, required, errors_module):
     hp = spec.hardpoints
+    unknown = [n for n in hp if n not in required]
     for name in required:
         if name not in hp:
-            raise errors_module.MissingHardpoint(name, hp, template=spec.template, source=spec.source)
+            raise errors_module.MissingHardpoint(name, hp, template=spec.template, source=spec.source,
+                                                 unknown=unknown)
     for name in hp:
         if name not in required:
             raise errors_module.UnknownHardpoint(name, required, template=spec.template, source=spec.source)
