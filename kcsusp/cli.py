@@ -1,5 +1,5 @@
-"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``models``, ``new``, ``view`` and
-``clearance``.
+"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``models``, ``new``,
+``hardpoints``, ``view`` and ``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -103,6 +103,23 @@ def _parser() -> argparse.ArgumentParser:
                                    "file). Any of them runs as kcsusp kc $(kcsusp models --path NAME).")
     m.add_argument("--path", metavar="NAME", default=None, help="print only the file of the shipped model NAME")
     m.set_defaults(func=_cmd_models)
+
+    h = sub.add_parser("hardpoints", help="convert a hardpoint table: model file, CSV or Adams/Car .sub",
+                       description="Read the hardpoints of a model file (.toml), a CSV table (name,x_mm,y_mm,z_mm) "
+                                   "or an Adams/Car subsystem file (.sub: [UNITS] and the hardpoint table; "
+                                   "Adams/Car frame x rearward, y right, z up) and write them as CSV, as an "
+                                   "Adams-style .sub hardpoint block or as a [hardpoints] block for a model file. "
+                                   "Inside: the left corner in the ISO frame (x forward, y left, z up).")
+    h.add_argument("source", metavar="FILE", help="model file (.toml), CSV (.csv) or Adams/Car subsystem (.sub)")
+    h.add_argument("--to", choices=("csv", "sub", "toml"), default="toml", help="output format (default toml)")
+    h.add_argument("--length-unit", choices=("mm", "m", "cm", "in"), default="mm",
+                   help="length unit of the output (default mm)")
+    h.add_argument("--frame", choices=("adams_car", "iso"), default="adams_car",
+                   help="frame of the numbers in a .sub input (default adams_car)")
+    h.add_argument("--csv-unit", choices=("mm", "m", "cm", "in"), default=None,
+                   help="length unit of a CSV input whose header says name,x,y,z without one")
+    h.add_argument("-o", "--output", metavar="OUT", default=None, help="output file (default stdout)")
+    h.set_defaults(func=_cmd_hardpoints)
 
     n = sub.add_parser("new", help="write an annotated starter model file for a template",
                        description="Write an annotated model file for TEMPLATE (five_link, four_link, "
@@ -312,6 +329,34 @@ def _cmd_models(args) -> int:
     width = max(len(r[0]) for r in rows)
     for stem, template, name, path in rows:
         print(f"{stem:<{width}}  {template:<16} {name:<28} {path}")
+    return EXIT_OK
+
+
+def _cmd_hardpoints(args) -> int:
+    from . import interchange as ic
+
+    src = Path(args.source)
+    kind = src.suffix.lower()
+    if kind == ".toml":
+        points = ic.model_hardpoints(src)
+    elif kind == ".csv":
+        points = ic.read_csv(src, length_unit=args.csv_unit)
+    elif kind == ".sub":
+        points = ic.read_adams_sub(src, frame=args.frame)
+    else:
+        raise InputError(f"{src}: give a .toml, .csv or .sub file (the suffix says which)")
+    if args.to == "csv":
+        text = ic.csv_text(points, length_unit=args.length_unit)
+    elif args.to == "sub":
+        unit = {"mm": "mm", "m": "meter", "cm": "cm", "in": "inch"}[args.length_unit]
+        text = ic.adams_sub_text(points, length_unit=unit, title=f"hardpoints of {src.name}")
+    else:
+        text = ic.hardpoints_toml(points, length_unit=args.length_unit)
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text)
+        print(f"{PROG}: wrote {args.output}", file=sys.stderr)
     return EXIT_OK
 
 

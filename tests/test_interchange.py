@@ -106,3 +106,23 @@ def test_csv_refusals(text, words):
     with pytest.raises(ModelFileError, match=words):
         ic.read_csv(text=text)
     assert ic.read_csv(text="name,x,y,z\na,1,2,3\n", length_unit="m")["a"].tolist() == [1.0, 2.0, 3.0]
+
+
+def test_cli_round_trip(tmp_path, capsys):
+    """``kcsusp hardpoints``: model -> .sub (m) -> CSV (in) -> [hardpoints] block (mm): the
+    model's hardpoints again (1e-9 mm; inch and metre text are exact reprs of the scaled
+    floats, so only the last bit can move)."""
+    import tomllib
+
+    from kcsusp.cli import main
+
+    sub, csv_ = tmp_path / "c.sub", tmp_path / "c.csv"
+    assert main(["hardpoints", str(FIVE_LINK_TOML), "--to", "sub", "--length-unit", "m", "-o", str(sub)]) == 0
+    assert main(["hardpoints", str(sub), "--to", "csv", "--length-unit", "in", "-o", str(csv_)]) == 0
+    capsys.readouterr()
+    assert main(["hardpoints", str(csv_), "--to", "toml"]) == 0
+    block = tomllib.loads(capsys.readouterr().out)["hardpoints"]
+    assert_same({n: np.array(v) * 1e-3 for n, v in block.items()}, FIVE, tol=1e-12)
+    assert main(["hardpoints", str(sub), "--frame", "iso"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "frame cannot be the one stated" in err
