@@ -11,7 +11,7 @@ joint of coordinate ``a`` comes before that of ``b`` on a branch, 1/2 within one
 0 after; columns of non-ancestor joints are zero, so index order is enough.
 
 This replaces ``pin.getJointKinematicHessian`` (wrong inside universal joints in pin
-4.1, see DESIGN.md); tests check every formula against finite differences.
+4.1); tests check every formula against finite differences.
 """
 
 from __future__ import annotations

@@ -286,7 +286,7 @@ def _load_sweep(susp, test, values, make_load, xcol, progress):
     return TestResult(f"{test}_{susp.mode}", test, susp.mode, susp.name, xcol, rows, eqs)
 
 
-#: the static load cases of the foundation issue: name -> WheelLoad keywords [N, N*m] (loads
+#: the standard static load cases: name -> WheelLoad keywords [N, N*m] (loads
 #: at the contact point, traction at the wheel centre), each on the stated vertical load
 LOAD_CASES = {
     "Fz2000": dict(fz=2000.0), "Fz4000": dict(fz=4000.0), "Fz6000": dict(fz=6000.0),

@@ -115,8 +115,8 @@ def main(argv=None):
     for name, t, note in rows:
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
-    print("targets (issue 2): warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms; "
-          "(issue 4): full corner suite < 1 s without plots")
+    print("targets: warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms; "
+          "full corner suite < 1 s without plots")
 
 
 if __name__ == "__main__":

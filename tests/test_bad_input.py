@@ -66,7 +66,7 @@ def assert_one_line_error(code, err, path, words):
         assert w in err, (w, err)
 
 
-def test_every_reproducer_is_covered():
+def test_every_sample_is_covered():
     """Each file of data/bad_input/ is in exactly one of the two tables below."""
     names = {p.name for p in DATA.iterdir()}
     assert names == set(REFUSED) | set(ACCEPTED)

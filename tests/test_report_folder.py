@@ -1,7 +1,7 @@
 """``kcsusp kc --out DIR``: the report is staged beside DIR and moved into place whole, with
 a manifest; DIR is never written through a symlink, a model name never leaves DIR, a
 folder holding anything but an earlier report is never replaced, and an earlier report is
-replaced only with --force. (The output-safety reproducer, as tests.)"""
+replaced only with --force."""
 
 import json
 import os
