@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import textwrap
 from pathlib import Path
 
 from .errors import InputError
@@ -92,7 +93,7 @@ def starter_text(template: str) -> str:
             lines.append(line)
     for block in schema.BLOCKS:
         if block.name not in raw:
-            lines += ["", f"# [{block.name}] (optional): {block.meaning}"]
+            lines += [""] + _wrap(f"[{block.name}] (optional): {block.meaning}")
             continue
         lines += [""] + _block_lines(block, raw[block.name], units)
     return "\n".join(lines) + "\n"
@@ -143,7 +144,7 @@ def _table_lines(block, table: dict, units: dict, header: str) -> list:
             lines.append(f"{key.name} = {_toml_value(table[key.name])}{_comment(key, units)}")
         elif not block.one_of or key.name not in block.one_of:
             default = f" (default {key.default_text})" if key.default_text else ""
-            lines.append(f"# {key.name}: {key.meaning}{default}")
+            lines += _wrap(f"{key.name}: {key.meaning}{default}")
     if block.one_of:
         lines.append(f"# give exactly one of {', '.join(block.one_of)}")
     for sub, value in subs:
@@ -156,14 +157,19 @@ def _table_lines(block, table: dict, units: dict, header: str) -> list:
 
 
 def _block_lines(block, value, units: dict) -> list:
-    head = f"# {block.meaning}" + (f"\n# Frame: {block.frame}." if block.frame else "")
+    head = _wrap(block.meaning) + (_wrap(f"Frame: {block.frame}.") if block.frame else [])
     if block.form == "points":
         width = max(len(n) for n in value)
-        return [head, f"[{block.name}]  # [{units.get('length')}]"] + \
+        return head + [f"[{block.name}]  # [{units.get('length')}]"] + \
             [f"{n:<{width}} = {_toml_value(v)}" for n, v in value.items()]
     if block.form == "named":
-        lines = [head]
+        lines = head
         for n, table in value.items():
             lines += _table_lines(block, table, units, f"[{block.name}.{n}]")
         return lines
-    return [head] + _table_lines(block, value, units, f"[{block.name}]")
+    return head + _table_lines(block, value, units, f"[{block.name}]")
+
+
+def _wrap(text: str) -> list:
+    """``text`` as comment lines of at most 96 characters."""
+    return ["# " + line for line in textwrap.wrap(text, 94)]
