@@ -1,4 +1,5 @@
-"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``view`` and ``clearance``.
+"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``models``, ``new``,
+``hardpoints``, ``view`` and ``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -56,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--traction", type=float, default=0.0, metavar="N",
                    help="traction force +x at the wheel centre [N] (default 0)")
     s.add_argument("--rack", type=float, default=0.0, metavar="mm",
-                   help="rack travel [mm], the rack's +y displacement (default 0)")
+                   help="rack travel [mm], the rack's displacement along its axis, +y unless [rack].axis "
+                        "says otherwise (default 0)")
     s.add_argument("--wheel-travel", type=float, default=None, metavar="mm",
                    help="rig holds the wheel centre this far above design [mm] (default: no rig)")
     s.add_argument("--mode", choices=("kinematic", "compliant"), default="compliant",
@@ -85,13 +87,49 @@ def _parser() -> argparse.ArgumentParser:
                                    "view.html and summary.txt. Two or more models: overlaid plots and a "
                                    "delta column against the first.")
     k.add_argument("model", metavar="MODEL", nargs="*", default=None,
-                   help="hardpoint files (.toml) or .urdf (default: the shipped models/five_link.toml)")
+                   help="hardpoint files (.toml) or .urdf (default: the shipped five_link.toml, see 'kcsusp models')")
     k.add_argument("--tests", metavar="LIST", default=",".join(ALL_TESTS),
                    help=f"comma-separated tests (default all: {','.join(ALL_TESTS)})")
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
     k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
+    k.add_argument("--force", action="store_true",
+                   help="replace DIR when it holds an earlier kcsusp report (a folder holding anything else "
+                        "is never replaced)")
     k.set_defaults(func=_cmd_kc)
+
+    m = sub.add_parser("models", help="list the shipped sample models",
+                       description="List the sample models shipped with kcsusp (name, template, model name, "
+                                   "file). Any of them runs as kcsusp kc $(kcsusp models --path NAME).")
+    m.add_argument("--path", metavar="NAME", default=None, help="print only the file of the shipped model NAME")
+    m.set_defaults(func=_cmd_models)
+
+    h = sub.add_parser("hardpoints", help="convert a hardpoint table: model file, CSV or Adams/Car .sub",
+                       description="Read the hardpoints of a model file (.toml), a CSV table (name,x_mm,y_mm,z_mm) "
+                                   "or an Adams/Car subsystem file (.sub: [UNITS] and the hardpoint table; "
+                                   "Adams/Car frame x rearward, y right, z up) and write them as CSV, as an "
+                                   "Adams-style .sub hardpoint block or as a [hardpoints] block for a model file. "
+                                   "Inside: the left corner in the ISO frame (x forward, y left, z up).")
+    h.add_argument("source", metavar="FILE", help="model file (.toml), CSV (.csv) or Adams/Car subsystem (.sub)")
+    h.add_argument("--to", choices=("csv", "sub", "toml"), default="toml", help="output format (default toml)")
+    h.add_argument("--length-unit", choices=("mm", "m", "cm", "in"), default="mm",
+                   help="length unit of the output (default mm)")
+    h.add_argument("--frame", choices=("adams_car", "iso"), default="adams_car",
+                   help="frame of the numbers in a .sub input (default adams_car)")
+    h.add_argument("--csv-unit", choices=("mm", "m", "cm", "in"), default=None,
+                   help="length unit of a CSV input whose header says name,x,y,z without one")
+    h.add_argument("-o", "--output", metavar="OUT", default=None, help="output file (default stdout)")
+    h.set_defaults(func=_cmd_hardpoints)
+
+    n = sub.add_parser("new", help="write an annotated starter model file for a template",
+                       description="Write an annotated model file for TEMPLATE (five_link, four_link, "
+                                   "integral_link, double_wishbone, macpherson, generic) or a shipped model's "
+                                   "name: a complete sample with every key explained, which loads and solves "
+                                   "as written. Edit the numbers, then kcsusp solve FILE.")
+    n.add_argument("template", metavar="TEMPLATE", help="template or shipped model name")
+    n.add_argument("--out", metavar="FILE", default=None, help="output file (default stdout)")
+    n.add_argument("--force", action="store_true", help="overwrite FILE when it exists")
+    n.set_defaults(func=_cmd_new)
 
     v = sub.add_parser("view", help="3D view of a suspension in Meshcat (live, or a standalone HTML file)",
                        description="Open the suspension in Meshcat: bodies, wheel and tyre, spring, bushings "
@@ -128,8 +166,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--travel", metavar="mm", default="-80:80:10",
                    help="wheel travels [mm], + bump (default -80:80:10)")
     c.add_argument("--steer", metavar="mm", default="-40:40:10",
-                   help="rack travels [mm], the rack's +y displacement (default -40:40:10; 0 for a model "
-                        "without a rack)")
+                   help="rack travels [mm], the rack's displacement along its axis, +y by default "
+                        "(default -40:40:10; 0 for a model without a rack)")
     c.add_argument("--csv", metavar="FILE", default=None, help="write the pair table as CSV")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--link-radius", type=float, default=12.0, metavar="mm",
@@ -238,7 +276,7 @@ def format_equilibrium(d: dict) -> str:
     for r in d["chassis_reactions"]:
         f, m = r["force_N"], r["moment_Nm"]
         total = [a + b for a, b in zip(total, f)]
-        lines.append(f"  {r['joint']:<20}" + "".join(f"{x:11.1f}" for x in f) + "".join(f"{x:11.2f}" for x in m))
+        lines.append(f"  {str(r['joint']):<20}" + "".join(f"{x:11.1f}" for x in f) + "".join(f"{x:11.2f}" for x in m))
     lines.append(f"  {'sum':<20}" + "".join(f"{x:11.1f}" for x in total))
     if d["bushings"]:
         lines += ["", "bushings: deflection in the bushing frame I"]
@@ -279,10 +317,68 @@ def _cmd_kc(args) -> int:
     if unknown:
         raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
     out = Path(args.out)
-    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots)
+    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")
+    return EXIT_OK
+
+
+def _cmd_models(args) -> int:
+    from .shipped import describe_models, model_path
+
+    if args.path is not None:
+        print(model_path(args.path))
+        return EXIT_OK
+    rows = describe_models()
+    width = max(len(r[0]) for r in rows)
+    for stem, template, name, path in rows:
+        print(f"{stem:<{width}}  {template:<16} {name:<28} {path}")
+    return EXIT_OK
+
+
+def _cmd_hardpoints(args) -> int:
+    from . import interchange as ic
+
+    src = Path(args.source)
+    kind = src.suffix.lower()
+    if kind == ".toml":
+        points = ic.model_hardpoints(src)
+    elif kind == ".csv":
+        points = ic.read_csv(src, length_unit=args.csv_unit)
+    elif kind == ".sub":
+        points = ic.read_adams_sub(src, frame=args.frame)
+    else:
+        raise InputError(f"{src}: give a .toml, .csv or .sub file (the suffix says which)")
+    if args.to == "csv":
+        text = ic.csv_text(points, length_unit=args.length_unit)
+    elif args.to == "sub":
+        unit = {"mm": "mm", "m": "meter", "cm": "cm", "in": "inch"}[args.length_unit]
+        text = ic.adams_sub_text(points, length_unit=unit, title=f"hardpoints of {src.name}")
+    else:
+        text = ic.hardpoints_toml(points, length_unit=args.length_unit)
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text)
+        print(f"{PROG}: wrote {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_new(args) -> int:
+    from .shipped import starter_text
+
+    text = starter_text(args.template)
+    if args.out is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    out = Path(args.out)
+    if (out.exists() or out.is_symlink()) and not args.force:
+        raise InputError(f"--out {out}: exists; give --force to overwrite it")
+    if out.is_symlink() or (out.exists() and not out.is_file()):
+        raise InputError(f"--out {out}: is not a regular file")
+    out.write_text(text)
+    print(f"{PROG}: wrote {out} (template {args.template}); try: {PROG} solve {out} --fz 4000", file=sys.stderr)
     return EXIT_OK
 
 
