@@ -321,3 +321,23 @@ def test_trust_region_fallback_when_newton_fails(kinematic, monkeypatch):
     res = solve(kinematic, load=W(fz=4600.0))
     assert res.converged and "trust-region corrector" in res.message and res.notes
     _pose_close(res, ref)
+
+
+SHIPPED = sorted((ROOT / "models").glob("*.toml"))
+
+
+@pytest.mark.parametrize("model", SHIPPED, ids=[p.stem for p in SHIPPED])
+@pytest.mark.parametrize("mode", MODES)
+def test_shipped_models_bump_limit_is_sharp(model, mode):
+    """Every shipped model, both modes: a vertical load far past the travel stops at a limit
+    (fold or lock-up) with the inputs there; 0.2 % below that limit the load converges on
+    the path, 0.2 % above it the same limit is reported again."""
+    susp = kcsusp.load_model(model, mode=mode)
+    far = solve(susp, load=W(fz=60000.0))
+    assert not far.converged and far.status in ("fold", "lock-up"), far.message
+    limit = far.limit["inputs"].loads[0].force[2]
+    below = solve(susp, load=W(fz=limit * 0.998))
+    assert below.converged, below.message
+    above = solve(susp, load=W(fz=limit * 1.002))
+    assert above.status == far.status
+    assert above.limit["inputs"].loads[0].force[2] == pytest.approx(limit, rel=1e-3)
