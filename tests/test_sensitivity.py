@@ -1,0 +1,214 @@
+"""Sensitivities from the converged KKT system (kcsusp.sensitivity) against finite
+differences of full re-solves, for every parameter kind and every output kind, both modes,
+several topologies.
+
+Reference: central differences of re-solved equilibria (tolerance 1e-12) of models with the
+parameter moved by +/- h, h/2 and h/4, Richardson-extrapolated twice (truncation O(h^6));
+h = 4 % of a rate, 0.16 mm of a hardpoint or the wheel radius, 0.16 mrad of an angle. Smaller
+steps drown in the re-solves' round-off (reaction moments carry ~1e-9 N*m of it); plain
+central differences at larger steps are too coarse where an output moves strongly
+nonlinearly (the five-link's spring seat sits on its link's axis, held in torsion by the
+bushings' 3 N*m/rad only). An entry counts as negligible when its effect of +1 % of the parameter
+is below 1 % of the largest such effect in its output's row (over the checked parameters
+and every rate) or below 1e-6 of the output's size (+1 in its unit): there both the reference
+and the directional derivative are dominated by the round-off of the output itself (a
+reaction moment about its mount is a difference of moments about the origin).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kcsusp
+from kcsusp import sensitivity as S
+from kcsusp.errors import InputError
+from kcsusp.solve import SolveOptions, solve
+from tests.conftest import ROOT
+from tests.derivative_checks import chart, fd_jacobian
+
+TIGHT = SolveOptions(tolerance=1e-12)
+TOL = 1e-5
+#: reaction moments about their mount are differences of moments about the origin; their
+#: round-off (~1e-9 N*m at 5 kN) limits both the reference and the directional derivative
+TOL_MOMENT = 1e-4
+
+
+def _reference(susp, spec, eq, p, names):
+    """Central differences of re-solves at h, h/2, h/4, Richardson-extrapolated twice
+    (truncation O(h^6)) [output unit / param unit]."""
+    h = 4e-2 * p.si_value if p.kind in ("bushings", "spring") else 1.6e-4
+
+    def central(step):
+        vals = []
+        for sign in (1.0, -1.0):
+            v = S.variant(susp, p, p.si_value + sign * step, spec=spec)
+            e = solve(v, load=eq.inputs.load, rack_travel=eq.inputs.rack_travel,
+                      wheel_travel=eq.inputs.wheel_travel, options=TIGHT)
+            assert e.converged, e.message
+            vals.append(S.evaluate_outputs(e, names))
+        return (vals[0] - vals[1]) / (2 * step) * p.si_per_unit
+
+    d1, d2, d4 = central(h), central(h / 2), central(h / 4)
+    return (16 * (4 * d4 - d2) / 3 - (4 * d2 - d1) / 3) / 15
+
+
+def _check(model, mode, chosen, *, load, rack=0.0, travel=None):
+    susp = kcsusp.load_model(ROOT / "models" / model, mode=mode)
+    spec = S.model_spec(susp)
+    eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=TIGHT)
+    assert eq.converged, eq.message
+    allp = {p.name: p for p in S.parameters(susp, spec=spec)}
+    params = [allp[n] for n in chosen]
+    sens = S.sensitivity(eq, params=params, spec=spec)
+    # the largest effects come from rates and geometry alike: the row scale spans both
+    full_rowmax = np.abs(S.sensitivity(eq, params=("bushings", "spring"), spec=spec).normalised).max(axis=1)
+    names = [n for n, _ in sens.outputs]
+    rowmax = np.maximum(np.abs(sens.normalised).max(axis=1), full_rowmax)
+    checked_kinds = set()
+    worst = 0.0
+    for j, p in enumerate(params):
+        ref = _reference(susp, spec, eq, p, names)
+        got = sens.derivatives[:, j]
+        norm = np.abs(ref) * abs(p.value) / 100.0
+        big = norm > np.maximum(1e-2 * rowmax, 1e-6 * (np.abs(sens.values) + 1.0))
+        err = np.abs(got - ref)[big] / np.abs(ref)[big]
+        tol = np.array([TOL_MOMENT if ".moment_Nm." in n and n.startswith("chassis_reactions.") else TOL
+                        for n in names])[big]
+        if err.size:
+            i = int(np.argmax(err / tol))
+            worst = max(worst, float(err[i]))
+            assert err[i] <= tol[i], (p.name, [n for n, b in zip(names, big) if b][i], got[big][i], ref[big][i])
+        checked_kinds |= {n.split(".")[0] if not n.startswith(("bushings.", "chassis_reactions."))
+                          else n.split(".")[0] + "." + n.split(".")[2] for n, b in zip(names, big) if b}
+    return sens, checked_kinds, worst
+
+
+FIVE_LINK_PARAMS = ["bushings.lower_rear_inner.k_trans.y", "bushings.upper_front_inner.k_rot.z",
+                    "spring.rate", "bushings.lower_rear_inner.orientation_zyx.x",
+                    "hardpoints.tierod_outer.x", "hardpoints.spring_lower.z", "wheel.radius"]
+
+
+def test_five_link_compliant_every_parameter_kind_and_output_kind_match_resolves():
+    """Five-link, compliant, 5 kN up + 1 kN lateral + 0.5 kN braking at the moving contact
+    point: bushing rates (both kinds), spring rate (design load held), orientation angles,
+    hardpoints (incl. the spring seat), wheel radius; every output kind is checked."""
+    load = kcsusp.WheelLoad.from_engineering(fz=5000.0, fy=1000.0, fx=-500.0)
+    sens, kinds, worst = _check("five_link.toml", "compliant", FIVE_LINK_PARAMS, load=load)
+    assert kinds >= {"toe_deg", "camber_deg", "wheel_centre_mm", "contact_point_mm", "spring_length_mm",
+                     "spring_force_N", "hardpoints_mm", "bushings.force_N", "bushings.moment_Nm",
+                     "bushings.deflection_mm", "bushings.rotation_deg", "chassis_reactions.force_N",
+                     "chassis_reactions.moment_Nm"}
+    assert "design_load" in sens.spring_sizing
+
+
+def test_five_link_kinematic_with_rig_and_rack_match_resolves():
+    """Kinematic mode, rig holding the wheel centre 30 mm up, rack 5 mm, 2 kN lateral: the
+    rig and rack rows' multipliers carry the reactions; hardpoints move the rig target too."""
+    load = kcsusp.WheelLoad.from_engineering(fz=4000.0, fy=2000.0)
+    params = ["spring.rate", "hardpoints.tierod_inner.y", "hardpoints.wheel_centre.z", "wheel.radius"]
+    _, kinds, _ = _check("five_link.toml", "kinematic", params, load=load, rack=0.005, travel=0.03)
+    assert kinds >= {"toe_deg", "camber_deg", "wheel_centre_mm", "contact_point_mm", "hardpoints_mm",
+                     "chassis_reactions.force_N"}
+
+
+@pytest.mark.parametrize("model, params", [
+    ("double_wishbone.toml", ["spring.rate", "hardpoints.uca_outer.z", "hardpoints.tierod_inner.x",
+                              "bushings.lca_rear.orientation_zyx.y"]),
+    ("macpherson.toml", ["hardpoints.strut_top.y", "hardpoints.lca_outer.x"]),
+])
+def test_other_topologies_match_resolves(model, params):
+    """Double wishbone (A-arm pivots on bushings) and MacPherson (strut line closure),
+    compliant, 4 kN up and 1.5 kN lateral."""
+    susp = kcsusp.load_model(ROOT / "models" / model)
+    names = {p.name for p in S.parameters(susp)}
+    params = [p for p in params if p in names]
+    rates = [p.name for p in S.parameters(susp, kinds=("bushings",))][3:5]
+    load = kcsusp.WheelLoad.from_engineering(fz=4000.0, fy=1500.0)
+    _check(model, "compliant", sorted(set(params + rates)), load=load)
+
+
+def test_geometric_output_jacobian_matches_finite_differences_in_the_tangent(compliant):
+    """The exact d(output)/dv of toe, camber, wheel centre, contact point, spring and
+    hardpoints equals central differences of the outputs over the tangent chart."""
+    eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=5000.0, fy=2000.0))
+    names = [n for n, _ in S.select_outputs(eq) if S._is_geometric(n)]
+    G = S.geometric_jacobian(eq, names)
+
+    def outputs(v):
+        import dataclasses
+
+        return S.evaluate_outputs(dataclasses.replace(eq, q=chart(compliant, eq.q, v)), names)
+
+    F = fd_jacobian(outputs, compliant.nv, h=1e-6)
+    assert np.max(np.abs(G - F)) <= 1e-6 * np.max(np.abs(F))
+
+
+def test_spring_rate_with_free_length_held_differs_from_design_load_held(compliant):
+    """With the design load held the free length follows the rate (a stiffer spring is
+    shorter free); with the free length held it stays. Both derivatives match re-solves of
+    their own variants, and they differ."""
+    import dataclasses
+
+    from kcsusp.elements import CoilSpring
+
+    load = kcsusp.WheelLoad.from_engineering(fz=5000.0)
+    sp = compliant.spring
+    fixed = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
+                       rate=sp.rate, free_length=sp.free_length, mount=sp.mount,
+                       sizing={"free_length": sp.free_length})
+    by_length = dataclasses.replace(compliant, elements=tuple(fixed if e is sp else e for e in compliant.elements),
+                                    corners=(dataclasses.replace(compliant.corners[0], spring=fixed),),
+                                    _support_cache={})
+    outs = ["wheel_centre_mm.z", "spring_force_N", "toe_deg"]
+    derivs = []
+    for susp, shorter in ((compliant, True), (by_length, False)):
+        eq = solve(susp, load=load, options=TIGHT)
+        p = S.parameters(susp, kinds=("spring",))[0]
+        stiff = S.variant(susp, p, p.si_value * 1.1)
+        assert (stiff.spring.free_length < susp.spring.free_length) is shorter
+        sens = S.sensitivity(eq, params=[p], outputs=outs)
+        ref = _reference(susp, None, eq, p, [n for n, _ in sens.outputs])
+        assert np.allclose(sens.derivatives[:, 0], ref, rtol=1e-6, atol=0)
+        derivs.append(sens.derivatives[:, 0])
+    assert "free_length" in S.spring_sizing(by_length)
+    assert not np.allclose(derivs[0], derivs[1], rtol=1e-2)
+
+
+def test_tables_rank_by_normalised_effect_and_json_has_the_documented_shape(compliant):
+    """The ranked table puts the largest |normalised| first per output; normalised =
+    derivative * value / 100; the JSON object has one row per output, one column per parameter."""
+    eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=5000.0))
+    sens = S.sensitivity(eq, params=("bushings", "spring"), outputs=["toe_deg", "wheel_centre_mm.*"])
+    ranked = sens.ranked("toe_deg")
+    assert list(ranked["rank"]) == list(range(1, len(sens.parameters) + 1))
+    assert np.all(np.diff(np.abs(ranked["normalised"].to_numpy())) <= 0)
+    values = np.array([p.value for p in sens.parameters])
+    assert np.allclose(sens.normalised, sens.derivatives * values / 100.0)
+    d = sens.to_dict()
+    assert d["converged"] is True and d["mode"] == "compliant"
+    assert len(d["derivatives"]) == len(d["outputs"]) == 4
+    assert all(len(row) == len(d["parameters"]) == 25 for row in d["derivatives"])
+    assert d["parameters"][0] == {"name": "bushings.upper_front_inner.k_trans.x", "unit": "N/mm", "value": 2200.0}
+    table = sens.table(normalised=True)
+    assert table.loc["toe_deg", ranked["parameter"][0]] == pytest.approx(ranked["normalised"][0])
+
+
+def test_bad_requests_are_clear_errors(compliant):
+    """Unknown kinds and outputs, a non-converged point and geometry without a hardpoint
+    file are one-line InputErrors."""
+    eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=5000.0))
+    with pytest.raises(InputError, match="unknown parameter kind"):
+        S.sensitivity(eq, params=("bushing",))
+    with pytest.raises(InputError, match="no output matches"):
+        S.sensitivity(eq, params=("spring",), outputs=["toe"])
+    import dataclasses
+
+    folded = dataclasses.replace(eq, converged=False, status="fold", message="no equilibrium past 40 %")
+    with pytest.raises(InputError, match="converged equilibrium"):
+        S.sensitivity(folded)
+    urdf = kcsusp.load_model(ROOT / "models" / "urdf" / "five_link.urdf")
+    eq_u = solve(urdf, load=kcsusp.WheelLoad.from_engineering(fz=5000.0))
+    assert S.sensitivity(eq_u, params=("spring",)).derivatives.shape[1] == 1
+    with pytest.raises(InputError, match="hardpoint file"):
+        S.sensitivity(eq_u, params=("hardpoints",))
