@@ -1,4 +1,4 @@
-"""The ``kcsusp`` command line: ``solve``, ``build``, ``kc``, ``view`` and ``clearance``.
+"""The ``kcsusp`` command line: ``solve``, ``sensitivity``, ``build``, ``kc``, ``view`` and ``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -46,28 +46,31 @@ def _parser() -> argparse.ArgumentParser:
                        description="Static equilibrium of one corner. Loads are total loads in global axes "
                                    "at the contact point (Fz > 0 pushes the wheel up); traction at the wheel "
                                    "centre. Exit 0 converged, 2 not converged, 1 bad input.")
-    s.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
-    for name, unit, what in (("fx", "N", "longitudinal force"), ("fy", "N", "lateral force"),
-                             ("fz", "N", "vertical force (> 0 pushes the wheel up)"),
-                             ("mx", "N*m", "moment about x"), ("my", "N*m", "moment about y"),
-                             ("mz", "N*m", "moment about z (aligning torque)")):
-        s.add_argument(f"--{name}", type=float, default=0.0, metavar=unit,
-                       help=f"{what} at the contact point [{unit}] (default 0)")
-    s.add_argument("--traction", type=float, default=0.0, metavar="N",
-                   help="traction force +x at the wheel centre [N] (default 0)")
-    s.add_argument("--rack", type=float, default=0.0, metavar="mm",
-                   help="rack travel [mm], the rack's +y displacement (default 0)")
-    s.add_argument("--wheel-travel", type=float, default=None, metavar="mm",
-                   help="rig holds the wheel centre this far above design [mm] (default: no rig)")
-    s.add_argument("--mode", choices=("kinematic", "compliant"), default="compliant",
-                   help="rigid joints or bushings (default compliant)")
-    s.add_argument("--load-point", choices=("moving", "fixed"), default="moving",
-                   help="load at the current contact point (moving, a rig's pad) or at the knuckle "
-                        "point that was the contact point at design (fixed) (default moving)")
-    s.add_argument("--side", choices=("left", "right"), default=None,
-                   help="build this side from a hardpoint file (default: the file's side)")
+    _add_solve_flags(s)
     s.add_argument("--json", action="store_true", help="print one JSON object (mm, N, N*m, deg)")
     s.set_defaults(func=_cmd_solve)
+
+    se = sub.add_parser("sensitivity", help="derivatives of every output w.r.t. rates, orientations, hardpoints",
+                        description="Solve one equilibrium (the solve flags) and write the derivatives of its "
+                                    "outputs (toe, camber, wheel centre, contact point, spring, hardpoints, "
+                                    "bushings, chassis reactions) with respect to the model's parameters, from "
+                                    "the converged KKT system: raw and normalised (change of the output for +1 "
+                                    "%% of the parameter) tables as CSV and Parquet, ranked per output, a heat "
+                                    "map and ranked bar charts. The spring's sizing quantity (design load, "
+                                    "preload or free length) is held fixed. Exit 0, 2 not converged, 1 bad input.")
+    _add_solve_flags(se)
+    se.add_argument("--params", metavar="LIST", default="bushings,spring,orientation,hardpoints,wheel",
+                    help="parameter kinds: bushings (six rates each), spring (rate), orientation (ZYX angles), "
+                         "hardpoints (coordinates), wheel (radius) (default all)")
+    se.add_argument("--outputs", metavar="PATTERNS", default=None,
+                    help="comma-separated glob patterns over output names, e.g. 'toe_deg,wheel_centre_mm.*' "
+                         "(default all)")
+    se.add_argument("--out", metavar="DIR", default=None, help="write tables and plots to this folder")
+    se.add_argument("--top", type=int, default=12, metavar="N", help="parameters per bar chart (default 12)")
+    se.add_argument("--no-plots", action="store_true", help="tables only")
+    se.add_argument("--json", action="store_true",
+                    help="print one JSON object: outputs, parameters, derivatives[i][j], normalised[i][j]")
+    se.set_defaults(func=_cmd_sensitivity)
 
     b = sub.add_parser("build", help="write the URDF of a hardpoint file",
                        description="Turn a hardpoint file into a kcsusp URDF (SI units).")
@@ -148,6 +151,43 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _add_solve_flags(s):
+    """MODEL and the load, travel, mode and side flags of ``solve`` (shared by ``sensitivity``)."""
+    s.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
+    for name, unit, what in (("fx", "N", "longitudinal force"), ("fy", "N", "lateral force"),
+                             ("fz", "N", "vertical force (> 0 pushes the wheel up)"),
+                             ("mx", "N*m", "moment about x"), ("my", "N*m", "moment about y"),
+                             ("mz", "N*m", "moment about z (aligning torque)")):
+        s.add_argument(f"--{name}", type=float, default=0.0, metavar=unit,
+                       help=f"{what} at the contact point [{unit}] (default 0)")
+    s.add_argument("--traction", type=float, default=0.0, metavar="N",
+                   help="traction force +x at the wheel centre [N] (default 0)")
+    s.add_argument("--rack", type=float, default=0.0, metavar="mm",
+                   help="rack travel [mm], the rack's +y displacement (default 0)")
+    s.add_argument("--wheel-travel", type=float, default=None, metavar="mm",
+                   help="rig holds the wheel centre this far above design [mm] (default: no rig)")
+    s.add_argument("--mode", choices=("kinematic", "compliant"), default="compliant",
+                   help="rigid joints or bushings (default compliant)")
+    s.add_argument("--load-point", choices=("moving", "fixed"), default="moving",
+                   help="load at the current contact point (moving, a rig's pad) or at the knuckle "
+                        "point that was the contact point at design (fixed) (default moving)")
+    s.add_argument("--side", choices=("left", "right"), default=None,
+                   help="build this side from a hardpoint file (default: the file's side)")
+
+
+def _solve_from_flags(args):
+    """The equilibrium the ``solve`` flags ask for."""
+    from .loads import WheelLoad
+    from .model import load_model
+    from .solve import solve
+
+    susp = load_model(args.model, mode=args.mode, side=args.side)
+    load = WheelLoad.from_engineering(fx=args.fx, fy=args.fy, fz=args.fz, mx=args.mx, my=args.my, mz=args.mz,
+                                      traction=args.traction, load_point=args.load_point)
+    return solve(susp, load=load, rack_travel=args.rack * 1e-3,
+                 wheel_travel=None if args.wheel_travel is None else args.wheel_travel * 1e-3)
+
+
 def _version() -> str:
     from . import __version__
 
@@ -157,15 +197,7 @@ def _version() -> str:
 # ---------------------------------------------------------------------- solve
 
 def _cmd_solve(args) -> int:
-    from .loads import WheelLoad
-    from .model import load_model
-    from .solve import solve
-
-    susp = load_model(args.model, mode=args.mode, side=args.side)
-    load = WheelLoad.from_engineering(fx=args.fx, fy=args.fy, fz=args.fz, mx=args.mx, my=args.my, mz=args.mz,
-                                      traction=args.traction, load_point=args.load_point)
-    res = solve(susp, load=load, rack_travel=args.rack * 1e-3,
-                wheel_travel=None if args.wheel_travel is None else args.wheel_travel * 1e-3)
+    res = _solve_from_flags(args)
     d = res.to_dict()
     if args.json:
         print(json.dumps(json_safe(d), indent=2, allow_nan=False))
@@ -174,6 +206,36 @@ def _cmd_solve(args) -> int:
     if not res.converged:
         print(f"{PROG}: not converged ({res.status}): {res.message}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
+def _cmd_sensitivity(args) -> int:
+    import time
+
+    from .sensitivity import sensitivity, write_report
+
+    kinds = tuple(k.strip() for k in args.params.split(",") if k.strip())
+    outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else None
+    res = _solve_from_flags(args)
+    if not res.converged:
+        print(f"{PROG}: not converged ({res.status}): {res.message}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    t0 = time.perf_counter()
+    sens = sensitivity(res, params=kinds, outputs=outputs)
+    elapsed = time.perf_counter() - t0
+    if args.out is not None:
+        paths = write_report(sens, args.out, top=args.top, plots=not args.no_plots)
+        print(f"{PROG}: wrote {len(paths)} files to {Path(args.out).resolve()}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(json_safe(sens.to_dict()), allow_nan=False))
+    else:
+        print(f"{len(sens.outputs)} outputs x {len(sens.parameters)} parameters of {res.suspension.name} "
+              f"({res.suspension.mode} mode) in {elapsed:.2f} s; spring: {sens.spring_sizing}")
+        ranked = sens.ranked()
+        for name in [n for n, _ in sens.outputs][:10]:
+            r = ranked[ranked["output"] == name].head(3)
+            top = ", ".join(f"{p} {v:+.4g}" for p, v in zip(r["parameter"], r["normalised"]))
+            print(f"  {name:<24} per +1 %: {top}")
     return EXIT_OK
 
 

@@ -212,3 +212,33 @@ def test_bad_requests_are_clear_errors(compliant):
     assert S.sensitivity(eq_u, params=("spring",)).derivatives.shape[1] == 1
     with pytest.raises(InputError, match="hardpoint file"):
         S.sensitivity(eq_u, params=("hardpoints",))
+
+
+def test_cli_json_matches_python_and_report_files_are_written(tmp_path, capsys, compliant):
+    """``kcsusp sensitivity --json`` prints the documented object with the same numbers as
+    the Python front door; ``--out`` writes CSV, Parquet, the heat map and bar charts; a bad
+    kind is a one-line error with exit 1."""
+    import json
+
+    import pandas as pd
+
+    from kcsusp.cli import main
+    from tests.conftest import FIVE_LINK_TOML
+
+    code = main(["sensitivity", str(FIVE_LINK_TOML), "--fz", "5000", "--fy", "1000", "--params", "bushings,spring",
+                 "--outputs", "toe_deg,camber_deg,wheel_centre_mm.*", "--out", str(tmp_path), "--json"])
+    assert code == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [o["name"] for o in d["outputs"]] == ["toe_deg", "camber_deg", "wheel_centre_mm.x", "wheel_centre_mm.y",
+                                                 "wheel_centre_mm.z"]
+    eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=5000.0, fy=1000.0))
+    sens = S.sensitivity(eq, params=("bushings", "spring"), outputs=["toe_deg", "camber_deg", "wheel_centre_mm.*"])
+    assert np.allclose(np.array(d["derivatives"]), sens.derivatives, rtol=1e-9, atol=1e-15)
+    assert np.allclose(np.array(d["normalised"]), sens.normalised, rtol=1e-9, atol=1e-15)
+    ranked = pd.read_parquet(tmp_path / "ranked.parquet")
+    assert set(ranked["output"]) == {o["name"] for o in d["outputs"]}
+    assert pd.read_csv(tmp_path / "derivatives.csv").shape == (5, 1 + 25)
+    assert (tmp_path / "heatmap.png").stat().st_size > 10_000
+    assert (tmp_path / "bars" / "toe_deg.png").exists()
+    assert main(["sensitivity", str(FIVE_LINK_TOML), "--params", "bushing"]) == 1
+    assert "unknown parameter kind" in capsys.readouterr().err
