@@ -65,6 +65,10 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--outputs", metavar="PATTERNS", default=None,
                     help="comma-separated glob patterns over output names, e.g. 'toe_deg,wheel_centre_mm.*' "
                          "(default all)")
+    se.add_argument("--metrics", action="store_true",
+                    help="add the compliance metrics of metrics.csv (lateral force steer and camber, braking and "
+                         "traction steer, wheel rate, ...) at this equilibrium; with --fz at the design load they "
+                         "are those of 'kcsusp kc'")
     se.add_argument("--out", metavar="DIR", default=None, help="write tables and plots to this folder")
     se.add_argument("--top", type=int, default=12, metavar="N", help="parameters per bar chart (default 12)")
     se.add_argument("--no-plots", action="store_true", help="tables only")
@@ -221,7 +225,7 @@ def _cmd_sensitivity(args) -> int:
         print(f"{PROG}: not converged ({res.status}): {res.message}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
     t0 = time.perf_counter()
-    sens = sensitivity(res, params=kinds, outputs=outputs)
+    sens = sensitivity(res, params=kinds, outputs=outputs, metrics=args.metrics)
     elapsed = time.perf_counter() - t0
     if args.out is not None:
         paths = write_report(sens, args.out, top=args.top, plots=not args.no_plots)

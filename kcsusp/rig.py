@@ -358,6 +358,14 @@ def compliance_metrics(susp: Suspension, *, mode: str) -> tuple:
     eq = solve(susp, load=WheelLoad.from_engineering(fz=fz))
     if not eq.converged:
         raise InputError(f"no equilibrium under the design load: {eq.message}")
+    out, C = compliance_metrics_at(eq, mode=mode)
+    return out, C, eq
+
+
+def compliance_metrics_at(eq: Equilibrium, *, mode: str) -> tuple:
+    """The compliance metrics of :func:`compliance_metrics` at any converged equilibrium
+    ``eq`` (free corner, tyre excluded). Returns (metrics, C [SI])."""
+    susp = eq.suspension
     lin = Linearization(eq)
     C = lin.compliance_matrix()
     wc, cp = lin.wc, eq.contact_point
@@ -391,7 +399,7 @@ def compliance_metrics(susp: Suspension, *, mode: str) -> tuple:
     kt = susp.corners[0].wheel.tyre_rate
     if kt:
         add("ride_rate", wheel_rate * kt / (wheel_rate + kt) * 1e-3, "N/mm", "wheel rate in series with the tyre rate, 1 / (1/k_wheel + 1/k_tyre); + resists bump")
-    return out, C, eq
+    return out, C
 
 
 def anti_metrics(susp: Suspension, C: np.ndarray, eq: Equilibrium, vehicle: dict, *, mode: str) -> list:

@@ -589,13 +589,32 @@ class Sensitivity:
                 "derivatives": self.derivatives.tolist(), "normalised": self.normalised.tolist()}
 
 
-def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None) -> Sensitivity:
+def _metric_values(probe) -> tuple:
+    """(names, units, values) of the compliance metrics at ``probe`` (its own tangent)."""
+    from .rig import compliance_metrics_at
+
+    ms, _ = compliance_metrics_at(probe, mode=probe.suspension.mode)
+    return [m.name for m in ms], [m.unit for m in ms], np.array([m.value for m in ms])
+
+
+def _tangent_probe(eq, susp, q, lam, mu):
+    """A probe at ``(q, lam)`` of ``susp`` carrying the exact tangent assembled there."""
+    prob = _Problem(susp, eq.inputs)
+    _, _, H, _, J = prob.assemble(susp.kinematics(q), lam)
+    return _probe(eq, suspension=susp, q=q, multipliers=lam, bound_multipliers=tuple(mu), tangent=(H, J))
+
+
+def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metrics: bool = False) -> Sensitivity:
     """Derivatives of the outputs of the converged equilibrium ``eq`` w.r.t. its model's
     parameters, from the KKT system of ``eq`` (no re-solve).
 
     ``params``: parameter kinds (``bushings``, ``spring``, ``orientation``, ``hardpoints``,
     ``wheel``) or a list of :class:`Parameter`; ``outputs``: fnmatch patterns over output
-    names (None: every output). Each derivative holds every other parameter of the model
+    names (None: every output; ``[]``: none). ``metrics=True`` adds the compliance metrics
+    of ``metrics.csv`` (lateral force steer, wheel rate, ...) evaluated at ``eq``: rates of
+    the linearised equilibrium, whose derivatives need the derivative of the tangent along
+    ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved
+    state, STATE_STEP, and on the moved model at fixed state, the parameter steps). Each derivative holds every other parameter of the model
     file fixed, the spring's sizing quantity included (``Sensitivity.spring_sizing``)."""
     if not isinstance(eq, Equilibrium) or not eq.converged or eq.tangent is None:
         raise InputError("sensitivities need a converged equilibrium"
@@ -610,10 +629,10 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None) -> Se
         plist = parameters(susp, kinds=kinds, spec=spec)
     if any(p.kind in ("orientation", "hardpoints", "wheel") for p in plist) and spec is None:
         spec = model_spec(susp)
-    outs = select_outputs(eq, outputs)
+    outs = select_outputs(eq, outputs) if outputs != [] else []
     names = [n for n, _ in outs]
     base = _probe(eq)
-    values = evaluate_outputs(base, names)
+    values = evaluate_outputs(base, names) if names else np.zeros(0)
     H, A = _constraint_rows(eq)
     nv, m = H.shape[0], A.shape[0]
     n = len(plist)
@@ -674,6 +693,26 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None) -> Se
         vp = evaluate_outputs(_probe(eq, suspension=plus), sub)
         vm = evaluate_outputs(_probe(eq, suspension=minus), sub)
         D[rows, j] += (vp - vm) / (2 * t)
+    if metrics:
+        m_names, m_units, m_values = _metric_values(base)
+        DM = np.zeros((len(m_names), n))
+        for j, p in enumerate(plist):
+            size = max(float(np.max(np.abs(dq[:, j] * scale), initial=0.0)), 1e-300)
+            tau = STATE_STEP / size
+            vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
+                                                  eq.multipliers + s * dlam_all[:n_eq, j],
+                                                  mu0 + s * dlam_all[n_eq:, j]))[2] for s in (tau, -tau)]
+            DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
+            if j in models:
+                plus, minus, t = models[j]
+            else:
+                t = RATE_STEP * p.si_value
+                plus, minus = variant(susp, p, p.si_value + t), variant(susp, p, p.si_value - t)
+            vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0))[2] for model in (plus, minus)]
+            DM[:, j] += (vals[0] - vals[1]) / (2 * t)
+        D = np.vstack([D, DM])
+        outs = outs + list(zip(m_names, m_units))
+        values = np.concatenate([values, m_values])
     D *= np.array([p.si_per_unit for p in plist])[None, :]
     return Sensitivity(eq, outs, values, plist, D, dq, dlam_all[:n_eq], spring_sizing(susp))
 
@@ -682,7 +721,8 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None) -> Se
 
 #: outputs drawn in the heat map and as bar charts (every output is in the tables)
 HEADLINE = ("toe_deg", "camber_deg", "wheel_centre_mm.x", "wheel_centre_mm.y", "wheel_centre_mm.z",
-            "contact_point_mm.x", "contact_point_mm.y", "contact_point_mm.z", "spring_length_mm", "spring_force_N")
+            "contact_point_mm.x", "contact_point_mm.y", "contact_point_mm.z", "spring_length_mm", "spring_force_N",
+            "lateral_force_steer", "lateral_force_camber", "braking_steer", "traction_steer", "wheel_rate")
 
 
 def write_report(sens: Sensitivity, out_dir, *, top: int = 12, plots: bool = True) -> list:

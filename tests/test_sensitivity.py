@@ -8,9 +8,9 @@ h = 4 % of a rate, 0.16 mm of a hardpoint or the wheel radius, 0.16 mrad of an a
 steps drown in the re-solves' round-off (reaction moments carry ~1e-9 N*m of it); plain
 central differences at larger steps are too coarse where an output moves strongly
 nonlinearly (the five-link's spring seat sits on its link's axis, held in torsion by the
-bushings' 3 N*m/rad only). An entry counts as negligible when its effect of +1 % of the parameter
-is below 1 % of the largest such effect in its output's row (over the checked parameters
-and every rate) or below 1e-6 of the output's size (+1 in its unit): there both the reference
+bushings' 3 N*m/rad only). An entry counts as negligible when its effect (of 1 % of a rate or the
+wheel radius, 1 mm of a hardpoint, 1 deg of an angle) is below 1 % of the largest such effect
+in its output's row (over the checked parameters and every rate) or below 1e-6 of the output's size (+1 in its unit): there both the reference
 and the directional derivative are dominated by the round-off of the output itself (a
 reaction moment about its mount is a difference of moments about the origin).
 """
@@ -53,6 +53,16 @@ def _reference(susp, spec, eq, p, names):
     return (16 * (4 * d4 - d2) / 3 - (4 * d2 - d1) / 3) / 15
 
 
+def _change(p) -> float:
+    """A typical change of a parameter [its unit]: 1 % of a rate or of the wheel radius, 1 mm
+    of a hardpoint coordinate, 1 deg of an angle."""
+    return {"hardpoints": 1.0, "orientation": 1.0}.get(p.kind, abs(p.value) / 100.0)
+
+
+def _effects(sens) -> np.ndarray:
+    return sens.derivatives * np.array([_change(p) for p in sens.parameters])[None, :]
+
+
 def _check(model, mode, chosen, *, load, rack=0.0, travel=None):
     susp = kcsusp.load_model(ROOT / "models" / model, mode=mode)
     spec = S.model_spec(susp)
@@ -62,16 +72,16 @@ def _check(model, mode, chosen, *, load, rack=0.0, travel=None):
     params = [allp[n] for n in chosen]
     sens = S.sensitivity(eq, params=params, spec=spec)
     # the largest effects come from rates and geometry alike: the row scale spans both
-    full_rowmax = np.abs(S.sensitivity(eq, params=("bushings", "spring"), spec=spec).normalised).max(axis=1)
+    rates = S.sensitivity(eq, params=("bushings", "spring"), spec=spec)
     names = [n for n, _ in sens.outputs]
-    rowmax = np.maximum(np.abs(sens.normalised).max(axis=1), full_rowmax)
+    rowmax = np.maximum(np.abs(_effects(sens)).max(axis=1), np.abs(_effects(rates)).max(axis=1))
     checked_kinds = set()
     worst = 0.0
     for j, p in enumerate(params):
         ref = _reference(susp, spec, eq, p, names)
         got = sens.derivatives[:, j]
-        norm = np.abs(ref) * abs(p.value) / 100.0
-        big = norm > np.maximum(1e-2 * rowmax, 1e-6 * (np.abs(sens.values) + 1.0))
+        effect = np.abs(ref) * _change(p)
+        big = effect > np.maximum(1e-2 * rowmax, 1e-6 * (np.abs(sens.values) + 1.0))
         err = np.abs(got - ref)[big] / np.abs(ref)[big]
         tol = np.array([TOL_MOMENT if ".moment_Nm." in n and n.startswith("chassis_reactions.") else TOL
                         for n in names])[big]
@@ -242,3 +252,45 @@ def test_cli_json_matches_python_and_report_files_are_written(tmp_path, capsys, 
     assert (tmp_path / "bars" / "toe_deg.png").exists()
     assert main(["sensitivity", str(FIVE_LINK_TOML), "--params", "bushing"]) == 1
     assert "unknown parameter kind" in capsys.readouterr().err
+
+
+def test_compliance_metric_derivatives_match_resolved_metrics(compliant):
+    """Derivatives of the compliance metrics (lateral force steer and camber, wheel rate,
+    braking and traction steer, ...) at the design-load equilibrium, from central differences
+    of the exact tangent along dq/dp, against the metrics of re-solved variants. These are
+    rates of a nearly singular linearisation (links held in torsion by 3 N*m/rad), so their
+    round-off is larger than that of the outputs: tolerance 1e-4."""
+    from kcsusp.rig import compliance_metrics_at
+
+    spec = S.model_spec(compliant)
+    eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=4000.0), options=TIGHT)
+    chosen = ["bushings.lower_rear_inner.k_trans.y", "bushings.upper_front_inner.k_rot.z", "spring.rate",
+              "hardpoints.tierod_outer.x", "bushings.lower_front_inner.orientation_zyx.z", "wheel.radius"]
+    allp = {p.name: p for p in S.parameters(compliant, spec=spec)}
+    params = [allp[n] for n in chosen]
+    sens = S.sensitivity(eq, params=params, outputs=[], metrics=True, spec=spec)
+    rates = S.sensitivity(eq, params=("bushings", "spring"), outputs=[], metrics=True)
+    names = [n for n, _ in sens.outputs]
+    assert {"lateral_force_steer", "lateral_force_camber", "wheel_rate", "braking_steer"} <= set(names)
+    rowmax = np.maximum(np.abs(_effects(sens)).max(axis=1), np.abs(_effects(rates)).max(axis=1))
+
+    def metrics(e):
+        return np.array([m.value for m in compliance_metrics_at(e, mode="compliant")[0]])
+
+    checked = []
+    for j, p in enumerate(params):
+        h = 4e-2 * p.si_value if p.kind in ("bushings", "spring") else 1.6e-4
+
+        def central(step):
+            v = [metrics(solve(S.variant(compliant, p, p.si_value + sg * step, spec=spec), load=eq.inputs.load,
+                               options=TIGHT)) for sg in (1.0, -1.0)]
+            return (v[0] - v[1]) / (2 * step) * p.si_per_unit
+
+        d1, d2, d4 = central(h), central(h / 2), central(h / 4)
+        ref = (16 * (4 * d4 - d2) / 3 - (4 * d2 - d1) / 3) / 15
+        big = np.abs(ref) * _change(p) > 1e-2 * rowmax
+        if big.any():
+            checked.append(p.kind)
+            err = np.abs(sens.derivatives[big, j] - ref[big]) / np.abs(ref[big])
+            assert err.max() <= 1e-4, (p.name, np.array(names)[big][np.argmax(err)], err.max())
+    assert set(checked) == {"bushings", "spring", "hardpoints", "orientation", "wheel"}
