@@ -1,4 +1,5 @@
-"""The ``kcsusp`` command line: ``solve``, ``sensitivity``, ``build``, ``kc``, ``view`` and ``clearance``.
+"""The ``kcsusp`` command line: ``solve``, ``sensitivity``, ``optimize``, ``build``, ``kc``, ``view``
+and ``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -75,6 +76,22 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--json", action="store_true",
                     help="print one JSON object: outputs, parameters, derivatives[i][j], normalised[i][j]")
     se.set_defaults(func=_cmd_sensitivity)
+
+    op = sub.add_parser("optimize", help="tune bushing and spring rates to K&C targets (goal attainment)",
+                        description="Optimise the bushing (and spring) rates of a hardpoint file to meet the "
+                                    "targets of a TOML file (see docs/sensitivity.md): Gembicki goal attainment "
+                                    "(default) or weighted least squares, SLSQP in log-rates with exact "
+                                    "gradients; every iterate a converged equilibrium. Writes the target and "
+                                    "variable tables, the convergence history and the optimised model (hardpoint "
+                                    "file and URDF) to --out. Exit 0 every target met, 2 not all met, 1 bad input.")
+    op.add_argument("model", metavar="MODEL", help="hardpoint file (.toml)")
+    op.add_argument("targets", metavar="TARGETS", help="targets file (.toml)")
+    op.add_argument("--out", metavar="DIR", default="optimised", help="output folder (default ./optimised)")
+    op.add_argument("--method", choices=("goal", "lsq"), default="goal",
+                    help="goal attainment (default) or weighted least squares")
+    op.add_argument("--no-plots", action="store_true", help="no convergence plot")
+    op.add_argument("--json", action="store_true", help="print one JSON object")
+    op.set_defaults(func=_cmd_optimize)
 
     b = sub.add_parser("build", help="write the URDF of a hardpoint file",
                        description="Turn a hardpoint file into a kcsusp URDF (SI units).")
@@ -241,6 +258,18 @@ def _cmd_sensitivity(args) -> int:
             top = ", ".join(f"{p} {v:+.4g}" for p, v in zip(r["parameter"], r["normalised"]))
             print(f"  {name:<24} per +1 %: {top}")
     return EXIT_OK
+
+
+def _cmd_optimize(args) -> int:
+    from .optimize import format_result, run
+
+    result, model_file = run(args.model, args.targets, args.out, method=args.method, plots=not args.no_plots)
+    if args.json:
+        print(json.dumps(json_safe(result.to_dict(model_file)), allow_nan=False))
+    else:
+        print(format_result(result))
+        print(f"\noptimised model: {model_file} (kcsusp kc {model_file})")
+    return EXIT_OK if result.converged else EXIT_NOT_CONVERGED
 
 
 def json_safe(obj):

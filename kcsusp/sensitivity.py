@@ -53,7 +53,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg as sla
 
 from .elements import Bushing, CoilSpring
 from .errors import InputError
@@ -352,12 +351,18 @@ def evaluate_outputs(eq, names) -> np.ndarray:
 def select_outputs(eq, patterns=None) -> list:
     """``[(name, unit)]`` of the outputs of ``eq`` matching any of ``patterns`` (fnmatch;
     None: all)."""
-    cat = output_catalogue(eq.suspension) + _reaction_names(eq)
-    if patterns is None:
+    pats = None if patterns is None else ([patterns] if isinstance(patterns, str) else list(patterns))
+    # the reactions' names need the reactions: only when a pattern can match one
+    reactions = pats is None or any(fnmatch.fnmatchcase("chassis_reactions.", p.split(".")[0] + ".")
+                                    or p[:1] in "*?[" for p in pats)
+    cat = output_catalogue(eq.suspension) + (_reaction_names(eq) if reactions else [])
+    if pats is None:
         return cat
-    pats = [patterns] if isinstance(patterns, str) else list(patterns)
-    out = [(n, u) for n, u in cat if any(fnmatch.fnmatchcase(n, p) for p in pats)]
-    missing = [p for p in pats if not any(fnmatch.fnmatchcase(n, p) for n, _ in cat)]
+    wild = [p for p in pats if any(c in p for c in "*?[")]
+    exact = {p for p in pats if p not in wild}
+    out = [(n, u) for n, u in cat if n in exact or any(fnmatch.fnmatchcase(n, p) for p in wild)]
+    names = {n for n, _ in cat}
+    missing = [p for p in pats if (p not in names if p in exact else not any(fnmatch.fnmatchcase(n, p) for n in names))]
     if missing:
         raise InputError(f"no output matches {', '.join(repr(p) for p in missing)} "
                          f"(outputs: toe_deg, camber_deg, wheel_centre_mm.x|y|z, contact_point_mm.x|y|z, "
@@ -629,9 +634,9 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
         plist = parameters(susp, kinds=kinds, spec=spec)
     if any(p.kind in ("orientation", "hardpoints", "wheel") for p in plist) and spec is None:
         spec = model_spec(susp)
-    outs = select_outputs(eq, outputs) if outputs != [] else []
+    base = _probe(eq)  # one kinematics snapshot and problem for every read of the equilibrium
+    outs = select_outputs(base, outputs) if outputs != [] else []
     names = [n for n, _ in outs]
-    base = _probe(eq)
     values = evaluate_outputs(base, names) if names else np.zeros(0)
     H, A = _constraint_rows(eq)
     nv, m = H.shape[0], A.shape[0]
@@ -640,7 +645,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     geo = [j for j, p in enumerate(plist) if p.kind not in ("bushings", "spring")]
     rhs = np.zeros((nv + m, n))
     if rates:
-        rhs[:, rates] = _rate_partials(eq, [plist[j] for j in rates])
+        rhs[:, rates] = _rate_partials(base, [plist[j] for j in rates])
     models = {}
     if geo:
         part, mods = _geometry_partials(eq, [plist[j] for j in geo], spec)
@@ -650,7 +655,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     K[:nv, :nv] = H
     K[:nv, nv:] = A.T
     K[nv:, :nv] = A
-    sol = sla.lu_solve(sla.lu_factor(K, check_finite=False), -rhs, check_finite=False) if n else np.zeros((nv + m, 0))
+    sol = np.linalg.solve(K, -rhs) if n else np.zeros((nv + m, 0))  # LAPACK gesv, all parameters at once
     dq, dlam_all = sol[:nv], sol[nv:]
     n_eq = len(eq.multipliers)
     D = np.zeros((len(names), n))
@@ -661,7 +666,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     other_names = [names[i] for i in others]
     # state part, geometric outputs: exact, O_q dq
     if geometric and n:
-        D[geometric] = geometric_jacobian(eq, geo_names) @ dq
+        D[geometric] = geometric_jacobian(base, geo_names) @ dq
     scale = susp.coordinate_scale
     for j, p in enumerate(plist):
         # state part, other outputs (bushings, reactions): a directional derivative along
@@ -684,7 +689,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
             rows, sub = list(range(len(names))), names
         else:
             if geometric:
-                D[geometric, j] += [_explicit_rate_term(eq, names[i], p) for i in geometric]
+                D[geometric, j] += [_explicit_rate_term(base, names[i], p) for i in geometric]
             if not others:
                 continue
             t = RATE_STEP * p.si_value

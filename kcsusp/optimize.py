@@ -1,0 +1,722 @@
+"""Bushing-rate and spring-rate optimisation against K&C targets, with exact gradients.
+
+Methods (scipy SLSQP, in log-rates ``x = ln(k / k_initial)`` so rates stay positive and
+every variable has the same scale):
+
+- ``goal`` -- Gembicki's goal attainment: minimise ``gamma`` subject to, per target,
+  ``|F_i(x) - goal_i| <= w_i gamma`` (two-sided, so a reachable goal is met rather than
+  overshot), ``F_i - goal_i <= w_i gamma`` (``sense = "at_most"``), ``goal_i - F_i <= w_i
+  gamma`` (``"at_least"``), or inside ``band = [lo, hi]``; ``w_i = 0`` makes a target a hard
+  constraint;
+- ``lsq`` -- weighted least squares: minimise ``sum ((distance_i) / w_i)^2`` with the same
+  distances (zero inside a band or on the right side of a one-sided goal).
+
+The gradients are the sensitivities of :mod:`kcsusp.sensitivity` at each iterate (exact
+for toe, camber, wheel centre, contact point, spring and hardpoint outputs; directional
+derivatives for the others). Every iterate is a converged, stable equilibrium of the varied
+model: a trial variant whose solve does not converge (a fold, a lock-up, no convergence) is
+rejected and recorded in the history, never used; the run stops there and restarts from the
+last accepted iterate inside a box of half the distance to the rejected point (a trust region,
+widened again when a run ends on its edge), so the optimiser backs off the fold.
+
+Variants are the file's :class:`~kcsusp.model.Suspension` with new rates
+(:func:`kcsusp.sensitivity.with_rates`): the file is read once.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+import re
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, ModelFileError
+from .loads import WheelLoad
+from . import sensitivity as sens_mod
+
+METHODS = ("goal", "lsq")
+SENSES = ("both", "at_most", "at_least")
+LOAD_KEYS = {"fx": 1.0, "fy": 1.0, "fz": 1.0, "mx": 1.0, "my": 1.0, "mz": 1.0, "traction": 1.0}
+
+
+@dataclass(frozen=True)
+class Target:
+    """One K&C target: an output (or compliance metric) of the equilibrium under ``load``
+    (N, N*m; rack and wheel travel [mm]) in ``mode``."""
+
+    output: str
+    goal: float
+    weight: float
+    sense: str = "both"
+    band: tuple | None = None
+    load: dict = field(default_factory=dict)
+    mode: str = "compliant"
+    tolerance: float | None = None  # [output unit]; default 1e-3 * weight
+
+    def case(self) -> tuple:
+        return (self.mode, tuple(sorted(self.load.items())))
+
+    def distance(self, value: float) -> float:
+        """Signed miss [output unit]: > 0 outside the goal (too high), < 0 too low, 0 met
+        exactly (or inside the band / on the allowed side)."""
+        lo, hi = self.band if self.band is not None else (self.goal, self.goal)
+        if self.sense == "at_most":
+            return max(value - hi, 0.0)
+        if self.sense == "at_least":
+            return min(value - lo, 0.0)
+        if value > hi:
+            return value - hi
+        if value < lo:
+            return value - lo
+        return 0.0
+
+    @property
+    def met_tolerance(self) -> float:
+        if self.tolerance is not None:
+            return self.tolerance
+        return 1e-3 * self.weight if self.weight > 0 else 1e-9 * max(1.0, abs(self.goal))
+
+
+@dataclass(frozen=True)
+class Variables:
+    """Which rates move: ``include`` / ``exclude`` patterns over parameter names, bounds
+    (relative factors on the initial value, and absolute [lo, hi] per pattern in the
+    parameter's unit) and ties (each group moves by one common factor)."""
+
+    include: tuple = ("bushings.*.k_trans.*", "bushings.*.k_rot.*")
+    exclude: tuple = ()
+    relative: tuple = (0.1, 10.0)
+    absolute: dict = field(default_factory=dict)
+    tie: tuple = ()
+
+
+@dataclass(frozen=True)
+class Problem:
+    targets: tuple
+    variables: Variables
+    source: str | None = None
+
+
+# ---------------------------------------------------------------------- targets file
+
+def load_targets(path) -> Problem:
+    """Read a targets file (TOML; see docs/sensitivity.md for every field)."""
+    path = Path(path)
+    src = str(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ModelFileError("file not found", source=src) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(f"not valid TOML: {exc}", source=src) from None
+    return targets_from_dict(raw, source=src)
+
+
+def _num(v, where, src):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ModelFileError(f"{where} must be a finite number, got {v!r}", source=src)
+    return float(v)
+
+
+def targets_from_dict(raw: dict, *, source: str | None = None) -> Problem:
+    for key in raw:
+        if key not in ("target", "variables"):
+            raise ModelFileError(f"unknown table [{key}] (known: target, variables)", source=source)
+    items = raw.get("target")
+    if not isinstance(items, list) or not items:
+        raise ModelFileError("no [[target]] entries", source=source)
+    targets = []
+    for k, t in enumerate(items, 1):
+        where = f"target {k}"
+        known = ("output", "goal", "weight", "sense", "band", "load", "mode", "tolerance")
+        for key in t:
+            if key not in known:
+                raise ModelFileError(f"{where}: unknown key '{key}' (known: {', '.join(known)})", source=source)
+        if not isinstance(t.get("output"), str):
+            raise ModelFileError(f"{where}: 'output' (an output or metric name) is missing", source=source)
+        where = f"target {k} ({t['output']})"
+        band = t.get("band")
+        if band is not None:
+            if not isinstance(band, list) or len(band) != 2:
+                raise ModelFileError(f"{where}: band must be [lo, hi]", source=source)
+            band = (_num(band[0], f"{where} band", source), _num(band[1], f"{where} band", source))
+            if band[0] > band[1]:
+                raise ModelFileError(f"{where}: band lower end {band[0]} is above its upper end {band[1]}",
+                                     source=source)
+        if "goal" not in t and band is None:
+            raise ModelFileError(f"{where}: give a goal or a band", source=source)
+        goal = _num(t["goal"], f"{where} goal", source) if "goal" in t else 0.5 * (band[0] + band[1])
+        weight = _num(t.get("weight", 1.0), f"{where} weight", source)
+        if weight < 0:
+            raise ModelFileError(f"{where}: weight must be >= 0 (0: a hard constraint), got {weight}", source=source)
+        sense = t.get("sense", "both")
+        if sense not in SENSES:
+            raise ModelFileError(f"{where}: sense must be one of {', '.join(SENSES)}, got {sense!r}", source=source)
+        mode = t.get("mode", "compliant")
+        if mode not in ("compliant", "kinematic"):
+            raise ModelFileError(f"{where}: mode must be compliant or kinematic, got {mode!r}", source=source)
+        load = t.get("load", {})
+        if not isinstance(load, dict):
+            raise ModelFileError(f"{where}: load must be a table, e.g. {{ fz = 5000.0 }}", source=source)
+        clean = {}
+        for key, v in load.items():
+            if key not in (*LOAD_KEYS, "rack_travel", "wheel_travel", "load_point"):
+                raise ModelFileError(f"{where}: unknown load key '{key}' (known: {', '.join(LOAD_KEYS)}, "
+                                     "rack_travel, wheel_travel [mm], load_point)", source=source)
+            clean[key] = v if key == "load_point" else _num(v, f"{where} load.{key}", source)
+        tol = _num(t["tolerance"], f"{where} tolerance", source) if "tolerance" in t else None
+        targets.append(Target(t["output"], goal, weight, sense, band, clean, mode, tol))
+    v = raw.get("variables", {})
+    known = ("include", "exclude", "bounds", "tie")
+    for key in v:
+        if key not in known:
+            raise ModelFileError(f"[variables]: unknown key '{key}' (known: {', '.join(known)})", source=source)
+
+    def patterns(key, default):
+        val = v.get(key, default)
+        if isinstance(val, str):
+            val = [val]
+        if not isinstance(val, (list, tuple)) or not all(isinstance(p, str) for p in val):
+            raise ModelFileError(f"[variables].{key} must be a list of name patterns", source=source)
+        return tuple(val)
+
+    bounds = v.get("bounds", {})
+    if not isinstance(bounds, dict):
+        raise ModelFileError("[variables].bounds must be a table: { relative = [lo, hi], \"pattern\" = [lo, hi] }",
+                             source=source)
+    relative = (0.1, 10.0)
+    absolute = {}
+    for key, b in bounds.items():
+        if not isinstance(b, list) or len(b) != 2:
+            raise ModelFileError(f"[variables].bounds.{key} must be [lo, hi]", source=source)
+        lo, hi = _num(b[0], f"bounds.{key}", source), _num(b[1], f"bounds.{key}", source)
+        if not 0 < lo <= hi:
+            raise ModelFileError(f"[variables].bounds.{key} must satisfy 0 < lo <= hi, got [{lo}, {hi}]",
+                                 source=source)
+        if key == "relative":
+            relative = (lo, hi)
+        else:
+            absolute[key] = (lo, hi)
+    tie = v.get("tie", [])
+    if not isinstance(tie, list) or not all(isinstance(g, list) and all(isinstance(n, str) for n in g) for g in tie):
+        raise ModelFileError("[variables].tie must be a list of lists of parameter names", source=source)
+    variables = Variables(patterns("include", Variables.include), patterns("exclude", ()), relative, absolute,
+                          tuple(tuple(g) for g in tie))
+    return Problem(tuple(targets), variables, source)
+
+
+# ---------------------------------------------------------------------- result
+
+@dataclass(frozen=True, eq=False)
+class OptimisationResult:
+    """``converged``: the optimiser stopped at a solution and every target is met within
+    its tolerance; ``message`` says which targets were not met and by how much otherwise."""
+
+    converged: bool
+    message: str
+    method: str
+    targets: list  # dicts: output, unit, goal, weight, sense, band, initial, achieved, miss, met
+    variables: list  # dicts: name, unit, initial, optimised, lower, upper, at_bound
+    history: list  # dicts per evaluation: evaluation, iteration, objective, max_miss_weighted, accepted
+    suspension: object  # the optimised compliant Suspension
+    rates: dict  # bushing name -> {"k_trans", "k_rot"} [SI], "spring" -> rate [N/m]
+    elapsed: float
+    iterations: int
+    evaluations: int
+    rejected: int
+
+    def targets_table(self):
+        import pandas as pd
+
+        return pd.DataFrame(self.targets)
+
+    def variables_table(self):
+        import pandas as pd
+
+        return pd.DataFrame(self.variables)
+
+    def to_dict(self, model_file=None) -> dict:
+        return {"converged": self.converged, "message": self.message, "method": self.method,
+                "targets": [{k: t[k] for k in ("output", "goal", "weight", "initial", "achieved", "unit", "miss", "met")}
+                            for t in self.targets],
+                "variables": [{k: v[k] for k in ("name", "initial", "optimised", "lower", "upper", "unit")}
+                              for v in self.variables],
+                "iterations": self.iterations, "evaluations": self.evaluations, "rejected": self.rejected,
+                "elapsed_s": self.elapsed, "model_file": None if model_file is None else str(model_file)}
+
+
+class _Rejected(Exception):
+    pass
+
+
+@dataclass
+class _Stopped:
+    message: str
+    success: bool = False
+
+
+# ---------------------------------------------------------------------- the optimiser
+
+def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterations: int = 100,
+             tolerance: float = 1e-9, solve_options=None, on_evaluation=None) -> OptimisationResult:
+    """Optimise the rates of ``susp_by_mode`` (a compliant Suspension, or a dict mode ->
+    Suspension of one file) to meet ``problem``'s targets; see the module docstring.
+    ``solve_options``: :class:`~kcsusp.solve.SolveOptions` of every equilibrium solve;
+    ``on_evaluation``: called with each history entry."""
+    from scipy.optimize import minimize
+
+    if method not in METHODS:
+        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if not isinstance(susp_by_mode, dict):
+        susp_by_mode = {susp_by_mode.mode: susp_by_mode}
+    modes_needed = {t.mode for t in problem.targets}
+    missing = modes_needed - set(susp_by_mode)
+    if missing:
+        raise InputError(f"targets need the model in {', '.join(sorted(missing))} mode")
+    base = susp_by_mode.get("compliant") or next(iter(susp_by_mode.values()))
+    params, groups, x_lo, x_hi = _variables(base, problem.variables)
+    targets = problem.targets
+    cases = {}
+    for i, t in enumerate(targets):
+        cases.setdefault(t.case(), []).append(i)
+    metric_names = _metric_names(susp_by_mode, targets)
+    t0 = time.perf_counter()
+    cache = {}
+    history = []
+    counters = {"evaluations": 0, "rejected": 0, "iterations": 0}
+    last_rejected = {"x": None}
+    units = {}
+
+    def rates_at(x):
+        scale = np.ones(len(params))
+        for g, members in enumerate(groups):
+            scale[members] = math.exp(x[g])
+        return [p.si_value * s for p, s in zip(params, scale)]
+
+    def evaluate(x):
+        key = np.asarray(x, float).tobytes()
+        if key in cache:
+            return cache[key]
+        counters["evaluations"] += 1
+        values = rates_at(x)
+        try:
+            F, G = _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options)
+            # chain rule to log-rates of groups: dF/dx_g = sum_members dF/dk * k
+            Gx = np.column_stack([G[:, m] @ np.asarray(values)[m] for m in groups]) if groups else np.zeros((len(F), 0))
+            out = (True, F, Gx)
+        except _Rejected as exc:
+            counters["rejected"] += 1
+            out = (False, str(exc), None)
+            last_rejected["x"] = np.array(x, float)
+            history.append({"evaluation": counters["evaluations"], "iteration": counters["iterations"],
+                            "accepted": False, "kind": "trial", "reason": str(exc)})
+        cache.clear()
+        cache[key] = out
+        return out
+
+    x0 = np.zeros(len(groups))
+    ok, F0, _ = evaluate(x0)
+    if not ok:
+        raise InputError(f"the initial model does not reach an equilibrium for every target: {F0}")
+    w = np.array([t.weight for t in targets])
+    weighted = lambda F: np.array([abs(t.distance(f)) / t.weight if t.weight > 0 else 0.0  # noqa: E731
+                                   for t, f in zip(targets, F)])
+
+    def record(x, kind):
+        ok_, F, _ = evaluate(x)
+        entry = {"evaluation": counters["evaluations"], "iteration": counters["iterations"], "accepted": ok_,
+                 "kind": kind}
+        if ok_:
+            entry["max_weighted_miss"] = float(np.max(weighted(F), initial=0.0))
+            entry["objective"] = (float(np.sum(weighted(F) ** 2)) if method == "lsq"
+                                  else entry["max_weighted_miss"])
+        history.append(entry)
+        if on_evaluation is not None:
+            on_evaluation(entry)
+
+    # constraint rows c(z) >= 0 of goal attainment, per target: upper side wγ - (F - hi),
+    # lower side wγ + (F - lo)
+    def sides(t):
+        lo, hi = t.band if t.band is not None else (t.goal, t.goal)
+        out = []
+        if t.sense in ("both", "at_most"):
+            out.append((+1.0, hi))
+        if t.sense in ("both", "at_least"):
+            out.append((-1.0, lo))
+        return out
+
+    rows = [(i, sgn, ref) for i, t in enumerate(targets) for sgn, ref in sides(t)]
+    n = len(groups)
+    scale = np.array([t.weight if t.weight > 0 else 1e-3 * max(1.0, abs(t.goal)) for t in targets])
+
+    def accepted(x):
+        ok_, F, Gx = evaluate(x)
+        if not ok_:
+            raise _Rejected(F)
+        return F, Gx
+
+    def resid(F):
+        return np.array([t.distance(f) for t, f in zip(targets, F)]) / scale
+
+    if method == "goal":
+        def fun(z):
+            return z[-1]
+
+        def jac(z):
+            g = np.zeros(n + 1)
+            g[-1] = 1.0
+            return g
+
+        def cons(z):
+            F, _ = accepted(z[:n])
+            return np.array([w[i] * z[-1] - sgn * (F[i] - ref) for i, sgn, ref in rows])
+
+        def cons_jac(z):
+            _, Gx = accepted(z[:n])
+            J = np.zeros((len(rows), n + 1))
+            for k, (i, sgn, ref) in enumerate(rows):
+                J[k, :n] = -sgn * Gx[i]
+                J[k, -1] = w[i]
+            return J
+
+        def run(x_start, lo, hi, callback):
+            F, _ = accepted(x_start)
+            z0 = np.append(x_start, float(np.max(weighted(F), initial=0.0)) + 1e-3)
+            res = minimize(fun, z0, jac=jac, method="SLSQP", bounds=list(zip(lo, hi)) + [(None, None)],
+                           constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                           options={"maxiter": max_iterations, "ftol": tolerance},
+                           callback=lambda zk: callback(zk[:n]))
+            return res, res.x[:n]
+    else:
+        def fun(x):
+            r = resid(accepted(x)[0])
+            return float(r @ r)
+
+        def jac(x):
+            F, Gx = accepted(x)
+            r = resid(F)
+            active = np.array([t.distance(f) != 0.0 for t, f in zip(targets, F)], float)
+            return 2.0 * ((r * active / scale) @ Gx)
+
+        def run(x_start, lo, hi, callback):
+            res = minimize(fun, x_start, jac=jac, method="SLSQP", bounds=list(zip(lo, hi)),
+                           options={"maxiter": max_iterations, "ftol": tolerance * 1e-3}, callback=callback)
+            return res, res.x
+
+    # every iterate must be a converged equilibrium: a trial point without one stops the run,
+    # which restarts from the last accepted iterate inside a box shrunk to half the distance
+    # to the rejected point (a trust region); a run that ends on that box's edge widens it
+    state = {"x": x0.copy()}
+
+    def callback(xk):
+        counters["iterations"] += 1
+        state["x"] = np.array(xk, float)
+        record(xk, "iterate")
+
+    radius = np.inf
+    res = None
+    x_best = x0
+    for _restart in range(30):
+        lo = np.maximum(x_lo, state["x"] - radius)
+        hi = np.minimum(x_hi, state["x"] + radius)
+        try:
+            res, x_best = run(state["x"], lo, hi, callback)
+        except _Rejected:
+            bad = last_rejected["x"]
+            radius = 0.5 * float(np.max(np.abs(bad - state["x"]), initial=0.0))
+            if radius < 1e-8:
+                res = _Stopped("stopped where the varied model has no equilibrium nearby (a fold or lock-up)")
+                x_best = state["x"]
+                break
+            continue
+        ok_, _, _ = evaluate(x_best)
+        state["x"] = x_best
+        on_edge = np.isfinite(radius) and np.any((np.abs(x_best - lo) < 1e-9) & (lo > x_lo)
+                                                 | (np.abs(x_best - hi) < 1e-9) & (hi < x_hi))
+        if not on_edge:
+            break
+        radius *= 2.0
+    ok, F_best, _ = evaluate(x_best)
+    if not ok:  # the optimiser's last point must be an accepted one; fall back to the best accepted iterate
+        accepted = [h for h in history if h["accepted"]]
+        raise InputError(f"the optimiser ended on a rejected variant ({F_best}); last accepted iterate: "
+                         f"{accepted[-1] if accepted else 'none'}")
+    record(x_best, "final")
+    values = rates_at(x_best)
+    rates = _rates_dict(base, params, values)
+    elapsed = time.perf_counter() - t0
+    t_rows = []
+    unmet = []
+    for t, f0, f in zip(targets, F0, F_best):
+        miss = t.distance(f)
+        met = abs(miss) <= t.met_tolerance
+        t_rows.append({"output": t.output, "unit": units.get(t.output, ""), "goal": t.goal, "weight": t.weight,
+                       "sense": t.sense, "band": list(t.band) if t.band else None, "mode": t.mode,
+                       "load": dict(t.load), "initial": float(f0), "achieved": float(f), "miss": float(miss),
+                       "met": bool(met)})
+        if not met:
+            where = f"band [{t.band[0]:.6g}, {t.band[1]:.6g}]" if t.band else f"goal {t.goal:.6g}"
+            unmet.append(f"{t.output} = {f:.6g} {units.get(t.output, '')} vs {where} "
+                         f"(off by {miss:+.4g} {units.get(t.output, '')})")
+    v_rows = []
+    for g, members in enumerate(groups):
+        for m in members:
+            p = params[m]
+            lo, hi = math.exp(x_lo[g]) * p.value, math.exp(x_hi[g]) * p.value
+            opt = values[m] / p.si_per_unit
+            v_rows.append({"name": p.name, "unit": p.unit, "initial": p.value, "optimised": opt, "lower": lo,
+                           "upper": hi, "at_bound": bool(abs(x_best[g] - x_lo[g]) < 1e-9 or abs(x_best[g] - x_hi[g]) < 1e-9),
+                           "group": g})
+    converged = bool(res.success) and not unmet
+    if unmet:
+        message = ("targets not met (conflicting or out of reach within the bounds): " + "; ".join(unmet)
+                   + f"; optimiser: {res.message}")
+    else:
+        message = f"every target met; optimiser: {res.message}"
+    return OptimisationResult(converged, message, method, t_rows, v_rows, history,
+                              sens_mod.with_rates(base, rates), rates, elapsed, counters["iterations"],
+                              counters["evaluations"], counters["rejected"])
+
+
+def _metric_names(susp_by_mode, targets) -> set:
+    """Which target outputs are compliance metrics (names as in metrics.csv)."""
+    from .sensitivity import output_catalogue
+    names = set()
+    for t in targets:
+        susp = susp_by_mode[t.mode]
+        known = {n for n, _ in output_catalogue(susp)}
+        if t.output in known or t.output.startswith("chassis_reactions."):
+            continue
+        names.add(t.output)
+    return names
+
+
+def _variables(susp, v: Variables):
+    """Parameters, tie groups (lists of parameter indices), log bounds per group."""
+    allp = sens_mod.parameters(susp, kinds=("bushings", "spring"))
+    names = [p.name for p in allp]
+    chosen = [p for p in allp if any(fnmatch.fnmatchcase(p.name, pat) for pat in v.include)
+              and not any(fnmatch.fnmatchcase(p.name, pat) for pat in v.exclude)]
+    for pat in v.include:
+        if not any(fnmatch.fnmatchcase(n, pat) for n in names):
+            raise InputError(f"[variables].include: no rate matches {pat!r} (rates: bushings.<name>.k_trans|k_rot.x|y|z, "
+                             "spring.rate)")
+    if not chosen:
+        raise InputError("[variables]: no rate is left to optimise")
+    index = {p.name: i for i, p in enumerate(chosen)}
+    groups, seen = [], set()
+    for g in v.tie:
+        for nme in g:
+            if nme not in index:
+                raise InputError(f"[variables].tie: '{nme}' is not one of the optimised rates")
+            if nme in seen:
+                raise InputError(f"[variables].tie: '{nme}' is in two groups")
+            seen.add(nme)
+        groups.append([index[nme] for nme in g])
+    groups += [[i] for i, p in enumerate(chosen) if p.name not in seen]
+    x_lo, x_hi = [], []
+    for members in groups:
+        lo, hi = -math.inf, math.inf
+        for m in members:
+            p = chosen[m]
+            a, b = math.log(v.relative[0]), math.log(v.relative[1])
+            for pat, (alo, ahi) in v.absolute.items():
+                if fnmatch.fnmatchcase(p.name, pat):
+                    a, b = math.log(alo / p.value), math.log(ahi / p.value)
+            lo, hi = max(lo, a), min(hi, b)
+        if lo > 0 or hi < 0:
+            raise InputError(f"[variables].bounds: the initial value of {chosen[members[0]].name} "
+                             f"({chosen[members[0]].value:g} {chosen[members[0]].unit}) is outside its bounds")
+        if lo > hi:
+            raise InputError(f"[variables]: the bounds of tied group {[chosen[m].name for m in members]} do not overlap")
+        x_lo.append(lo)
+        x_hi.append(hi)
+    return chosen, groups, np.array(x_lo), np.array(x_hi)
+
+
+def _rates_dict(susp, params, values) -> dict:
+    out = {}
+    for p, v in zip(params, values):
+        if p.kind == "spring":
+            out["spring"] = v
+            continue
+        name, what, i = p.target
+        b = next(e for e in susp.bushings if e.name == name)
+        d = out.setdefault(name, {"k_trans": b.k_trans.copy(), "k_rot": b.k_rot.copy()})
+        d[what][i] = v
+    return out
+
+
+def _inputs(load: dict):
+    kw = {k: float(load[k]) for k in LOAD_KEYS if k in load}
+    wl = WheelLoad.from_engineering(**kw, load_point=load.get("load_point", "moving"))
+    wt = load.get("wheel_travel")
+    return wl, float(load.get("rack_travel", 0.0)) * 1e-3, None if wt is None else float(wt) * 1e-3
+
+
+def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options=None):
+    """Target values F [their units] and dF/dk [per SI rate] at rates ``values``."""
+    from .solve import solve
+
+    F = np.zeros(len(targets))
+    G = np.zeros((len(targets), len(params)))
+    for (mode, _), idx in cases.items():
+        base = susp_by_mode[mode]
+        own = [j for j, p in enumerate(params) if mode == "compliant" or p.kind == "spring"]
+        rates = _rates_dict(base, [params[j] for j in own], [values[j] for j in own])
+        susp = sens_mod.with_rates(base, rates)
+        load, rack, travel = _inputs(targets[idx[0]].load)
+        eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=solve_options)
+        if not eq.converged:
+            raise _Rejected(f"{mode} variant under {targets[idx[0]].load}: {eq.status}: {eq.message}")
+        outs = sorted({targets[i].output for i in idx if targets[i].output not in metric_names})
+        use_metrics = any(targets[i].output in metric_names for i in idx)
+        own_params = [params[j] for j in own]
+        s = sens_mod.sensitivity(eq, params=[p for p in sens_mod.parameters(susp, kinds=("bushings", "spring"))
+                                             if p.name in {q.name for q in own_params}],
+                                 outputs=outs if outs else [], metrics=use_metrics)
+        names = [nm for nm, _ in s.outputs]
+        col = {p.name: k for k, p in enumerate(s.parameters)}
+        for i in idx:
+            t = targets[i]
+            if t.output not in names:
+                raise InputError(f"target '{t.output}': not an output or compliance metric of the model "
+                                 f"(see 'kcsusp sensitivity --json' for the names)")
+            r = names.index(t.output)
+            units[t.output] = s.outputs[r][1]
+            F[i] = s.values[r]
+            for j in own:
+                # derivatives are per engineering unit; the chain rule wants per SI unit
+                G[i, j] = s.derivatives[r, col[params[j].name]] / params[j].si_per_unit
+    return F, G
+
+
+# ---------------------------------------------------------------------- writing
+
+def write_model(result: OptimisationResult, model_path, out_path, *, note: str = "") -> Path:
+    """The model's hardpoint file with the optimised rates written in (the file's own units,
+    comments kept), checked by reading it back."""
+    from .spec import load_spec
+    from .units import UnitSystem
+
+    model_path, out_path = Path(model_path), Path(out_path)
+    text = model_path.read_text()
+    raw = tomllib.loads(text)
+    units = UnitSystem(raw["model"]["units"], source=str(model_path))
+    lines = text.splitlines()
+    section = None
+    done = set()
+    fmt = lambda v: f"{v:.9g}"  # noqa: E731
+    for k, line in enumerate(lines):
+        m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
+        if m:
+            section = m.group(1).strip()
+            continue
+        m = re.match(r"(\s*)(k_trans|k_rot|rate)(\s*=\s*)(\[[^\]]*\]|[-+0-9.eE]+)(.*)$", line)
+        if not m or section is None:
+            continue
+        key = m.group(2)
+        if section == "spring" and key == "rate" and "spring" in result.rates:
+            new = fmt(result.rates["spring"] / units.stiffness)
+        elif section.startswith("bushings.") and key in ("k_trans", "k_rot") and section[9:] in result.rates:
+            si = units.stiffness if key == "k_trans" else units.rot_stiffness
+            new = "[" + ", ".join(fmt(v / si) for v in result.rates[section[9:]][key]) + "]"
+        else:
+            continue
+        lines[k] = f"{m.group(1)}{key}{m.group(3)}{new}{m.group(5)}"
+        done.add((section, key))
+    header = f"# Rates optimised by kcsusp optimize{(': ' + note) if note else ''}"
+    out_path.write_text(header + "\n" + "\n".join(lines) + "\n")
+    spec = load_spec(out_path)
+    for name, r in result.rates.items():
+        if name == "spring":
+            ok = math.isclose(spec.spring.rate, r, rel_tol=1e-5)
+        else:
+            b = spec.bushings.get(name)
+            ok = b is not None and np.allclose(b.k_trans, r["k_trans"], rtol=1e-5) and np.allclose(b.k_rot, r["k_rot"], rtol=1e-5)
+        if not ok:
+            raise InputError(f"could not write the optimised rates of '{name}' into {out_path}: the model file "
+                             "gives them in a layout this writer does not edit (one key = value per line)")
+    return out_path
+
+
+def plot_history(result: OptimisationResult, path) -> Path:
+    """Convergence history: the largest weighted miss max_i |F_i - goal_i| / w_i (goal
+    attainment's gamma) or the least-squares objective per accepted evaluation; rejected
+    variants marked."""
+    from .plots import _figure
+
+    fig, axes = _figure(1, 1, (7.0, 4.0))
+    ax = axes[0][0]
+    acc = [h for h in result.history if h["accepted"]]
+    ax.semilogy([h["evaluation"] for h in acc], [max(h["objective"], 1e-16) for h in acc], ".-",
+                label="max weighted miss (gamma)" if result.method == "goal" else "sum of squared weighted misses")
+    rej = [h for h in result.history if not h["accepted"]]
+    if rej:
+        ax.plot([h["evaluation"] for h in rej], [1.0] * len(rej), "rx", label="rejected variant (no equilibrium)")
+    ax.set_xlabel("model evaluation (equilibrium + sensitivities)")
+    ax.set_ylabel("objective")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"convergence: {result.iterations} iterations, {result.evaluations} evaluations, {result.elapsed:.2f} s")
+    fig.savefig(path, dpi=110)
+    return Path(path)
+
+
+def run(model_path, targets_path, out_dir, *, method: str = "goal", plots: bool = True) -> tuple:
+    """``kcsusp optimize``: load the model (both modes when the targets need them) and the
+    targets, optimise, write ``targets.csv|parquet`` (initial, goal, weight, achieved),
+    ``variables.csv|parquet`` (initial, optimised, bounds), ``history.csv``, ``convergence.png``,
+    the optimised hardpoint file ``<stem>_optimised.toml`` and its URDF. Returns
+    (result, path of the optimised model file)."""
+    from .model import load_model
+    from .topologies import build_urdf
+    from .spec import load_spec
+
+    model_path = Path(model_path)
+    if model_path.suffix.lower() != ".toml":
+        raise InputError(f"{model_path}: optimisation writes a new hardpoint file, so it needs one (.toml)")
+    problem = load_targets(targets_path)
+    modes = sorted({t.mode for t in problem.targets} | {"compliant"})
+    susp = {m: load_model(model_path, mode=m) for m in modes}
+    result = optimise(susp, problem, method=method)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    import pandas as pd
+
+    for name, df in (("targets", result.targets_table()), ("variables", result.variables_table())):
+        flat = df.copy()
+        for col in ("band", "load"):
+            if col in flat:
+                flat[col] = flat[col].map(lambda v: "" if v is None else str(v))
+        flat.to_csv(out / f"{name}.csv", index=False)
+        flat.to_parquet(out / f"{name}.parquet", index=False)
+    pd.DataFrame(result.history).to_csv(out / "history.csv", index=False)
+    if plots:
+        plot_history(result, out / "convergence.png")
+    model_out = out / f"{model_path.stem}_optimised.toml"
+    write_model(result, model_path, model_out, note=f"{Path(targets_path).name}, method {method}")
+    urdf_dir = out / "urdf"
+    urdf_dir.mkdir(exist_ok=True)
+    (urdf_dir / f"{model_path.stem}_optimised.urdf").write_text(build_urdf(load_spec(model_out)))
+    return result, model_out
+
+
+def format_result(result: OptimisationResult) -> str:
+    lines = [f"{'converged' if result.converged else 'NOT CONVERGED'} ({result.method}): {result.message}",
+             f"{result.iterations} iterations, {result.evaluations} evaluations ({result.rejected} rejected "
+             f"variants without equilibrium), {result.elapsed:.2f} s", "",
+             f"{'target':<24}{'unit':>8}{'goal':>12}{'weight':>8}{'initial':>12}{'achieved':>12}  met"]
+    for t in result.targets:
+        lines.append(f"{t['output']:<24}{t['unit']:>8}{t['goal']:12.5g}{t['weight']:8.3g}{t['initial']:12.5g}"
+                     f"{t['achieved']:12.5g}  {'yes' if t['met'] else 'NO (off by %+.4g)' % t['miss']}")
+    lines += ["", f"{'variable':<40}{'unit':>10}{'initial':>12}{'optimised':>12}{'lower':>11}{'upper':>11}"]
+    for v in result.variables:
+        lines.append(f"{v['name']:<40}{v['unit']:>10}{v['initial']:12.5g}{v['optimised']:12.5g}"
+                     f"{v['lower']:11.4g}{v['upper']:11.4g}{'  at bound' if v['at_bound'] else ''}")
+    return "\n".join(lines)
