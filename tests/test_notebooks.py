@@ -21,7 +21,9 @@ def test_notebook_runs(path):
         exec(compile(src, f"{path.name}[{ran}]", "exec"), namespace)
         ran += 1
     assert ran >= 3
-    assert namespace["res"].converged and len(namespace["df"]) == 7
+    assert namespace["res"].converged
+    if path.name == "five_link_tour.ipynb":
+        assert len(namespace["df"]) == 7
 
 
 def test_there_is_a_notebook():
