@@ -93,6 +93,32 @@ def main(argv=None):
     rows.append(("  baseline scipy root, warm 250 N step", t_naive_warm,
                  f"success={sol.success}, {sol.nfev} residual calls"))
 
+    # sensitivities at the 5 kN equilibrium, against one cold solve of it
+    from kcsusp import optimize
+    from kcsusp.sensitivity import sensitivity
+
+    eq5 = solve(comp, load=W(fz=5000.0))
+    t_solve5, _ = median_time(lambda: solve(comp, load=W(fz=5000.0)), R)
+    rows.append(("cold compliant solve, design -> Fz 5000 N", t_solve5, "the reference for the rows below"))
+    geo = ["toe_deg", "camber_deg", "wheel_centre_mm.*", "contact_point_mm.*", "spring_*", "hardpoints_mm.*"]
+    t_sg, s = median_time(lambda: sensitivity(eq5, params=("bushings", "spring"), outputs=geo), R)
+    rows.append(("sensitivity: 25 rates x geometric outputs", t_sg,
+                 f"{len(s.outputs)} outputs, exact; {t_sg / t_solve5:.2f} x one solve"))
+    t_sa, s = median_time(lambda: sensitivity(eq5, params=("bushings", "spring")), max(3, R // 5))
+    rows.append(("sensitivity: 25 rates x every output", t_sa,
+                 f"{len(s.outputs)} outputs incl. bushings, reactions; {t_sa / t_solve5:.1f} x one solve"))
+    t_sm, s = median_time(lambda: sensitivity(eq5, params=("bushings", "spring"), outputs=[], metrics=True), 3)
+    rows.append(("sensitivity: 25 rates x compliance metrics", t_sm, f"{len(s.outputs)} metrics (tangent derivative)"))
+    t_sall, s = median_time(lambda: sensitivity(eq5), 1)
+    rows.append(("sensitivity: all parameters x every output", t_sall,
+                 f"{len(s.parameters)} parameters (geometry: 2 model rebuilds each), {len(s.outputs)} outputs"))
+    targets = MODEL.parent / "five_link_targets.toml"
+    problem = optimize.load_targets(targets)
+    t_opt, res_o = median_time(lambda: optimize.optimise(comp, problem), 3)
+    rows.append(("optimise 24 rates to 5 targets (goal attainment)", t_opt,
+                 f"{targets.name}: {res_o.iterations} iterations, {res_o.evaluations} evaluations, "
+                 f"{'every target met' if res_o.converged else 'NOT met'}"))
+
     # the full default K&C suite of the corner (no axle tests), without and with plots
     from kcsusp import rig
     from kcsusp.kc import run_kc
@@ -116,7 +142,8 @@ def main(argv=None):
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
     print("targets (issue 2): warm <= 1 ms, cold <= 5 ms, 41-point sweep <= 40 ms; "
-          "(issue 4): full corner suite < 1 s without plots")
+          "(issue 4): full corner suite < 1 s without plots; all-rate sensitivities < one solve, "
+          "24-rate 5-target optimisation < 2 s")
 
 
 if __name__ == "__main__":
