@@ -233,7 +233,8 @@ def _cmd_solve(args) -> int:
 def _cmd_sensitivity(args) -> int:
     import time
 
-    from .sensitivity import sensitivity, write_report
+    from .sensitivity import sensitivity
+    from .sensitivity_report import write_report
 
     kinds = tuple(k.strip() for k in args.params.split(",") if k.strip())
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else None

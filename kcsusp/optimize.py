@@ -30,184 +30,18 @@ import math
 import re
 import time
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, ModelFileError
-from .loads import WheelLoad
 from . import sensitivity as sens_mod
+from .errors import InputError
+from .loads import WheelLoad
+from .targets import LOAD_KEYS, Problem, Target, Variables, load_targets, targets_from_dict  # noqa: F401
+from .variants import parameters, with_rates
 
 METHODS = ("goal", "lsq")
-SENSES = ("both", "at_most", "at_least")
-LOAD_KEYS = {"fx": 1.0, "fy": 1.0, "fz": 1.0, "mx": 1.0, "my": 1.0, "mz": 1.0, "traction": 1.0}
-
-
-@dataclass(frozen=True)
-class Target:
-    """One K&C target: an output (or compliance metric) of the equilibrium under ``load``
-    (N, N*m; rack and wheel travel [mm]) in ``mode``."""
-
-    output: str
-    goal: float
-    weight: float
-    sense: str = "both"
-    band: tuple | None = None
-    load: dict = field(default_factory=dict)
-    mode: str = "compliant"
-    tolerance: float | None = None  # [output unit]; default 1e-3 * weight
-
-    def case(self) -> tuple:
-        return (self.mode, tuple(sorted(self.load.items())))
-
-    def distance(self, value: float) -> float:
-        """Signed miss [output unit]: > 0 outside the goal (too high), < 0 too low, 0 met
-        exactly (or inside the band / on the allowed side)."""
-        lo, hi = self.band if self.band is not None else (self.goal, self.goal)
-        if self.sense == "at_most":
-            return max(value - hi, 0.0)
-        if self.sense == "at_least":
-            return min(value - lo, 0.0)
-        if value > hi:
-            return value - hi
-        if value < lo:
-            return value - lo
-        return 0.0
-
-    @property
-    def met_tolerance(self) -> float:
-        if self.tolerance is not None:
-            return self.tolerance
-        return 1e-3 * self.weight if self.weight > 0 else 1e-9 * max(1.0, abs(self.goal))
-
-
-@dataclass(frozen=True)
-class Variables:
-    """Which rates move: ``include`` / ``exclude`` patterns over parameter names, bounds
-    (relative factors on the initial value, and absolute [lo, hi] per pattern in the
-    parameter's unit) and ties (each group moves by one common factor)."""
-
-    include: tuple = ("bushings.*.k_trans.*", "bushings.*.k_rot.*")
-    exclude: tuple = ()
-    relative: tuple = (0.1, 10.0)
-    absolute: dict = field(default_factory=dict)
-    tie: tuple = ()
-
-
-@dataclass(frozen=True)
-class Problem:
-    targets: tuple
-    variables: Variables
-    source: str | None = None
-
-
-# ---------------------------------------------------------------------- targets file
-
-def load_targets(path) -> Problem:
-    """Read a targets file (TOML; see docs/sensitivity.md for every field)."""
-    path = Path(path)
-    src = str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError("file not found", source=src) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelFileError(f"not valid TOML: {exc}", source=src) from None
-    return targets_from_dict(raw, source=src)
-
-
-def _num(v, where, src):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ModelFileError(f"{where} must be a finite number, got {v!r}", source=src)
-    return float(v)
-
-
-def targets_from_dict(raw: dict, *, source: str | None = None) -> Problem:
-    for key in raw:
-        if key not in ("target", "variables"):
-            raise ModelFileError(f"unknown table [{key}] (known: target, variables)", source=source)
-    items = raw.get("target")
-    if not isinstance(items, list) or not items:
-        raise ModelFileError("no [[target]] entries", source=source)
-    targets = []
-    for k, t in enumerate(items, 1):
-        where = f"target {k}"
-        known = ("output", "goal", "weight", "sense", "band", "load", "mode", "tolerance")
-        for key in t:
-            if key not in known:
-                raise ModelFileError(f"{where}: unknown key '{key}' (known: {', '.join(known)})", source=source)
-        if not isinstance(t.get("output"), str):
-            raise ModelFileError(f"{where}: 'output' (an output or metric name) is missing", source=source)
-        where = f"target {k} ({t['output']})"
-        band = t.get("band")
-        if band is not None:
-            if not isinstance(band, list) or len(band) != 2:
-                raise ModelFileError(f"{where}: band must be [lo, hi]", source=source)
-            band = (_num(band[0], f"{where} band", source), _num(band[1], f"{where} band", source))
-            if band[0] > band[1]:
-                raise ModelFileError(f"{where}: band lower end {band[0]} is above its upper end {band[1]}",
-                                     source=source)
-        if "goal" not in t and band is None:
-            raise ModelFileError(f"{where}: give a goal or a band", source=source)
-        goal = _num(t["goal"], f"{where} goal", source) if "goal" in t else 0.5 * (band[0] + band[1])
-        weight = _num(t.get("weight", 1.0), f"{where} weight", source)
-        if weight < 0:
-            raise ModelFileError(f"{where}: weight must be >= 0 (0: a hard constraint), got {weight}", source=source)
-        sense = t.get("sense", "both")
-        if sense not in SENSES:
-            raise ModelFileError(f"{where}: sense must be one of {', '.join(SENSES)}, got {sense!r}", source=source)
-        mode = t.get("mode", "compliant")
-        if mode not in ("compliant", "kinematic"):
-            raise ModelFileError(f"{where}: mode must be compliant or kinematic, got {mode!r}", source=source)
-        load = t.get("load", {})
-        if not isinstance(load, dict):
-            raise ModelFileError(f"{where}: load must be a table, e.g. {{ fz = 5000.0 }}", source=source)
-        clean = {}
-        for key, v in load.items():
-            if key not in (*LOAD_KEYS, "rack_travel", "wheel_travel", "load_point"):
-                raise ModelFileError(f"{where}: unknown load key '{key}' (known: {', '.join(LOAD_KEYS)}, "
-                                     "rack_travel, wheel_travel [mm], load_point)", source=source)
-            clean[key] = v if key == "load_point" else _num(v, f"{where} load.{key}", source)
-        tol = _num(t["tolerance"], f"{where} tolerance", source) if "tolerance" in t else None
-        targets.append(Target(t["output"], goal, weight, sense, band, clean, mode, tol))
-    v = raw.get("variables", {})
-    known = ("include", "exclude", "bounds", "tie")
-    for key in v:
-        if key not in known:
-            raise ModelFileError(f"[variables]: unknown key '{key}' (known: {', '.join(known)})", source=source)
-
-    def patterns(key, default):
-        val = v.get(key, default)
-        if isinstance(val, str):
-            val = [val]
-        if not isinstance(val, (list, tuple)) or not all(isinstance(p, str) for p in val):
-            raise ModelFileError(f"[variables].{key} must be a list of name patterns", source=source)
-        return tuple(val)
-
-    bounds = v.get("bounds", {})
-    if not isinstance(bounds, dict):
-        raise ModelFileError("[variables].bounds must be a table: { relative = [lo, hi], \"pattern\" = [lo, hi] }",
-                             source=source)
-    relative = (0.1, 10.0)
-    absolute = {}
-    for key, b in bounds.items():
-        if not isinstance(b, list) or len(b) != 2:
-            raise ModelFileError(f"[variables].bounds.{key} must be [lo, hi]", source=source)
-        lo, hi = _num(b[0], f"bounds.{key}", source), _num(b[1], f"bounds.{key}", source)
-        if not 0 < lo <= hi:
-            raise ModelFileError(f"[variables].bounds.{key} must satisfy 0 < lo <= hi, got [{lo}, {hi}]",
-                                 source=source)
-        if key == "relative":
-            relative = (lo, hi)
-        else:
-            absolute[key] = (lo, hi)
-    tie = v.get("tie", [])
-    if not isinstance(tie, list) or not all(isinstance(g, list) and all(isinstance(n, str) for n in g) for g in tie):
-        raise ModelFileError("[variables].tie must be a list of lists of parameter names", source=source)
-    variables = Variables(patterns("include", Variables.include), patterns("exclude", ()), relative, absolute,
-                          tuple(tuple(g) for g in tie))
-    return Problem(tuple(targets), variables, source)
 
 
 # ---------------------------------------------------------------------- result
@@ -479,7 +313,7 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     else:
         message = f"every target met; optimiser: {res.message}"
     return OptimisationResult(converged, message, method, t_rows, v_rows, history,
-                              sens_mod.with_rates(base, rates), rates, elapsed, counters["iterations"],
+                              with_rates(base, rates), rates, elapsed, counters["iterations"],
                               counters["evaluations"], counters["rejected"])
 
 
@@ -498,7 +332,7 @@ def _metric_names(susp_by_mode, targets) -> set:
 
 def _variables(susp, v: Variables):
     """Parameters, tie groups (lists of parameter indices), log bounds per group."""
-    allp = sens_mod.parameters(susp, kinds=("bushings", "spring"))
+    allp = parameters(susp, kinds=("bushings", "spring"))
     names = [p.name for p in allp]
     chosen = [p for p in allp if any(fnmatch.fnmatchcase(p.name, pat) for pat in v.include)
               and not any(fnmatch.fnmatchcase(p.name, pat) for pat in v.exclude)]
@@ -569,7 +403,7 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         base = susp_by_mode[mode]
         own = [j for j, p in enumerate(params) if mode == "compliant" or p.kind == "spring"]
         rates = _rates_dict(base, [params[j] for j in own], [values[j] for j in own])
-        susp = sens_mod.with_rates(base, rates)
+        susp = with_rates(base, rates)
         load, rack, travel = _inputs(targets[idx[0]].load)
         eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=solve_options)
         if not eq.converged:
@@ -577,7 +411,7 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         outs = sorted({targets[i].output for i in idx if targets[i].output not in metric_names})
         use_metrics = any(targets[i].output in metric_names for i in idx)
         own_params = [params[j] for j in own]
-        s = sens_mod.sensitivity(eq, params=[p for p in sens_mod.parameters(susp, kinds=("bushings", "spring"))
+        s = sens_mod.sensitivity(eq, params=[p for p in parameters(susp, kinds=("bushings", "spring"))
                                              if p.name in {q.name for q in own_params}],
                                  outputs=outs if outs else [], metrics=use_metrics)
         names = [nm for nm, _ in s.outputs]

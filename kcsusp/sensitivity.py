@@ -54,207 +54,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .elements import Bushing, CoilSpring
 from .errors import InputError
 from .solve import Equilibrium, _Problem
+from .variants import (KINDS, Parameter, _AXES, _design_spring_length, model_spec, parameters,  # noqa: F401
+                       spring_sizing, variant, with_geometry, with_rates)
 
-#: parameter kinds, in table order
-KINDS = ("bushings", "spring", "orientation", "hardpoints", "wheel")
-RATE_STEP = 1e-3  # relative step of the directional derivative for rates
+RATE_STEP = 1e-3  # relative step of the explicit partials of rates at fixed state
 GEOMETRY_STEP = 1e-5  # [m] or [rad] step of the geometric partials at fixed state
 STATE_STEP = 1e-5  # [m] largest point motion (rotations x 0.3 m) of a directional derivative
-_AXES = ("x", "y", "z")
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One model parameter: name, engineering unit, value in that unit, its kind and the
-    SI value of one engineering unit (``si_per_unit``)."""
-
-    name: str
-    unit: str
-    value: float
-    kind: str
-    si_per_unit: float
-    #: what it acts on: (bushing name, "k_trans"|"k_rot", axis) | (hardpoint, axis) | ...
-    target: tuple = ()
-
-    @property
-    def si_value(self) -> float:
-        return self.value * self.si_per_unit
-
-
-# ---------------------------------------------------------------------- parameters
-
-def parameters(susp, *, kinds=KINDS, spec=None) -> list:
-    """The parameters of ``susp`` of the given kinds (``bushings``: each bushing's six
-    rates; ``spring``: the coil spring rate; ``orientation``: each bushing's ZYX angles;
-    ``hardpoints``: every hardpoint coordinate; ``wheel``: the wheel radius). The geometric
-    kinds need the model's hardpoint table (``spec``, read from ``susp.source`` by default)."""
-    unknown = [k for k in kinds if k not in KINDS]
-    if unknown:
-        raise InputError(f"unknown parameter kind(s) {', '.join(unknown)} (known: {', '.join(KINDS)})")
-    if susp.is_axle:
-        raise InputError(f"sensitivities are computed per corner; model '{susp.name}' is an axle")
-    out = []
-    if "bushings" in kinds:
-        for b in susp.bushings:
-            for what, unit, si in (("k_trans", "N/mm", 1e3), ("k_rot", "N*mm/rad", 1e-3)):
-                for i, ax in enumerate(_AXES):
-                    k = getattr(b, what)[i]
-                    out.append(Parameter(f"bushings.{b.name}.{what}.{ax}", unit, k / si, "bushings", si,
-                                         (b.name, what, i)))
-    if "spring" in kinds:
-        sp = susp.spring
-        out.append(Parameter("spring.rate", "N/mm", sp.rate / 1e3, "spring", 1e3, (sp.name,)))
-    geometric = [k for k in ("orientation", "hardpoints", "wheel") if k in kinds]
-    if geometric:
-        spec = spec if spec is not None else model_spec(susp)
-        if "orientation" in kinds:
-            for name, bs in spec.bushings.items():
-                angles = _zyx_angles(_file_rotation(bs.rotation, spec.side))
-                for i, ax in enumerate(("z", "y", "x")):
-                    out.append(Parameter(f"bushings.{name}.orientation_zyx.{ax}", "deg", math.degrees(angles[i]),
-                                         "orientation", math.pi / 180.0, (name, i)))
-        if "hardpoints" in kinds:
-            for name, p in spec.hardpoints.items():
-                for i, ax in enumerate(_AXES):
-                    out.append(Parameter(f"hardpoints.{name}.{ax}", "mm", p[i] * 1e3, "hardpoints", 1e-3, (name, i)))
-        if "wheel" in kinds:
-            out.append(Parameter("wheel.radius", "mm", spec.wheel.radius * 1e3, "wheel", 1e-3, ()))
-    return out
-
-
-def model_spec(susp):
-    """The hardpoint spec ``susp`` was built from (its ``.toml`` source, same side)."""
-    from .spec import load_spec
-
-    src = susp.source
-    if not src or not str(src).lower().endswith(".toml"):
-        raise InputError(f"model '{susp.name}' was not built from a hardpoint file (.toml): hardpoint, "
-                         "orientation and wheel-radius sensitivities need one")
-    return load_spec(src, side=susp.side)
-
-
-def spring_sizing(susp) -> str:
-    """Which spring sizing quantity the derivatives hold fixed, in words."""
-    sizing = susp.spring.sizing
-    if "design_load" in sizing:
-        return f"design_load = {sizing['design_load']:.6g} N held fixed (the free length follows the rate)"
-    if "preload" in sizing:
-        return f"preload = {sizing['preload']:.6g} N held fixed (the free length follows the rate)"
-    return f"free_length = {sizing['free_length'] * 1e3:.6g} mm held fixed"
-
-
-def _file_rotation(R, side):
-    # the file gives left-side orientations; a right-side model holds their mirror S R S
-    if side == "right":
-        S = np.diag([1.0, -1.0, 1.0])
-        return S @ R @ S
-    return R
-
-
-def _zyx_angles(R) -> np.ndarray:
-    """``[z, y, x]`` [rad] with ``R = Rz(z) Ry(y) Rx(x)`` (inverse of ``rotation_zyx``)."""
-    return np.array([math.atan2(R[1, 0], R[0, 0]), -math.asin(max(-1.0, min(1.0, R[2, 0]))),
-                     math.atan2(R[2, 1], R[2, 2])])
-
-
-def with_rates(susp, changes: dict):
-    """A copy of ``susp`` with new rates: ``changes`` maps bushing name -> ``{"k_trans":
-    [N/m] x3, "k_rot": [N*m/rad] x3}`` (either key optional) and ``"spring"`` -> rate [N/m].
-    The spring keeps the model file's sizing quantity (design load, preload or free length).
-    No file is read; the Pinocchio model is shared."""
-    elements = list(susp.elements)
-    corners = list(susp.corners)
-    known = {b.name for b in susp.bushings}
-    for key in changes:
-        if key != "spring" and key not in known:
-            raise InputError(f"model '{susp.name}' has no bushing '{key}' (bushings: {', '.join(sorted(known))})")
-    for i, e in enumerate(elements):
-        if isinstance(e, Bushing) and e.name in changes:
-            c = changes[e.name]
-            kt = np.asarray(c.get("k_trans", e.k_trans), float)
-            kr = np.asarray(c.get("k_rot", e.k_rot), float)
-            for what, k in (("k_trans", kt), ("k_rot", kr)):
-                if k.shape != (3,) or not (np.all(np.isfinite(k)) and np.all(k > 0)):
-                    raise InputError(f"bushing '{e.name}': {what} must be 3 finite positive rates, got {k.tolist()}")
-            elements[i] = Bushing(e.name, frame_i=e.frame_i, frame_j=e.frame_j, joint_a=e.joint_a,
-                                  joint_b=e.joint_b, k_trans=kt, k_rot=kr, mount=e.mount)
-    if "spring" in changes:
-        k_new = float(changes["spring"])
-        if not (math.isfinite(k_new) and k_new > 0):
-            raise InputError(f"spring rate must be finite and positive, got {k_new}")
-        corner = susp._single()
-        sp = corner.spring
-        L0 = _free_length_for_rate(susp, sp, k_new)
-        new = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
-                         rate=k_new, free_length=L0, mount=sp.mount, sizing=sp.sizing)
-        elements = [new if e is sp else e for e in elements]
-        corners = [dataclasses.replace(corner, spring=new)]
-    # the variant shares the model, so it shares the geometric caches (support indices, design
-    # wheel centre, scratch data) but not the batch evaluators, which hold their members' rates
-    cache = {k: v for k, v in susp._support_cache.items() if not (isinstance(k, tuple) and k and k[0] == "batch")}
-    return dataclasses.replace(susp, elements=tuple(elements), corners=tuple(corners), _support_cache=cache)
-
-
-def _design_spring_length(susp, sp) -> float:
-    key = ("sensitivity.design_spring_length", sp.frame1, sp.frame2)
-    cache = susp._support_cache
-    if key not in cache:
-        cache[key] = sp.length(susp.kinematics(susp.neutral()))
-    return cache[key]
-
-
-def _free_length_for_rate(susp, sp, k_new) -> float:
-    if "free_length" in sp.sizing:
-        return sp.free_length
-    L_d = _design_spring_length(susp, sp)
-    return L_d + sp.rate * (sp.free_length - L_d) / k_new  # design compression force held
-
-
-def with_geometry(susp, spec, param: Parameter, value_si: float):
-    """``susp`` rebuilt from ``spec`` with one geometric parameter set to ``value_si``
-    [m or rad] (hardpoint coordinate, bushing ZYX angle, wheel radius)."""
-    from .conventions import mirror_rotation, rotation_zyx
-    from .model import suspension_from_urdf
-    from .topologies import build_urdf
-
-    if param.kind == "hardpoints":
-        name, i = param.target
-        hp = dict(spec.hardpoints)
-        p = hp[name].copy()
-        p[i] = value_si
-        hp[name] = p
-        new = dataclasses.replace(spec, hardpoints=hp)
-    elif param.kind == "orientation":
-        name, i = param.target
-        bs = spec.bushings[name]
-        angles = _zyx_angles(_file_rotation(bs.rotation, spec.side))
-        angles[i] = value_si
-        R = rotation_zyx(angles)
-        R = mirror_rotation(R) if spec.side == "right" else R
-        bushings = dict(spec.bushings)
-        bushings[name] = dataclasses.replace(bs, rotation=R)
-        new = dataclasses.replace(spec, bushings=bushings)
-    elif param.kind == "wheel":
-        new = dataclasses.replace(spec, wheel=dataclasses.replace(spec.wheel, radius=value_si))
-    else:
-        raise InputError(f"{param.name} is not a geometric parameter")
-    return suspension_from_urdf(build_urdf(new), mode=susp.mode, source=susp.source)
-
-
-def variant(susp, param: Parameter, value_si: float, *, spec=None):
-    """``susp`` with ``param`` set to ``value_si`` (SI)."""
-    if param.kind == "bushings":
-        name, what, i = param.target
-        b = next(e for e in susp.bushings if e.name == name)
-        k = getattr(b, what).copy()
-        k[i] = value_si
-        return with_rates(susp, {name: {what: k}})
-    if param.kind == "spring":
-        return with_rates(susp, {"spring": value_si})
-    return with_geometry(susp, spec if spec is not None else model_spec(susp), param, value_si)
 
 
 # ---------------------------------------------------------------------- outputs
@@ -619,8 +426,9 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     of ``metrics.csv`` (lateral force steer, wheel rate, ...) evaluated at ``eq``: rates of
     the linearised equilibrium, whose derivatives need the derivative of the tangent along
     ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved
-    state, STATE_STEP, and on the moved model at fixed state, the parameter steps). Each derivative holds every other parameter of the model
-    file fixed, the spring's sizing quantity included (``Sensitivity.spring_sizing``)."""
+    state, STATE_STEP, and on the moved model at fixed state, the parameter steps). Each
+    derivative holds every other parameter of the model file fixed, the spring's sizing
+    quantity included (``Sensitivity.spring_sizing``)."""
     if not isinstance(eq, Equilibrium) or not eq.converged or eq.tangent is None:
         raise InputError("sensitivities need a converged equilibrium"
                          + (f": {eq.message}" if isinstance(eq, Equilibrium) else ""))
@@ -638,6 +446,22 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     outs = select_outputs(base, outputs) if outputs != [] else []
     names = [n for n, _ in outs]
     values = evaluate_outputs(base, names) if names else np.zeros(0)
+    state = _state_derivatives(eq, base, plist, spec)
+    D = _output_derivatives(eq, base, plist, names, state)
+    if metrics:
+        m_names, m_units, m_values = _metric_values(base)
+        D = np.vstack([D, _metric_derivatives(eq, plist, len(m_names), state)])
+        outs = outs + list(zip(m_names, m_units))
+        values = np.concatenate([values, m_values])
+    D *= np.array([p.si_per_unit for p in plist])[None, :]
+    dq, dlam_all, _ = state
+    return Sensitivity(eq, outs, values, plist, D, dq, dlam_all[:len(eq.multipliers)], spring_sizing(susp))
+
+
+def _state_derivatives(eq, base, plist, spec):
+    """``(dq/dp [nv, n], dlambda/dp [m, n] incl. active stops, {j: (model+, model-, step)})``
+    from one solve of the KKT system; the rebuilt models of geometric parameters are kept
+    for the output derivatives."""
     H, A = _constraint_rows(eq)
     nv, m = H.shape[0], A.shape[0]
     n = len(plist)
@@ -656,137 +480,78 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     K[:nv, nv:] = A.T
     K[nv:, :nv] = A
     sol = np.linalg.solve(K, -rhs) if n else np.zeros((nv + m, 0))  # LAPACK gesv, all parameters at once
-    dq, dlam_all = sol[:nv], sol[nv:]
+    return sol[:nv], sol[nv:], models
+
+
+def _moved(eq, dq, dlam, s, **changes):
+    """A probe at ``q (+) s dq``, ``lambda + s dlam`` (the active stops' multipliers last)."""
     n_eq = len(eq.multipliers)
-    D = np.zeros((len(names), n))
     mu0 = np.asarray(eq.bound_multipliers, float)
+    return _probe(eq, q=pin.integrate(eq.suspension.model, eq.q, s * dq),
+                  multipliers=eq.multipliers + s * dlam[:n_eq], bound_multipliers=tuple(mu0 + s * dlam[n_eq:]),
+                  **changes)
+
+
+def _state_step(eq, dq, dlam) -> float:
+    """The step along ``(dq, dlam)`` that moves no point by more than STATE_STEP."""
+    size = float(np.max(np.abs(dq * eq.suspension.coordinate_scale), initial=0.0))
+    size = max(size, float(np.max(np.abs(dlam), initial=0.0)) * 1e-9, 1e-300)
+    return STATE_STEP / size
+
+
+def _pair(eq, plist, j, models):
+    """The models at ``p_j +/- t`` and ``t`` (SI)."""
+    if j in models:
+        return models[j]
+    p = plist[j]
+    t = RATE_STEP * p.si_value
+    return variant(eq.suspension, p, p.si_value + t), variant(eq.suspension, p, p.si_value - t), t
+
+
+def _output_derivatives(eq, base, plist, names, state) -> np.ndarray:
+    """``d output / d p`` [output unit per SI unit]: state part (exact for geometric outputs,
+    a directional difference otherwise) plus the explicit part at fixed state."""
+    dq, dlam, models = state
+    D = np.zeros((len(names), len(plist)))
     geometric = [i for i, nm in enumerate(names) if _is_geometric(nm)]
     others = [i for i, nm in enumerate(names) if not _is_geometric(nm)]
-    geo_names = [names[i] for i in geometric]
     other_names = [names[i] for i in others]
-    # state part, geometric outputs: exact, O_q dq
-    if geometric and n:
-        D[geometric] = geometric_jacobian(base, geo_names) @ dq
-    scale = susp.coordinate_scale
+    if geometric and plist:
+        D[geometric] = geometric_jacobian(base, [names[i] for i in geometric]) @ dq
     for j, p in enumerate(plist):
-        # state part, other outputs (bushings, reactions): a directional derivative along
-        # (dq, dlam) at the equilibrium's own parameters; the step moves no point of the
-        # model by more than STATE_STEP
         if others:
-            size = float(np.max(np.abs(dq[:, j] * scale), initial=0.0))
-            size = max(size, float(np.max(np.abs(dlam_all[:, j]), initial=0.0)) * 1e-9, 1e-300)
-            tau = STATE_STEP / size
-            vals = []
-            for s in (tau, -tau):
-                probe = _probe(eq, q=pin.integrate(susp.model, eq.q, s * dq[:, j]),
-                               multipliers=eq.multipliers + s * dlam_all[:n_eq, j],
-                               bound_multipliers=tuple(mu0 + s * dlam_all[n_eq:, j]))
-                vals.append(evaluate_outputs(probe, other_names))
-            D[others, j] += (vals[0] - vals[1]) / (2 * tau)
-        # explicit part: the output's own dependence on the parameter at the fixed state
-        if j in models:
-            plus, minus, t = models[j]
+            tau = _state_step(eq, dq[:, j], dlam[:, j])
+            vp, vm = (evaluate_outputs(_moved(eq, dq[:, j], dlam[:, j], s), other_names) for s in (tau, -tau))
+            D[others, j] += (vp - vm) / (2 * tau)
+        if j in models:  # geometry: every output may depend on it explicitly
             rows, sub = list(range(len(names))), names
-        else:
-            if geometric:
-                D[geometric, j] += [_explicit_rate_term(base, names[i], p) for i in geometric]
+        else:  # rates: exact for geometric outputs, differences at fixed state for the others
+            D[geometric, j] += [_explicit_rate_term(base, names[i], p) for i in geometric]
             if not others:
                 continue
-            t = RATE_STEP * p.si_value
-            plus, minus = variant(susp, p, p.si_value + t), variant(susp, p, p.si_value - t)
             rows, sub = others, other_names
+        plus, minus, t = _pair(eq, plist, j, models)
         vp = evaluate_outputs(_probe(eq, suspension=plus), sub)
         vm = evaluate_outputs(_probe(eq, suspension=minus), sub)
         D[rows, j] += (vp - vm) / (2 * t)
-    if metrics:
-        m_names, m_units, m_values = _metric_values(base)
-        DM = np.zeros((len(m_names), n))
-        for j, p in enumerate(plist):
-            size = max(float(np.max(np.abs(dq[:, j] * scale), initial=0.0)), 1e-300)
-            tau = STATE_STEP / size
-            vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
-                                                  eq.multipliers + s * dlam_all[:n_eq, j],
-                                                  mu0 + s * dlam_all[n_eq:, j]))[2] for s in (tau, -tau)]
-            DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
-            if j in models:
-                plus, minus, t = models[j]
-            else:
-                t = RATE_STEP * p.si_value
-                plus, minus = variant(susp, p, p.si_value + t), variant(susp, p, p.si_value - t)
-            vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0))[2] for model in (plus, minus)]
-            DM[:, j] += (vals[0] - vals[1]) / (2 * t)
-        D = np.vstack([D, DM])
-        outs = outs + list(zip(m_names, m_units))
-        values = np.concatenate([values, m_values])
-    D *= np.array([p.si_per_unit for p in plist])[None, :]
-    return Sensitivity(eq, outs, values, plist, D, dq, dlam_all[:n_eq], spring_sizing(susp))
+    return D
 
 
-# ---------------------------------------------------------------------- report
-
-#: outputs drawn in the heat map and as bar charts (every output is in the tables)
-HEADLINE = ("toe_deg", "camber_deg", "wheel_centre_mm.x", "wheel_centre_mm.y", "wheel_centre_mm.z",
-            "contact_point_mm.x", "contact_point_mm.y", "contact_point_mm.z", "spring_length_mm", "spring_force_N",
-            "lateral_force_steer", "lateral_force_camber", "braking_steer", "traction_steer", "wheel_rate")
-
-
-def write_report(sens: Sensitivity, out_dir, *, top: int = 12, plots: bool = True) -> list:
-    """Write the tables (CSV and Parquet: ``derivatives``, ``normalised`` (outputs x
-    parameters), ``ranked`` (tidy, ranked per output), ``outputs``, ``parameters``), a
-    heat map of the normalised derivatives of the headline outputs (each row scaled by its
-    largest entry) and one ranked bar chart per headline output (its ``top`` parameters).
-    Returns the paths written."""
-    from pathlib import Path
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    tables = {"derivatives": sens.table().reset_index(), "normalised": sens.table(normalised=True).reset_index(),
-              "ranked": sens.ranked(), "outputs": sens.outputs_table(), "parameters": sens.parameters_table()}
-    for name, df in tables.items():
-        for ext in ("csv", "parquet"):
-            path = out / f"{name}.{ext}"
-            df.to_csv(path, index=False) if ext == "csv" else df.to_parquet(path, index=False)
-            written.append(path)
-    if plots:
-        written += _plots(sens, out, top)
-    return written
-
-
-def _plots(sens, out, top) -> list:
-    from .plots import _figure
-
-    names = [n for n, _ in sens.outputs]
-    rows = [names.index(h) for h in HEADLINE if h in names] or list(range(min(len(names), 12)))
-    if not rows or not sens.parameters:
-        return []
-    norm = sens.normalised[rows]
-    scale = np.max(np.abs(norm), axis=1, keepdims=True)
-    rel = np.divide(norm, scale, out=np.zeros_like(norm), where=scale > 0)
-    n_p = len(sens.parameters)
-    fig, axes = _figure(1, 1, (max(6.0, 0.18 * n_p + 3.0), 0.35 * len(rows) + 2.8))
-    ax = axes[0][0]
-    im = ax.imshow(rel, cmap="RdBu_r", vmin=-1.0, vmax=1.0, aspect="auto", interpolation="nearest")
-    ax.set_yticks(range(len(rows)), [f"{names[i]} [{sens.outputs[i][1]}]" for i in rows], fontsize=7)
-    ax.set_xticks(range(n_p), [p.name for p in sens.parameters], rotation=90, fontsize=5 if n_p > 40 else 7)
-    fig.colorbar(im, ax=ax, label="effect of +1 % of the parameter / largest effect on that output")
-    ax.set_title(f"{sens.equilibrium.suspension.name} ({sens.equilibrium.suspension.mode}): normalised sensitivities")
-    paths = [out / "heatmap.png"]
-    fig.savefig(paths[0], dpi=110)
-    bars = out / "bars"
-    bars.mkdir(exist_ok=True)
-    for i in rows:
-        r = sens.ranked(names[i]).head(top)
-        fig, axes = _figure(1, 1, (7.0, 0.32 * len(r) + 1.6))
-        ax = axes[0][0]
-        vals = r["normalised"].to_numpy()[::-1]
-        ax.barh(range(len(r)), vals, color=["#c0392b" if v > 0 else "#2471a3" for v in vals])
-        ax.set_yticks(range(len(r)), list(r["parameter"])[::-1], fontsize=7)
-        ax.set_xlabel(f"change of {names[i]} for +1 % of the parameter [{sens.outputs[i][1]}]")
-        ax.axvline(0.0, color="k", lw=0.6)
-        ax.grid(True, axis="x", alpha=0.3)
-        ax.set_title(f"{names[i]}: the {len(r)} parameters that matter most", fontsize=9)
-        path = bars / f"{names[i].replace('.', '_')}.png"
-        fig.savefig(path, dpi=110)
-        paths.append(path)
-    return paths
+def _metric_derivatives(eq, plist, n_metrics, state) -> np.ndarray:
+    """``d metric / d p`` [metric unit per SI unit]: the metric through the exact tangent at
+    the moved state, and on the moved model at fixed state."""
+    dq, dlam, models = state
+    susp = eq.suspension
+    mu0 = np.asarray(eq.bound_multipliers, float)
+    n_eq = len(eq.multipliers)
+    DM = np.zeros((n_metrics, len(plist)))
+    for j in range(len(plist)):
+        tau = _state_step(eq, dq[:, j], np.zeros(0))
+        vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
+                                              eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]))[2]
+                for s in (tau, -tau)]
+        DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
+        plus, minus, t = _pair(eq, plist, j, models)
+        vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0))[2] for model in (plus, minus)]
+        DM[:, j] += (vals[0] - vals[1]) / (2 * t)
+    return DM

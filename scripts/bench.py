@@ -112,7 +112,7 @@ def main(argv=None):
     t_sall, s = median_time(lambda: sensitivity(eq5), 1)
     rows.append(("sensitivity: all parameters x every output", t_sall,
                  f"{len(s.parameters)} parameters (geometry: 2 model rebuilds each), {len(s.outputs)} outputs"))
-    targets = MODEL.parent / "five_link_targets.toml"
+    targets = MODEL.parent / "targets" / "five_link_targets.toml"
     problem = optimize.load_targets(targets)
     t_opt, res_o = median_time(lambda: optimize.optimise(comp, problem), 3)
     rows.append(("optimise 24 rates to 5 targets (goal attainment)", t_opt,

@@ -126,7 +126,7 @@ def test_cli_optimize_on_the_shipped_targets_writes_a_model_kc_accepts(tmp_path,
     ``kcsusp solve`` and ``kcsusp kc`` accept, reproducing the achieved values."""
     from kcsusp.cli import main
 
-    targets = ROOT / "models" / "five_link_targets.toml"
+    targets = ROOT / "models" / "targets" / "five_link_targets.toml"
     code = main(["optimize", str(FIVE_LINK_TOML), str(targets), "--out", str(tmp_path), "--json"])
     d = json.loads(capsys.readouterr().out)
     assert code == 0 and d["converged"], d["message"]
