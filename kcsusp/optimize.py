@@ -284,6 +284,21 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     values = rates_at(x_best)
     rates = _rates_dict(base, params, values)
     elapsed = time.perf_counter() - t0
+    t_rows, unmet = _target_rows(targets, F0, F_best, units)
+    v_rows = _variable_rows(params, groups, values, x_best, x_lo, x_hi)
+    converged = bool(res.success) and not unmet
+    if unmet:
+        message = ("targets not met (conflicting or out of reach within the bounds): " + "; ".join(unmet)
+                   + f"; optimiser: {res.message}")
+    else:
+        message = f"every target met; optimiser: {res.message}"
+    return OptimisationResult(converged, message, method, t_rows, v_rows, history,
+                              with_rates(base, rates), rates, elapsed, counters["iterations"],
+                              counters["evaluations"], counters["rejected"])
+
+
+def _target_rows(targets, F0, F_best, units):
+    """Per target: goal, initial, achieved, signed miss, met; and sentences for those not met."""
     t_rows = []
     unmet = []
     for t, f0, f in zip(targets, F0, F_best):
@@ -297,6 +312,11 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
             where = f"band [{t.band[0]:.6g}, {t.band[1]:.6g}]" if t.band else f"goal {t.goal:.6g}"
             unmet.append(f"{t.output} = {f:.6g} {units.get(t.output, '')} vs {where} "
                          f"(off by {miss:+.4g} {units.get(t.output, '')})")
+    return t_rows, unmet
+
+
+def _variable_rows(params, groups, values, x_best, x_lo, x_hi):
+    """Per rate: initial, optimised and bounds in its unit, at a bound, tie group."""
     v_rows = []
     for g, members in enumerate(groups):
         for m in members:
@@ -306,15 +326,7 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
             v_rows.append({"name": p.name, "unit": p.unit, "initial": p.value, "optimised": opt, "lower": lo,
                            "upper": hi, "at_bound": bool(abs(x_best[g] - x_lo[g]) < 1e-9 or abs(x_best[g] - x_hi[g]) < 1e-9),
                            "group": g})
-    converged = bool(res.success) and not unmet
-    if unmet:
-        message = ("targets not met (conflicting or out of reach within the bounds): " + "; ".join(unmet)
-                   + f"; optimiser: {res.message}")
-    else:
-        message = f"every target met; optimiser: {res.message}"
-    return OptimisationResult(converged, message, method, t_rows, v_rows, history,
-                              with_rates(base, rates), rates, elapsed, counters["iterations"],
-                              counters["evaluations"], counters["rejected"])
+    return v_rows
 
 
 def _metric_names(susp_by_mode, targets) -> set:
