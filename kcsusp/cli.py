@@ -60,9 +60,10 @@ def _parser() -> argparse.ArgumentParser:
                                     "map and ranked bar charts. The spring's sizing quantity (design load, "
                                     "preload or free length) is held fixed. Exit 0, 2 not converged, 1 bad input.")
     _add_solve_flags(se)
-    se.add_argument("--params", metavar="LIST", default="bushings,spring,orientation,hardpoints,wheel",
+    se.add_argument("--params", metavar="LIST", default=None,
                     help="parameter kinds: bushings (six rates each), spring (rate), orientation (ZYX angles), "
-                         "hardpoints (coordinates), wheel (radius) (default all)")
+                         "hardpoints (coordinates), wheel (radius) (default all for a hardpoint file; "
+                         "bushings,spring for a URDF)")
     se.add_argument("--outputs", metavar="PATTERNS", default=None,
                     help="comma-separated glob patterns over output names, e.g. 'toe_deg,wheel_centre_mm.*' "
                          "(default all)")
@@ -236,7 +237,9 @@ def _cmd_sensitivity(args) -> int:
     from .sensitivity import sensitivity
     from .sensitivity_report import write_report
 
-    kinds = tuple(k.strip() for k in args.params.split(",") if k.strip())
+    given = args.params or ("bushings,spring,orientation,hardpoints,wheel" if str(args.model).lower().endswith(".toml")
+                            else "bushings,spring")
+    kinds = tuple(k.strip() for k in given.split(",") if k.strip())
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else None
     res = _solve_from_flags(args)
     if not res.converged:

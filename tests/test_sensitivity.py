@@ -294,3 +294,28 @@ def test_compliance_metric_derivatives_match_resolved_metrics(compliant):
             err = np.abs(sens.derivatives[big, j] - ref[big]) / np.abs(ref[big])
             assert err.max() <= 1e-4, (p.name, np.array(names)[big][np.argmax(err)], err.max())
     assert set(checked) == {"bushings", "spring", "hardpoints", "orientation", "wheel"}
+
+
+def test_left_and_right_corners_have_mirrored_sensitivities(compliant, compliant_right):
+    """Mirror symmetry (y -> -y) under mirrored loads: toe, camber, wheel-centre x and z and
+    bushing forces along x have the same derivatives on both sides w.r.t. every rate and the
+    x, z hardpoint coordinates; w.r.t. a hardpoint's y (which is mirrored) they change sign;
+    wheel-centre y derivatives change sign w.r.t. the rates."""
+    outs = ["toe_deg", "camber_deg", "wheel_centre_mm.*", "bushings.lower_rear_inner.force_N.x"]
+    chosen = ["hardpoints.tierod_outer.x", "hardpoints.tierod_outer.y", "hardpoints.upper_front_inner.z"]
+    tables = []
+    for susp, s in ((compliant, 1.0), (compliant_right, -1.0)):
+        eq = solve(susp, load=kcsusp.WheelLoad.from_engineering(fz=5000.0, fy=s * 1500.0, fx=-800.0))
+        allp = {p.name: p for p in S.parameters(susp)}
+        params = S.parameters(susp, kinds=("bushings", "spring")) + [allp[n] for n in chosen]
+        tables.append(S.sensitivity(eq, params=params, outputs=outs).table())
+    left, right = tables
+    same = ["toe_deg", "camber_deg", "wheel_centre_mm.x", "wheel_centre_mm.z", "bushings.lower_rear_inner.force_N.x"]
+    flip_cols = ["hardpoints.tierod_outer.y"]
+    keep_cols = [c for c in left.columns if c not in flip_cols]
+    scale = np.abs(left.loc[same]).to_numpy().max(axis=1, keepdims=True)
+    assert np.allclose(left.loc[same, keep_cols], right.loc[same, keep_cols], rtol=0, atol=1e-7 * scale)
+    assert np.allclose(left.loc[same, flip_cols], -right.loc[same, flip_cols], rtol=0, atol=1e-7 * scale)
+    rates = [c for c in left.columns if not c.startswith("hardpoints.")]
+    y = "wheel_centre_mm.y"
+    assert np.allclose(left.loc[y, rates], -right.loc[y, rates], rtol=0, atol=1e-7 * np.abs(left.loc[y, rates]).max())
