@@ -17,6 +17,8 @@ reaction moment about its mount is a difference of moments about the origin).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -46,6 +48,7 @@ def _reference(susp, spec, eq, p, names):
             e = solve(v, load=eq.inputs.load, rack_travel=eq.inputs.rack_travel,
                       wheel_travel=eq.inputs.wheel_travel, options=TIGHT)
             assert e.converged, e.message
+            assert len(e.active_bounds) == len(eq.active_bounds)  # the same active set
             vals.append(S.evaluate_outputs(e, names))
         return (vals[0] - vals[1]) / (2 * step) * p.si_per_unit
 
@@ -64,7 +67,7 @@ def _effects(sens) -> np.ndarray:
 
 
 def _check(model, mode, chosen, *, load, rack=0.0, travel=None):
-    susp = kcsusp.load_model(ROOT / "models" / model, mode=mode)
+    susp = kcsusp.load_model(model if isinstance(model, Path) else ROOT / "models" / model, mode=mode)
     spec = S.model_spec(susp)
     eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=TIGHT)
     assert eq.converged, eq.message
@@ -319,3 +322,19 @@ def test_left_and_right_corners_have_mirrored_sensitivities(compliant, compliant
     rates = [c for c in left.columns if not c.startswith("hardpoints.")]
     y = "wheel_centre_mm.y"
     assert np.allclose(left.loc[y, rates], -right.loc[y, rates], rtol=0, atol=1e-7 * np.abs(left.loc[y, rates]).max())
+
+
+def test_compliant_rack_against_its_stop_matches_resolves(tmp_path):
+    """A compliant steering rack (20 N/mm) pushed onto its 1 mm stop by an aligning torque:
+    the stop's row joins the KKT system and its multiplier's derivative carries the rack
+    reaction."""
+    text = (ROOT / "models" / "five_link.toml").read_text().replace(
+        "travel_limit = 80.0", "travel_limit = 1.0\nstiffness = 20.0")
+    path = tmp_path / "stopped.toml"
+    path.write_text(text)
+    load = kcsusp.WheelLoad.from_engineering(fz=4000.0, mz=60.0)
+    eq = solve(kcsusp.load_model(path), load=load, options=TIGHT)
+    assert eq.converged and eq.active_bounds
+    _, kinds, _ = _check(path, "compliant", ["bushings.lower_rear_inner.k_trans.y", "spring.rate",
+                                             "hardpoints.tierod_outer.x"], load=load)
+    assert "chassis_reactions.force_N" in kinds
