@@ -149,10 +149,20 @@ def with_rates(susp, changes: dict):
                          rate=k_new, free_length=L0, mount=sp.mount, sizing=sp.sizing)
         elements = [new if e is sp else e for e in elements]
         corners = [dataclasses.replace(corner, spring=new)]
-    # the variant shares the model, so it shares the geometric caches (support indices, design
-    # wheel centre, scratch data) but not the batch evaluators, which hold their members' rates
-    cache = {k: v for k, v in susp._support_cache.items() if not (isinstance(k, tuple) and k and k[0] == "batch")}
+    # the variant shares the model, so it shares the caches that depend on the geometry only
+    # (support indices, scratch data, design wheel centre and contact point); anything else
+    # (the batch evaluators hold their members' rates) is rebuilt for the variant
+    cache = {k: v for k, v in susp._support_cache.items() if _geometric_cache_key(k)}
     return dataclasses.replace(susp, elements=tuple(elements), corners=tuple(corners), _support_cache=cache)
+
+
+def _geometric_cache_key(key) -> bool:
+    if isinstance(key, bytes) or key in ("__data__", "design_wc"):
+        return True
+    if isinstance(key, tuple) and key:
+        return all(isinstance(k, (int, np.integer)) for k in key) or key[0] in (
+            "design_cp", "sensitivity.design_spring_length")
+    return False
 
 
 def _design_spring_length(susp, sp) -> float:
