@@ -32,11 +32,16 @@ Output derivatives ``dO/dp = O_q dq/dp + O_lambda dlam/dp + dO/dp|state``:
   derivative of a smooth function; the step moves no point by more than ``STATE_STEP`` =
   10 um, rotations counted at 0.3 m), exact to about 1e-8 relative;
 - the explicit part (a bushing's force on its own rate, a hardpoint's position on its own
-  coordinate, the spring force on the rate) is exact for geometric outputs and a central
-  difference at fixed state on the varied model otherwise (rates: +/- 0.1 %).
+  coordinate, the spring force on the rate): exact for rates on geometric outputs (only the
+  spring force depends on a rate at fixed state), otherwise a central difference at fixed
+  state on the varied model (rates: +/- 0.1 %; geometry: the rebuilt models);
+- compliance metrics (``metrics=True``): rates of the linearised equilibrium; their
+  derivative is a central difference of the metric through the exact tangent assembled at
+  the moved state (STATE_STEP) plus one on the varied model at fixed state.
 
 The tests check every parameter kind and output kind against finite differences of full
-re-solves (relative error <= 1e-5; reaction moments, whose round-off is larger, 1e-4).
+re-solves (relative error <= 1e-5; reaction moments and compliance metrics, whose round-off
+is larger, 1e-4).
 
 Global axes (ISO 8855: x forward, y left, z up); outputs and parameters in engineering
 units (mm, N, N*m, deg, N/mm, N*mm/rad); derivatives in output unit per parameter unit;
