@@ -268,13 +268,15 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
                 x_best = state["x"]
                 break
             continue
-        ok_, _, _ = evaluate(x_best)
         state["x"] = x_best
         on_edge = np.isfinite(radius) and np.any((np.abs(x_best - lo) < 1e-9) & (lo > x_lo)
                                                  | (np.abs(x_best - hi) < 1e-9) & (hi < x_hi))
         if not on_edge:
             break
         radius *= 2.0
+    else:
+        res = _Stopped("stopped after 30 restarts around variants without equilibrium")
+        x_best = state["x"]
     ok, F_best, _ = evaluate(x_best)
     if not ok:  # the optimiser's last point must be an accepted one; fall back to the best accepted iterate
         accepted = [h for h in history if h["accepted"]]
