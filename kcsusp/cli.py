@@ -56,7 +56,7 @@ def _parser() -> argparse.ArgumentParser:
                                     "outputs (toe, camber, wheel centre, contact point, spring, hardpoints, "
                                     "bushings, chassis reactions) with respect to the model's parameters, from "
                                     "the converged KKT system: raw and normalised (change of the output for +1 "
-                                    "%% of the parameter) tables as CSV and Parquet, ranked per output, a heat "
+                                    "% of the parameter) tables as CSV and Parquet, ranked per output, a heat "
                                     "map and ranked bar charts. The spring's sizing quantity (design load, "
                                     "preload or free length) is held fixed. Exit 0, 2 not converged, 1 bad input.")
     _add_solve_flags(se)
