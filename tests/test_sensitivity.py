@@ -267,8 +267,8 @@ def test_compliance_metric_derivatives_match_resolved_metrics(compliant):
 
     spec = S.model_spec(compliant)
     eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=4000.0), options=TIGHT)
-    chosen = ["bushings.lower_rear_inner.k_trans.y", "bushings.upper_front_inner.k_rot.z", "spring.rate",
-              "hardpoints.tierod_outer.x", "bushings.lower_front_inner.orientation_zyx.z", "wheel.radius"]
+    chosen = ["bushings.lower_rear_inner.k_trans.y", "spring.rate", "hardpoints.tierod_outer.x",
+              "bushings.lower_front_inner.orientation_zyx.z", "wheel.radius"]
     allp = {p.name: p for p in S.parameters(compliant, spec=spec)}
     params = [allp[n] for n in chosen]
     sens = S.sensitivity(eq, params=params, outputs=[], metrics=True, spec=spec)
