@@ -143,3 +143,22 @@ def test_cli_optimize_on_the_shipped_targets_writes_a_model_kc_accepts(tmp_path,
         value = solved[head] if not rest else solved[head]["xyz".index(rest[0])]
         assert value == pytest.approx(t["achieved"], abs=1e-6)
     assert main(["kc", model, "--tests", "lateral", "--no-plots", "--quiet", "--out", str(tmp_path / "kc")]) == 0
+
+
+def test_targets_in_both_modes_recover_the_rates_that_made_them(compliant, kinematic):
+    """A kinematic-mode target (only the spring rate acts there) and a compliant one under
+    another load: the spring rate and the bushing rate that produced the goals come back."""
+    truth_k = S.with_rates(kinematic, {"spring": 110e3})
+    truth_c = S.with_rates(compliant, {"spring": 110e3, "lower_rear_inner": {"k_trans": [3200e3, 300e3, 250e3]}})
+    z = S.evaluate_outputs(solve(truth_k, load=LOAD), ["wheel_centre_mm.z"])[0]
+    lateral = kcsusp.WheelLoad.from_engineering(fz=5000.0, fy=2000.0)
+    toe = S.evaluate_outputs(solve(truth_c, load=lateral), ["toe_deg"])[0]
+    raw = {"target": [{"output": "wheel_centre_mm.z", "goal": float(z), "weight": 1.0, "mode": "kinematic",
+                       "load": {"fz": 5000.0}},
+                      {"output": "toe_deg", "goal": float(toe), "weight": 0.1, "load": {"fz": 5000.0, "fy": 2000.0}}],
+           "variables": {"include": ["spring.rate", "bushings.lower_rear_inner.k_trans.y"]}}
+    res = O.optimise({"compliant": compliant, "kinematic": kinematic}, O.targets_from_dict(raw))
+    assert res.converged, res.message
+    got = {v["name"]: v["optimised"] for v in res.variables}
+    assert got["spring.rate"] == pytest.approx(110.0, rel=1e-6)
+    assert got["bushings.lower_rear_inner.k_trans.y"] == pytest.approx(300.0, rel=1e-5)
