@@ -186,6 +186,15 @@ def test_spring_rate_with_free_length_held_differs_from_design_load_held(complia
         derivs.append(sens.derivatives[:, 0])
     assert "free_length" in S.spring_sizing(by_length)
     assert not np.allclose(derivs[0], derivs[1], rtol=1e-2)
+    # the variant's free length is the one loading the file with that rate gives
+    from kcsusp.model import suspension_from_urdf
+    from kcsusp.topologies import build_urdf
+
+    spec = S.model_spec(compliant)
+    rebuilt = suspension_from_urdf(build_urdf(dataclasses.replace(
+        spec, spring=dataclasses.replace(spec.spring, rate=spec.spring.rate * 1.1))), mode="compliant")
+    assert S.with_rates(compliant, {"spring": sp.rate * 1.1}).spring.free_length == pytest.approx(
+        rebuilt.spring.free_length, rel=1e-12)
 
 
 def test_tables_rank_by_normalised_effect_and_json_has_the_documented_shape(compliant):
