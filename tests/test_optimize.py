@@ -95,7 +95,7 @@ def test_a_variant_that_folds_is_rejected_never_used(compliant):
     every iterate is a converged equilibrium, and the goal that lies short of the fold is met."""
     raw = {"target": [{"output": "wheel_centre_mm.z", "goal": 250.0, "weight": 1.0, "load": {"fz": 6000.0}}],
            "variables": {"include": ["spring.rate"], "bounds": {"relative": [0.02, 2.0]}}}
-    quick = SolveOptions(min_continuation_step=2.0 ** -3, max_iterations=25)  # a fold is found after a few halvings
+    quick = SolveOptions(limit_tolerance=2e-2, max_iterations=25)  # a fold is bracketed after a few halvings
     res = O.optimise(compliant, O.targets_from_dict(raw), method="goal", solve_options=quick)
     assert res.rejected >= 1
     assert any(not h["accepted"] and "fold" in h.get("reason", "") for h in res.history)

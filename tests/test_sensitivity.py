@@ -38,8 +38,12 @@ TOL_MOMENT = 1e-4
 
 def _reference(susp, spec, eq, p, names):
     """Central differences of re-solves at h, h/2, h/4, Richardson-extrapolated twice
-    (truncation O(h^6)) [output unit / param unit]."""
-    h = 4e-2 * p.si_value if p.kind in ("bushings", "spring") else 1.6e-4
+    (truncation O(h^6)) [output unit / param unit]. Angles step 1.6 mrad, which keeps the
+    re-solves' round-off (about 1e-13 m where a link's soft torsion leaves a point loosely
+    held) three orders below the differences; coordinates 0.16 mm, since 1.6 mm off the link
+    axis already tips the five-link's lower rear link over on its torsion bushing."""
+    h = (4e-2 * p.si_value if p.kind in ("bushings", "spring")
+         else 1.6e-3 if p.kind == "orientation" else 1.6e-4)
 
     def central(step):
         vals = []
