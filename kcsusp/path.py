@@ -34,7 +34,6 @@ import numpy as np
 import pinocchio as pin
 
 from . import stability
-from .kinematics import cross3
 from .loads import WheelLoad
 from .solve import (Equilibrium, Inputs, SolveOptions, _constraint_rows, _describe_inputs, _design_spring_length,
                     _finish, _Iterate, _input_vector, _lockup_text, _newton, _Problem, _start_multipliers,
@@ -108,7 +107,7 @@ class _Path:
 
 
 def _pose(susp, kin):
-    """Hardpoint positions [n, 3] and body rotations [njoints, 3, 3] of a configuration (copies)."""
+    """Hardpoint positions [n, 3] and body rotations [njoints - 1, 3, 3] of a configuration (copies)."""
     pts = np.array([kin.oMf[f].translation for f in susp.hardpoints.values()])
     rots = np.array([kin.oMi[j].rotation for j in range(1, susp.model.njoints)])
     return pts, rots
@@ -117,33 +116,33 @@ def _pose(susp, kin):
 def _motion(pose_a, pose_b):
     """(largest hardpoint displacement [m], largest body rotation [rad]) between two poses."""
     d = float(np.max(np.linalg.norm(pose_a[0] - pose_b[0], axis=1), initial=0.0))
-    ang = 0.0
-    for Ra, Rb in zip(pose_a[1], pose_b[1]):
-        c = (np.trace(Ra.T @ Rb) - 1.0) * 0.5
-        ang = max(ang, math.acos(max(-1.0, min(1.0, c))))
+    c = (np.einsum("kij,kij->k", pose_a[1], pose_b[1]) - 1.0) * 0.5  # cos of each relative rotation
+    ang = float(np.arccos(np.clip(np.min(c, initial=1.0), -1.0, 1.0)))
     return d, ang
+
+
+def _hardpoint_joints(susp):
+    """(joint index per hardpoint frame, hardpoint frame ids) of the hardpoints on moving bodies."""
+    cache = susp._support_cache
+    if "hardpoint_joints" not in cache:
+        frames = [f for f in susp.hardpoints.values() if susp.model.frames[f].parentJoint != 0]
+        cache["hardpoint_joints"] = (np.array([susp.model.frames[f].parentJoint - 1 for f in frames], int), frames)
+    return cache["hardpoint_joints"]
 
 
 def _rate_limits(susp, kin, tv):
     """(largest hardpoint speed [m per unit s], largest body angular speed [rad per unit s])
     along a tangent ``tv``."""
-    model = susp.model
-    twist = {}
-    wmax = 0.0
-    for j in range(1, model.njoints):
-        U, W = kin.body(j)
-        u, w = U @ tv, W @ tv
-        twist[j] = (u, w)
-        wmax = max(wmax, math.sqrt(float(w @ w)))
-    vmax = 0.0
-    for f in susp.hardpoints.values():
-        j = model.frames[f].parentJoint
-        if j == 0:
-            continue
-        u, w = twist[j]
-        v = u + cross3(w, kin.oMf[f].translation)
-        vmax = max(vmax, math.sqrt(float(v @ v)))
-    return vmax, wmax
+    J = np.array(kin._J[1:])  # [njoints - 1, 6, nv], WORLD
+    tw = J @ tv  # [njoints - 1, 6]: velocity of the origin point, angular velocity
+    u, w = tw[:, :3], tw[:, 3:]
+    wmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w), initial=0.0)))
+    idx, frames = _hardpoint_joints(susp)
+    if not frames:
+        return 0.0, wmax
+    p = np.array([kin.oMf[f].translation for f in frames])
+    v = u[idx] + np.cross(w[idx], p)
+    return float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v)))), wmax
 
 
 def _tangent(path: _Path, prob: _Problem, kin, diag):

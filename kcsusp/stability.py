@@ -24,7 +24,7 @@ import math
 import numpy as np
 import scipy.linalg as sla
 
-from .kinematics import cross3, point_jacobian
+from .kinematics import cross3, point_jacobian, skew
 
 
 class Reduced:
@@ -202,32 +202,43 @@ def _bushing_rigid_rows(b, kin):
     """The bushing's relative velocity components (in its frame I) that its kinematic
     equivalent holds rigid: translations for a ball, plus the link spin for a universal
     joint, plus the two cross rotations for a revolute, all six for a fixed joint."""
-    kind = getattr(b, "kinematic", None)
-    if kind in (None, "none"):
+    S = _rigid_selection(b)
+    if S is None:
         return None
-    oMi, oMj = kin.oMf[b.frame_i], kin.oMf[b.frame_j]
-    Ri = oMi.rotation
-    p = oMj.translation
+    Ri = kin.oMf[b.frame_i].rotation
+    p = kin.oMf[b.frame_j].translation
     Ub, Wb = kin.body(b.joint_b)
     Ua, Wa = kin.body(b.joint_a)
-    vel = Ri.T @ (point_jacobian(Ub, Wb, p) - point_jacobian(Ua, Wa, p))
-    ang = Ri.T @ (Wb - Wa)
+    dW = Wb - Wa
+    vel = (Ub - Ua) - skew(p) @ dW  # relative velocity of the material points at p
+    return S[:, :3] @ (Ri.T @ vel) + S[:, 3:] @ (Ri.T @ dW)
+
+
+def _rigid_selection(b):
+    """[k, 6] rows picking (translation, rotation) components in frame I (cached on the bushing)."""
+    cached = getattr(b, "_rigid_select", False)
+    if cached is not False:
+        return cached
+    kind = getattr(b, "kinematic", None)
     axes = getattr(b, "kinematic_axes", ())
+    eye = np.eye(6)
     if kind == "ball":
-        return vel
-    if kind == "fixed":
-        return np.vstack([vel, ang])
-    if kind == "universal":
-        a1, a2 = axes
-        e = cross3(a1, a2)
-        return np.vstack([vel, (e / np.linalg.norm(e)) @ ang])
-    if kind == "revolute":
+        S = eye[:3]
+    elif kind == "fixed":
+        S = eye
+    elif kind == "universal":
+        e = cross3(axes[0], axes[1])
+        S = np.vstack([eye[:3], np.concatenate([np.zeros(3), e / np.linalg.norm(e)])])
+    elif kind == "revolute":
         a = axes[0] / np.linalg.norm(axes[0])
         n1 = cross3(a, np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0]))
         n1 /= np.linalg.norm(n1)
         n2 = cross3(a, n1)
-        return np.vstack([vel, n1 @ ang, n2 @ ang])
-    return None
+        S = np.vstack([eye[:3], np.concatenate([np.zeros(3), n1]), np.concatenate([np.zeros(3), n2])])
+    else:
+        S = None
+    b._rigid_select = S
+    return S
 
 
 __all__ = ["Reduced", "reduced_tangent", "stiffness_margin", "is_unstable", "describe_mode",
