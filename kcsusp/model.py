@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from .constraints import AxisAlignment, BallJoint, DistanceLink, JointDriver, PointOnLine
+from . import nonlinear_io
 from .conventions import SIDES, contact_point
 from .elements import Bushing, CoilSpring, JointSpring
 from .errors import GeometryError, ModelFileError
@@ -374,8 +375,10 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                 closures.append(BallJoint(name, frame1=fi, frame2=fj, joint_a=joint_of(fi), joint_b=joint_of(fj)))
             continue
         ja = joint_of(fi)
-        elements.append(Bushing(name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
-                                k_trans=kt, k_rot=kr, mount=name if ja == 0 else None))
+        elements.append(nonlinear_io.make_bushing(name=name, frame_i=fi, frame_j=fj, joint_a=ja,
+                                                  joint_b=joint_of(fj), k_trans=kt, k_rot=kr,
+                                                  mount=name if ja == 0 else None,
+                                                  curves=nonlinear_io.bushing_curves(b, source)))
     # loop-closing rows between two frames: (tag, class, attribute names of the two frames)
     for tag, cls, (k1, k2) in (("ball", BallJoint, ("frame1", "frame2")),
                                ("point_on_line", PointOnLine, ("point_frame", "line_frame")),
@@ -419,6 +422,7 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                                     z0_left=float(d0.oMf[fl].translation[2]),
                                     z0_right=float(d0.oMf[fr].translation[2])))
 
+    elements.extend(nonlinear_io.elements_from_urdf(root, model, frame, joint_of, source))
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     rack_els = extension_elements(root, "rack")

@@ -30,6 +30,7 @@ import scipy.linalg as sla
 from .constraints import BallJoint, JointDriver, WheelCentreHeight
 from .conventions import camber as camber_of, contact_point, toe as toe_of
 from .elements import JointSpring
+from .nonlinear_io import stops_report
 from .errors import InputError, NoEquilibrium
 from .kinematics import cross3
 from .loads import WheelLoad, generalized_force, load_wrench
@@ -444,6 +445,7 @@ class Equilibrium:
         d["joint_reactions"] = [{"joint": r["joint"], "point_mm": (r["point"] * 1e3).tolist(),
                                  "force_N": r["force"].tolist()} for r in self.joint_reactions()]
         d["bushings"] = self.bushings()
+        d["stops"] = stops_report(self)
         if susp.is_axle:
             d["corners"] = {v.corner.name: v.to_dict() for v in views}
         d["residuals"] = {"force_N": self.force_residual, "constraint_mm": self.constraint_residual * 1e3,

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import nonlinear_io
 from .conventions import MIRROR, SIDES, mirror_rotation, rotation_zyx
 from .errors import GeometryError, ModelFileError
 from .units import UnitSystem
@@ -32,6 +33,8 @@ class BushingSpec:
     k_trans: np.ndarray
     k_rot: np.ndarray
     rotation: np.ndarray
+    #: direction -> (x, y) SI force-deflection / moment-rotation table (kcsusp.nonlinear_io)
+    tables: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -194,16 +197,18 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
             if key not in b:
                 raise ModelFileError(f"bushing '{name}': {key} is missing", source=source)
         for key in b:
-            if key not in ("k_trans", "k_rot", "orientation_zyx"):
+            if key not in ("k_trans", "k_rot", "orientation_zyx") + nonlinear_io.BUSHING_TABLE_KEYS:
                 raise ModelFileError(
-                    f"bushing '{name}': unknown key '{key}' (known: k_trans, k_rot, orientation_zyx)",
+                    f"bushing '{name}': unknown key '{key}' (known: k_trans, k_rot, orientation_zyx, "
+                    f"{', '.join(nonlinear_io.BUSHING_TABLE_KEYS)})",
                     source=source,
                 )
         kt = _vector(b["k_trans"], f"bushing '{name}' k_trans", source, positive=True) * units.stiffness
         kr = _vector(b["k_rot"], f"bushing '{name}' k_rot", source, positive=True) * units.rot_stiffness
         rot = rotation_zyx(_vector(b.get("orientation_zyx", [0.0, 0.0, 0.0]),
                                    f"bushing '{name}' orientation_zyx", source) * units.angle)
-        bushings[name] = BushingSpec(name, kt, kr, mirror_rotation(rot) if mirror else rot)
+        bushings[name] = BushingSpec(name, kt, kr, mirror_rotation(rot) if mirror else rot,
+                                     nonlinear_io.bushing_tables(name, b, units, mirror=mirror, source=source))
 
     rk = raw.get("rack") or {}
     rack = RackSpec(
@@ -213,12 +218,13 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         if "stiffness" in rk else None,
     )
     known_tables = {"model", "hardpoints", "wheel", "spring", "bushings", "rack", "layout", "vehicle",
-                    "anti_roll_bar"}
+                    "anti_roll_bar", "stops", "damper"}
     for key in raw:
         if key not in known_tables:
             raise ModelFileError(f"unknown table [{key}] (known: {', '.join(sorted(known_tables))})",
                                  source=source)
     extra = {k: raw[k] for k in ("layout",) if k in raw}
+    extra.update(nonlinear_io.parse(raw, units, source=source))
     if "anti_roll_bar" in raw:
         extra["anti_roll_bar"] = _anti_roll_bar(raw["anti_roll_bar"], units, source)
     if "vehicle" in raw:

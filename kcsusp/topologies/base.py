@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import nonlinear_io
 from ..conventions import Z, spin_axis_from_angles
 from ..errors import ModelFileError
 from ..urdf import UrdfBuilder
@@ -76,7 +77,7 @@ def add_rack(b: UrdfBuilder, spec, at_hardpoint: str):
 
 
 def bushing_attrs(bs):
-    return dict(k_trans=bs.k_trans, k_rot=bs.k_rot)
+    return dict(k_trans=bs.k_trans, k_rot=bs.k_rot, **nonlinear_io.bushing_attrs(bs.tables))
 
 
 def add_two_point_link(b: UrdfBuilder, spec, link: str, inner: str, outer: str, *,

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import errors
+from .. import errors, nonlinear_io
 from ..errors import GeometryError, ModelFileError
 from ..spec import check_distinct
 from ..urdf import UrdfBuilder
@@ -171,6 +171,7 @@ def build(spec, layout: Layout, *, template: str) -> str:
     for k, joint in enumerate(layout.joints):
         _add_joint(b, spec, joint, k)
     base.add_spring(b, spec, upper_body=layout.spring_upper_body)
+    nonlinear_io.add_extensions(b, spec)
     return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from "
                             f"{spec.source or 'a hardpoint spec'}; SI units")
 

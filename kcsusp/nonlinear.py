@@ -1,0 +1,306 @@
+"""Nonlinear force elements: bump and rebound stops, table bushings, table coil springs and
+the damper as geometry.
+
+Every element here is conservative: its force is the derivative of an energy that is the
+integral of a C1 table curve (:mod:`kcsusp.curves`), so the tangent stays exact and
+symmetric and Newton stays quadratic through an engagement. Each has the interface of
+:class:`kcsusp.elements.ForceElement` (energy, gradient, exact Hessian, wrenches, report,
+parameters); the solver loops over them like over any other element. Global frame (ISO),
+SI inside: lengths [m], forces [N], rotations [rad], moments [N*m].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .curves import DEFAULT_BLEND, stop_curve  # noqa: F401  (re-exported)
+from .elements import Bushing, ForceElement
+from .kinematics import cross3, point_hessian, point_jacobian
+from .nonlinear_io import BUSHING_DIRECTIONS
+
+#: stop kinds: sign of the length change that closes the stop's gap
+STOP_KINDS = {"bump": 1.0, "rebound": -1.0}
+
+
+def _axial(kin, frame1, frame2, joint_a, joint_b, tension, rate, hessian):
+    """Gradient and Hessian of an energy of the distance ``L`` between two points whose
+    ``dV/dL = tension`` [N] and ``d tension / dL = rate`` [N/m] (as a coil spring's)."""
+    p1 = kin.oMf[frame1].translation
+    p2 = kin.oMf[frame2].translation
+    r = p2 - p1
+    L = math.sqrt(float(r @ r))
+    e = r / L
+    Ua, Wa = kin.body(joint_a)
+    Ub, Wb = kin.body(joint_b)
+    G = point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1)
+    t = tension * e
+    g = G.T @ t
+    if not hessian:
+        return g, None
+    Ge = e @ G
+    Gperp = G - e[:, None] * Ge[None, :]
+    H = rate * (Ge[:, None] * Ge[None, :]) + (tension / L) * (Gperp.T @ Gperp)
+    H += point_hessian(Ub, Wb, p2, t, kin.O)
+    if joint_a:
+        H -= point_hessian(Ua, Wa, p1, t, kin.O)
+    return g, H
+
+
+class TwoPointElement(ForceElement):
+    """Shared geometry of an element acting along the line between point 1 (frame on body
+    A) and point 2 (frame on body B)."""
+
+    frame1: int
+    frame2: int
+    joint_a: int
+    joint_b: int
+
+    def support_joints(self):
+        return (self.joint_a, self.joint_b)
+
+    def length(self, kin) -> float:
+        """Distance between the two points [m]."""
+        return float(np.linalg.norm(kin.oMf[self.frame2].translation - kin.oMf[self.frame1].translation))
+
+    def length_gradient(self, kin):
+        """``dL/dv`` [nv]."""
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        e = (p2 - p1) / np.linalg.norm(p2 - p1)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        return e @ (point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1))
+
+    def _axial_wrenches(self, kin, tension):
+        p1 = kin.oMf[self.frame1].translation
+        p2 = kin.oMf[self.frame2].translation
+        e = (p2 - p1) / np.linalg.norm(p2 - p1)
+        f2 = -tension * e  # on B
+        return [(self.joint_b, f2, cross3(p2, f2)), (self.joint_a, -f2, cross3(p1, -f2))]
+
+
+class Stop(TwoPointElement):
+    """A bump or rebound stop between two points: free over ``gap`` [m] of travel from the
+    design length ``design_length`` [m], then a C1 force curve (:func:`stop_curve`) of the
+    compression beyond contact.
+
+    Closing travel ``s = sign (L_design - L)`` (``sign`` +1 for a bump stop, which closes as
+    the points approach; -1 for a rebound stop, which closes as they part); compression
+    beyond contact ``u = s - gap``; ``V = factor * E(u)`` with ``E = integral_0^u F``, zero
+    while the gap is open. The stop's force ``factor * F(u) >= 0`` [N] pushes the points
+    apart (bump) or pulls them together (rebound). Parameters: ``<name>.factor`` (scales
+    every table ordinate, 1 as given) and ``<name>.gap`` [m].
+    """
+
+    def __init__(self, name, *, kind, frame1, frame2, joint_a, joint_b, design_length, gap, curve,
+                 factor=1.0, mount=None, axis="points"):
+        if kind not in STOP_KINDS:
+            raise ValueError(f"stop '{name}': kind must be one of {', '.join(STOP_KINDS)}, got {kind!r}")
+        self.name, self.kind = name, kind
+        self.sign = STOP_KINDS[kind]
+        self.frame1, self.frame2 = frame1, frame2
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.design_length = float(design_length)
+        self.gap = float(gap)
+        self.curve = curve
+        self.factor = float(factor)
+        self.mount = mount
+        #: what the stop acts between ("spring", "damper" or "points"), for reports
+        self.axis = axis
+
+    def with_parameters(self, *, factor=None, gap=None) -> "Stop":
+        return Stop(self.name, kind=self.kind, frame1=self.frame1, frame2=self.frame2, joint_a=self.joint_a,
+                    joint_b=self.joint_b, design_length=self.design_length,
+                    gap=self.gap if gap is None else gap, curve=self.curve,
+                    factor=self.factor if factor is None else factor, mount=self.mount, axis=self.axis)
+
+    def compression(self, kin) -> float:
+        """Compression beyond contact ``u`` [m]; negative: the gap still open by ``-u``."""
+        return self.sign * (self.design_length - self.length(kin)) - self.gap
+
+    def _state(self, kin):
+        u = self.compression(kin)
+        F, dF, E = self.curve.value(u)
+        return u, self.factor * F, self.factor * dF, self.factor * E
+
+    def evaluate(self, kin, *, hessian=True):
+        u, F, dF, E = self._state(kin)
+        if u <= 0.0:  # open: no energy, force or rate (the curve is identically zero there)
+            return 0.0, np.zeros(kin.nv), (np.zeros((kin.nv, kin.nv)) if hessian else None)
+        g, H = _axial(kin, self.frame1, self.frame2, self.joint_a, self.joint_b, -self.sign * F, dF, hessian)
+        return E, g, H
+
+    def force(self, kin) -> float:
+        """The stop's force [N], >= 0 (pushing apart for a bump stop, pulling for rebound)."""
+        return self._state(kin)[1]
+
+    def wrenches(self, kin):
+        return self._axial_wrenches(kin, -self.sign * self.force(kin))
+
+    def report(self, kin):
+        u, F, dF, _ = self._state(kin)
+        return {"name": self.name, "kind": self.kind, "between": self.axis, "engaged": bool(u > 0.0),
+                "compression_mm": max(u, 0.0) * 1e3, "clearance_mm": max(-u, 0.0) * 1e3,
+                "force_N": F, "rate_N_per_mm": dF * 1e-3, "length_mm": self.length(kin) * 1e3}
+
+    def parameter_names(self):
+        return (f"{self.name}.factor", f"{self.name}.gap")
+
+    def gradient_parameter_jacobian(self, kin):
+        u, F, dF, _ = self._state(kin)
+        if u <= 0.0:
+            return np.zeros((kin.nv, 2))
+        dL = self.length_gradient(kin)
+        # grad = -sign factor F(u) dL/dv;  du/dgap = -1
+        d_factor = -self.sign * self.curve.value(u)[0] * dL
+        d_gap = self.sign * dF * dL
+        return np.column_stack([d_factor, d_gap])
+
+
+class Damper(TwoPointElement):
+    """The damper as geometry: a two-point element with no static force (a damper carries
+    no load at rest). It reports its length [mm] and its stroke from design (positive in
+    compression) and can carry stops (``between = "damper"``)."""
+
+    def __init__(self, name, *, frame1, frame2, joint_a, joint_b, design_length, mount=None):
+        self.name = name
+        self.frame1, self.frame2 = frame1, frame2
+        self.joint_a, self.joint_b = joint_a, joint_b
+        self.design_length = float(design_length)
+        self.mount = mount
+
+    def evaluate(self, kin, *, hessian=True):
+        return 0.0, np.zeros(kin.nv), (np.zeros((kin.nv, kin.nv)) if hessian else None)
+
+    def wrenches(self, kin):
+        return []
+
+    def report(self, kin):
+        L = self.length(kin)
+        return {"name": self.name, "length_mm": L * 1e3, "compression_mm": (self.design_length - L) * 1e3}
+
+    def parameter_names(self):
+        return ()
+
+    def gradient_parameter_jacobian(self, kin):
+        return np.zeros((kin.nv, 0))
+
+
+
+
+class TableBushing(Bushing):
+    """A 6-DoF bushing whose directions may each follow a force-deflection (or
+    moment-rotation) table instead of a linear rate.
+
+    Deflection ``d`` [m] and rotation ``theta = log3(R_I^T R_J)`` [rad] in frame ``I`` as for
+    :class:`~kcsusp.elements.Bushing`. ``V = sum_i E_i(d_i) + sum_i E_ri(theta_i)`` with
+    ``E = integral_0 F``: ``F_i`` the C1 curve of direction ``i`` (``curves[i]``, None: the
+    linear rate ``k_trans[i]`` / ``k_rot[i]``). A separable potential keeps the tangent exact
+    and symmetric; a table through the origin leaves the bushing unloaded at design.
+    Parameters: ``<name>.k_<dir>`` for linear directions, ``<name>.scale_<dir>`` (ordinate
+    factor, 1 as given) for table directions.
+    """
+
+    def __init__(self, name, *, curves, **kw):
+        super().__init__(name, **kw)
+        self.curves = tuple(curves)
+        if len(self.curves) != 6:
+            raise ValueError(f"bushing '{name}': give six direction curves (None for linear)")
+
+    def batch_key(self):
+        return None  # the chassis batch evaluates linear bushings only
+
+    def _rates(self, d, theta):
+        """Forces [N], moments [N*m], tangent rates and energy of the six directions."""
+        f = np.empty(3)
+        kt = np.empty(3)
+        tau = np.empty(3)
+        kr = np.empty(3)
+        V = 0.0
+        for i in range(3):
+            c = self.curves[i]
+            if c is None:
+                f[i], kt[i] = self.k_trans[i] * d[i], self.k_trans[i]
+                V += 0.5 * self.k_trans[i] * d[i] * d[i]
+            else:
+                f[i], kt[i], e = c.value(float(d[i]))
+                V += e
+            c = self.curves[3 + i]
+            if c is None:
+                tau[i], kr[i] = self.k_rot[i] * theta[i], self.k_rot[i]
+                V += 0.5 * self.k_rot[i] * theta[i] * theta[i]
+            else:
+                tau[i], kr[i], e = c.value(float(theta[i]))
+                V += e
+        return f, kt, tau, kr, V
+
+    def _forces(self, kin):
+        import pinocchio as pin
+
+        from .kinematics import jlog3
+
+        oMi, oMj = kin.oMf[self.frame_i], kin.oMf[self.frame_j]
+        Ri, Rj, pj = oMi.rotation, oMj.rotation, oMj.translation
+        d = Ri.T @ (pj - oMi.translation)
+        theta = pin.log3(Ri.T @ Rj)
+        Jl = jlog3(theta)
+        ft, _, tau, _, _ = self._rates(d, theta)
+        f = -Ri @ ft
+        m = -Rj @ (Jl.T @ tau)
+        return Ri, Rj, pj, d, theta, Jl, tau, f, m
+
+    def evaluate(self, kin, *, hessian=True):
+        from .kinematics import (angular_column_derivative, column_derivative,
+                                 jlog3_transpose_derivative, skew)
+
+        Ri, Rj, pj, d, theta, Jl, tau, f, m = self._forces(kin)
+        _, kt, _, kr, V = self._rates(d, theta)
+        Ub, Wb = kin.body(self.joint_b)
+        JpB = point_jacobian(Ub, Wb, pj)
+        if self.joint_a:
+            Ua, Wa = kin.body(self.joint_a)
+            Gp = JpB - point_jacobian(Ua, Wa, pj)
+            Gw = Wb - Wa
+        else:
+            Gp, Gw = JpB, Wb
+        g = -(Gp.T @ f + Gw.T @ m)
+        if not hessian:
+            return V, g, None
+        O = kin.O
+        H = -(column_derivative(Ub, Wb, pj, JpB, f, O) + angular_column_derivative(Wb, m, O))
+        if self.joint_a:
+            H += column_derivative(Ua, Wa, pj, JpB, f, O) + angular_column_derivative(Wa, m, O)
+            H += Gp.T @ (skew(f) @ Wa)
+        GpR = Gp.T @ Ri
+        H += (GpR * kt) @ GpR.T
+        H += Gw.T @ (skew(m) @ Wb)
+        N = Jl.T * kr + jlog3_transpose_derivative(theta, tau)
+        GwR = Gw.T @ Rj
+        H += GwR @ (N @ Jl) @ GwR.T
+        return V, g, H
+
+    def parameter_names(self):
+        return tuple(f"{self.name}.{'scale' if c is not None else 'k'}_{ax}"
+                     for c, ax in zip(self.curves, BUSHING_DIRECTIONS))
+
+    def gradient_parameter_jacobian(self, kin):
+        Ri, Rj, pj, d, theta, Jl, _, _, _ = self._forces(kin)
+        ft, _, tau, _, _ = self._rates(d, theta)
+        Ua, Wa = kin.body(self.joint_a)
+        Ub, Wb = kin.body(self.joint_b)
+        Gp = point_jacobian(Ub, Wb, pj) - point_jacobian(Ua, Wa, pj)
+        Gw = Wb - Wa
+        # linear direction: d grad / dk_i = (...) d_i; table direction: d grad / dscale_i = (...) F_i
+        wt = np.where([c is None for c in self.curves[:3]], d, ft)
+        wr = np.where([c is None for c in self.curves[3:]], theta, tau)
+        return np.hstack([Gp.T @ (Ri * wt), Gw.T @ (Rj @ (Jl.T * wr))])
+
+    def with_scales(self, scales) -> "TableBushing":
+        """A copy whose table ordinates are scaled by ``scales`` (six factors, ignored for
+        linear directions)."""
+        curves = [c if c is None else c.scaled(s) for c, s in zip(self.curves, scales)]
+        return TableBushing(self.name, curves=curves, frame_i=self.frame_i, frame_j=self.frame_j,
+                            joint_a=self.joint_a, joint_b=self.joint_b, k_trans=self.k_trans,
+                            k_rot=self.k_rot, mount=self.mount)

@@ -1,0 +1,345 @@
+"""Model-file blocks of the nonlinear elements: reading them from a hardpoint file (TOML),
+writing them into the URDF's kcsusp extension, building the elements from the URDF.
+
+Hardpoint file (units of ``[model].units``; tables as ``[[x, y], ...]`` rows)::
+
+    [[stops]]
+    name = "bump_stop"            # optional; default "<kind>_stop"
+    kind = "bump"                 # bump: closes as the points approach; rebound: as they part
+    between = "spring"            # "spring", "damper", or two hardpoints ["a", "b"]
+    gap = 45.0                    # [length] free travel from the design position
+    table = [[0, 0], [5, 400], [10, 1500], [15, 4000], [20, 9000]]  # [length, force]
+    blend = 1.0                   # [length] optional engagement blend width (default 1 mm)
+
+    [damper]                      # the damper as geometry (no static force)
+    upper = "damper_upper"        # hardpoints; default damper_upper / damper_lower
+    lower = "damper_lower"
+
+    [bushings.<name>]             # any linear bushing, plus per-direction tables
+    table_z  = [[-4, -2000], [0, 0], [2, 500], [4, 2500]]   # [length, force]
+    table_rx = [[0, 0], [10, 8000], [20, 30000]]             # [angle, moment]
+
+    [spring]                      # the coil spring, plus optional
+    table = [[0, 0], [40, 1200], [80, 3000]]  # [length, force]: force against compression
+    spacer = 10.0                 # [length] preload spacer under the spring seat
+    helper_rate = 20.0            # [force/length] helper spring in series ...
+    helper_travel = 15.0          # [length] ... that goes solid after this travel
+
+Moments are in the moment unit of ``rotational_stiffness`` (N*mm for "N*mm/rad"). A
+direction with a table ignores its linear rate. A bushing table whose first column has no negative entry is taken as symmetric
+(``F(-x) = -F(x)``). Every table passes through ``[0, 0]`` and its force never decreases.
+In the URDF every table is an attribute of SI numbers ``"x1 y1 x2 y2 ..."``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .curves import DEFAULT_BLEND, HermiteCurve, check_table, stop_curve
+from .errors import ModelFileError
+from .urdf import attr_float, attr_str, extension_elements
+
+BUSHING_DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
+STOP_KINDS = ("bump", "rebound")
+
+#: extra keys a [bushings.<name>] table may hold
+BUSHING_TABLE_KEYS = tuple(f"table_{d}" for d in BUSHING_DIRECTIONS)
+#: directions whose deflection changes sign in a bushing frame mirrored to the right side
+#: (translation along y; rotations about x and z, a rotation vector being a pseudovector)
+MIRROR_FLIPPED = {"y", "rx", "rz"}
+STOP_KEYS = ("name", "kind", "between", "gap", "table", "blend")
+DAMPER_KEYS = ("upper", "lower")
+SPRING_KEYS = ("table", "spacer", "helper_rate", "helper_travel")
+
+
+def _table(raw, what, x_unit, y_unit, source):
+    try:
+        x, y = check_table(raw, what=what)
+    except ValueError as exc:
+        raise ModelFileError(str(exc), source=source) from None
+    return x * x_unit, y * y_unit
+
+
+def _number(raw, what, source, *, positive=False, nonnegative=False):
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not np.isfinite(raw):
+        raise ModelFileError(f"{what} must be a finite number, got {raw!r}", source=source)
+    if positive and not raw > 0:
+        raise ModelFileError(f"{what} must be positive, got {raw!r}", source=source)
+    if nonnegative and raw < 0:
+        raise ModelFileError(f"{what} must not be negative, got {raw!r}", source=source)
+    return float(raw)
+
+
+# ------------------------------------------------------------------ hardpoint file
+
+def bushing_tables(name: str, raw: dict, units, *, mirror: bool, source) -> dict:
+    """Direction -> ``(x, y)`` SI table of a ``[bushings.<name>]`` block (mirrored for the
+    right side: the directions in :data:`MIRROR_FLIPPED` see their deflection reversed)."""
+    out = {}
+    for d in BUSHING_DIRECTIONS:
+        key = f"table_{d}"
+        if key not in raw:
+            continue
+        rot = d.startswith("r")
+        x, y = _table(raw[key], f"bushing '{name}' {key}", units.angle if rot else units.length,
+                      _moment_unit(units) if rot else units.force, source)
+        if not np.any(x < 0):
+            if x[0] != 0.0:
+                raise ModelFileError(f"bushing '{name}' {key}: a symmetric table must start at [0, 0]",
+                                     source=source)
+            x, y = np.r_[-x[:0:-1], x], np.r_[-y[:0:-1], y]
+        if not np.any(x == 0.0) or y[np.flatnonzero(x == 0.0)[0]] != 0.0:
+            raise ModelFileError(f"bushing '{name}' {key}: the table must pass through [0, 0] (an "
+                                 "unloaded bushing at design)", source=source)
+        if mirror and d in MIRROR_FLIPPED:
+            x, y = -x[::-1], -y[::-1]
+        out[d] = (x, y)
+    return out
+
+
+def _moment_unit(units) -> float:
+    """Factor to N*m of the moment unit of the file's rotational stiffness (N*mm for
+    "N*mm/rad" or "N*mm/deg", N*m for "N*m/rad" or "N*m/deg")."""
+    from .units import ANGLE
+
+    return units.rot_stiffness * ANGLE[units.names["rotational_stiffness"].split("/")[-1]]
+
+
+def parse(raw: dict, units, *, source) -> dict:
+    """The ``[[stops]]``, ``[damper]`` and spring-curve entries of a hardpoint file, in SI,
+    for :attr:`kcsusp.spec.SuspensionSpec.extra` (empty entries left out)."""
+    out = {}
+    stops = raw.get("stops")
+    if stops is not None:
+        if not isinstance(stops, list) or not all(isinstance(s, dict) for s in stops):
+            raise ModelFileError("[[stops]] must be an array of tables", source=source)
+        out["stops"] = [_stop(s, i, units, source) for i, s in enumerate(stops)]
+        names = [s["name"] for s in out["stops"]]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ModelFileError(f"[[stops]]: names {dup} are used twice (give each stop a name)", source=source)
+    damper = raw.get("damper")
+    if damper is not None:
+        if not isinstance(damper, dict):
+            raise ModelFileError("[damper] must be a table (upper, lower)", source=source)
+        for key in damper:
+            if key not in DAMPER_KEYS:
+                raise ModelFileError(f"[damper]: unknown key '{key}' (known: {', '.join(DAMPER_KEYS)})",
+                                     source=source)
+        out["damper"] = {"upper": str(damper.get("upper", "damper_upper")),
+                         "lower": str(damper.get("lower", "damper_lower"))}
+    spring = raw.get("spring")
+    if isinstance(spring, dict) and any(k in spring for k in SPRING_KEYS):
+        out["spring_curve"] = _spring_curve(spring, units, source)
+    return out
+
+
+def _stop(s, i, units, source) -> dict:
+    where = f"[[stops]] entry {i + 1}" + (f" '{s['name']}'" if "name" in s else "")
+    for key in s:
+        if key not in STOP_KEYS:
+            raise ModelFileError(f"{where}: unknown key '{key}' (known: {', '.join(STOP_KEYS)})", source=source)
+    for key in ("kind", "between", "gap", "table"):
+        if key not in s:
+            raise ModelFileError(f"{where}: '{key}' is missing", source=source)
+    kind = s["kind"]
+    if kind not in STOP_KINDS:
+        raise ModelFileError(f"{where}: kind must be one of {', '.join(STOP_KINDS)}, got {kind!r}", source=source)
+    between = s["between"]
+    if isinstance(between, list):
+        if len(between) != 2 or not all(isinstance(p, str) for p in between) or between[0] == between[1]:
+            raise ModelFileError(f"{where}: between must be \"spring\", \"damper\" or two different "
+                                 f"hardpoint names, got {between!r}", source=source)
+        between = tuple(between)
+    elif between not in ("spring", "damper"):
+        raise ModelFileError(f"{where}: between must be \"spring\", \"damper\" or two hardpoint names, "
+                             f"got {between!r}", source=source)
+    name = str(s.get("name", f"{kind}_stop"))
+    x, y = _table(s["table"], f"stop '{name}' table", units.length, units.force, source)
+    blend = _number(s["blend"], f"stop '{name}' blend", source, positive=True) * units.length \
+        if "blend" in s else DEFAULT_BLEND
+    try:
+        stop_curve(x, y, blend=blend, what=f"stop '{name}'")
+    except ValueError as exc:
+        raise ModelFileError(str(exc), source=source) from None
+    return {"name": name, "kind": kind, "between": between,
+            "gap": _number(s["gap"], f"stop '{name}' gap", source, nonnegative=True) * units.length,
+            "table": (x, y), "blend": blend}
+
+
+def _spring_curve(sp, units, source) -> dict:
+    out = {}
+    if "table" in sp:
+        x, y = _table(sp["table"], "[spring].table", units.length, units.force, source)
+        if x[0] != 0.0 or y[0] != 0.0:
+            raise ModelFileError("[spring].table must start at [0, 0] (free length, no force)", source=source)
+        out["table"] = (x, y)
+    if "spacer" in sp:
+        out["spacer"] = _number(sp["spacer"], "[spring].spacer", source, nonnegative=True) * units.length
+    if ("helper_rate" in sp) != ("helper_travel" in sp):
+        raise ModelFileError("[spring]: give helper_rate and helper_travel together", source=source)
+    if "helper_rate" in sp:
+        out["helper_rate"] = _number(sp["helper_rate"], "[spring].helper_rate", source, positive=True) * units.stiffness
+        out["helper_travel"] = _number(sp["helper_travel"], "[spring].helper_travel", source,
+                                       positive=True) * units.length
+    return out
+
+
+# ------------------------------------------------------------------ URDF writing
+
+def _flat(x, y):
+    return np.column_stack([x, y]).reshape(-1)
+
+
+def bushing_attrs(tables: dict) -> dict:
+    """Extension attributes of a bushing's tables (``table_<dir>``, SI)."""
+    return {f"table_{d}": _flat(*tables[d]) for d in BUSHING_DIRECTIONS if d in tables}
+
+
+def spring_attrs(curve: dict | None) -> dict:
+    if not curve:
+        return {}
+    out = {}
+    if "table" in curve:
+        out["table"] = _flat(*curve["table"])
+    for key in ("spacer", "helper_rate", "helper_travel"):
+        if key in curve:
+            out[key] = curve[key]
+    return out
+
+
+def add_extensions(b, spec):
+    """Write the file's stops and damper into the URDF builder ``b`` (after the spring)."""
+    frames = {attrs["name"]: attrs["frame"] for tag, attrs in b.extensions if tag == "hardpoint"}
+
+    def pair(names, what):
+        for n in names:
+            if n not in frames:
+                raise ModelFileError(f"{what}: hardpoint '{n}' is not a point of this suspension "
+                                     f"(hardpoints: {', '.join(sorted(frames))})", source=spec.source)
+        return frames[names[0]], frames[names[1]]
+
+    damper = spec.extra.get("damper")
+    if damper is not None:
+        f1, f2 = pair((damper["upper"], damper["lower"]), "[damper]")
+        b.extension("damper", name="damper", frame1=f1, frame2=f2)
+    for s in spec.extra.get("stops", ()):
+        what = f"stop '{s['name']}'"
+        if s["between"] == "spring":
+            f1, f2 = "spring_upper", "spring_lower"
+        elif s["between"] == "damper":
+            if damper is None:
+                raise ModelFileError(f"{what}: between = \"damper\" needs a [damper] block", source=spec.source)
+            f1, f2 = pair((damper["upper"], damper["lower"]), what)
+        else:
+            f1, f2 = pair(s["between"], what)
+        b.extension("stop", name=s["name"], kind=s["kind"],
+                    between=s["between"] if isinstance(s["between"], str) else "points",
+                    frame1=f1, frame2=f2, gap=s["gap"], blend=s["blend"], table=_flat(*s["table"]))
+
+
+# ------------------------------------------------------------------ URDF reading
+
+def _attr_table(el, key, source):
+    raw = el.get(key)
+    try:
+        v = np.array([float(t) for t in raw.split()])
+    except (AttributeError, ValueError):
+        v = np.zeros(1)
+    if v.size < 4 or v.size % 2:
+        raise ModelFileError(f"<{el.tag.split('}')[-1]} name='{el.get('name')}'>: attribute {key} must be "
+                             f"pairs of numbers x1 y1 x2 y2 ..., got {raw!r}", source=source)
+    rows = v.reshape(-1, 2)
+    try:
+        return check_table(rows.tolist(), what=f"'{el.get('name')}' {key}")
+    except ValueError as exc:
+        raise ModelFileError(str(exc), source=source) from None
+
+
+def bushing_curves(el, source) -> tuple | None:
+    """The six direction curves of a bushing extension element (None: a linear bushing)."""
+    if not any(el.get(f"table_{d}") is not None for d in BUSHING_DIRECTIONS):
+        return None
+    curves = []
+    for d in BUSHING_DIRECTIONS:
+        if el.get(f"table_{d}") is None:
+            curves.append(None)
+            continue
+        x, y = _attr_table(el, f"table_{d}", source)
+        zero = np.flatnonzero(x == 0.0)
+        if not zero.size or y[zero[0]] != 0.0:
+            raise ModelFileError(f"bushing '{el.get('name')}' table_{d} must pass through [0, 0]", source=source)
+        curves.append(HermiteCurve.pchip(x, y, x_ref=0.0))
+    return tuple(curves)
+
+
+def make_bushing(*, curves, **kw):
+    """A linear :class:`~kcsusp.elements.Bushing`, or a :class:`TableBushing` when ``curves``."""
+    from .elements import Bushing
+    from .nonlinear import TableBushing
+
+    return Bushing(**kw) if curves is None else TableBushing(curves=curves, **kw)
+
+
+def elements_from_urdf(root, model, frame, joint_of, source) -> list:
+    """The stops and the damper of a URDF's extension (both modes)."""
+    import pinocchio as pin
+
+    from .nonlinear import Damper, Stop
+
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+
+    def design_length(f1, f2):
+        return float(np.linalg.norm(data.oMf[f2].translation - data.oMf[f1].translation))
+
+    out = []
+    for el in extension_elements(root, "damper"):
+        name = attr_str(el, "name", source=source)
+        f1, f2 = frame(attr_str(el, "frame1", source=source), name), frame(attr_str(el, "frame2", source=source), name)
+        ja, jb = joint_of(f1), joint_of(f2)
+        if ja == jb:
+            raise ModelFileError(f"damper '{name}': both ends are on one body", source=source)
+        out.append(Damper(name, frame1=f1, frame2=f2, joint_a=ja, joint_b=jb, design_length=design_length(f1, f2)))
+    for el in extension_elements(root, "stop"):
+        name = attr_str(el, "name", source=source)
+        kind = attr_str(el, "kind", source=source)
+        if kind not in STOP_KINDS:
+            raise ModelFileError(f"stop '{name}': kind must be one of {', '.join(STOP_KINDS)}, got {kind!r}",
+                                 source=source)
+        f1 = frame(attr_str(el, "frame1", source=source), f"stop '{name}'")
+        f2 = frame(attr_str(el, "frame2", source=source), f"stop '{name}'")
+        ja, jb = joint_of(f1), joint_of(f2)
+        if ja == jb:
+            raise ModelFileError(f"stop '{name}': both points are on one body, so it never closes", source=source)
+        L0 = design_length(f1, f2)
+        if L0 < 1e-6:
+            raise ModelFileError(f"stop '{name}': its two points coincide at design", source=source)
+        gap = attr_float(el, "gap", source=source)
+        if not (np.isfinite(gap) and gap >= 0.0):
+            raise ModelFileError(f"stop '{name}': gap must be >= 0, got {gap}", source=source)
+        x, y = _attr_table(el, "table", source)
+        try:
+            curve = stop_curve(x, y, blend=attr_float(el, "blend", source=source, default=DEFAULT_BLEND),
+                               what=f"stop '{name}'")
+        except ValueError as exc:
+            raise ModelFileError(str(exc), source=source) from None
+        if kind == "bump" and gap >= L0:
+            raise ModelFileError(f"stop '{name}': a bump-stop gap of {gap * 1e3:.4g} mm is more than the "
+                                 f"points' design distance ({L0 * 1e3:.4g} mm)", source=source)
+        mount = model.frames[f1].name if ja == 0 else (model.frames[f2].name if jb == 0 else None)
+        out.append(Stop(name, kind=kind, frame1=f1, frame2=f2, joint_a=ja, joint_b=jb, design_length=L0,
+                        gap=gap, curve=curve, mount=mount, axis=el.get("between", "points")))
+    return out
+
+
+def stops_report(eq) -> list:
+    """``stops`` of :meth:`kcsusp.solve.Equilibrium.to_dict`: each stop's engagement,
+    compression beyond contact [mm] and force [N] (engineering units)."""
+    from .nonlinear import Stop
+
+    stops = [e for e in eq.suspension.elements if isinstance(e, Stop)]
+    if not stops:
+        return []
+    kin = eq.kinematics()
+    return [s.report(kin) for s in stops]
