@@ -115,19 +115,27 @@ def _states(susp, loads, seed, scale=2e-3):
 
 
 def _check_element(susp, e, q):
+    """FD check over the coordinates that move the element's bodies (the rest of its
+    gradient and Hessian must be exactly zero)."""
     kin = susp.kinematics(q)
     V, g, H = e.evaluate(kin)
+    idx = kin.restricted(e.support_joints()).idx
+    rest = np.setdiff1d(np.arange(susp.nv), idx)
+    assert not np.any(g[rest]) and not np.any(H[rest]) and not np.any(H[:, rest]), e.name
 
     def energy(v):
-        return e.evaluate(susp.kinematics(chart(susp, q, v)), hessian=False)[0]
+        full = np.zeros(susp.nv)
+        full[idx] = v
+        return e.evaluate(susp.kinematics(chart(susp, q, full)), hessian=False)[0]
 
-    assert V == pytest.approx(energy(np.zeros(susp.nv)), rel=1e-15)
+    n = len(idx)
+    assert V == pytest.approx(energy(np.zeros(n)), rel=1e-15)
     # central differences in the chart: the gradient with h = 1e-6 (error ~1e-10), the
     # Hessian with h = 1e-5: a table cubic's third derivative is large (its truncation error
     # h^2 F''' / 12 was 8e-5 relative at the usual h = 1e-4, 7e-6 at 3e-5: h^2, not a wrong
     # term), rounding eps V / h^2 stays ~1e-12 of the Hessian; any wrong term is O(1e-3)
-    assert relative_error(g, fd_gradient(energy, susp.nv)) < 1e-6, e.name
-    assert relative_error(H, fd_hessian(energy, susp.nv, h=1e-5)) < 1e-6, e.name
+    assert relative_error(g[idx], fd_gradient(energy, n)) < 1e-6, e.name
+    assert relative_error(H[np.ix_(idx, idx)], fd_hessian(energy, n, h=1e-5)) < 1e-6, e.name
     assert relative_error(H, H.T) < 1e-12, e.name
     return kin
 
