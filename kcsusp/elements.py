@@ -190,6 +190,19 @@ class CoilSpring(ForceElement):
     def length(self, kin) -> float:
         return float(np.linalg.norm(kin.oMf[self.frame2].translation - kin.oMf[self.frame1].translation))
 
+    def with_free_length(self, free_length: float) -> "CoilSpring":
+        return CoilSpring(self.name, frame1=self.frame1, frame2=self.frame2, joint_a=self.joint_a,
+                          joint_b=self.joint_b, rate=self.rate, free_length=free_length, mount=self.mount,
+                          sizing=self.sizing)
+
+    def deflection_at(self, force: float) -> float:
+        """``L0 - L`` [m] at which the spring pushes its seats apart with ``force`` [N]."""
+        return force / self.rate
+
+    def tension_at(self, length: float, free_length: float) -> float:
+        """Tension ``dV/dL`` [N] at seat distance ``length`` for free length ``free_length`` [m]."""
+        return self.rate * (length - free_length)
+
     def _geometry(self, kin):
         p1 = kin.oMf[self.frame1].translation
         p2 = kin.oMf[self.frame2].translation

@@ -302,8 +302,7 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
     corners, elements = [], list(susp.elements)
     for corner, L0 in zip(susp.corners, free_length):
         sp = corner.spring
-        resolved = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
-                              rate=sp.rate, free_length=L0, mount=sp.mount, sizing=sp.sizing)
+        resolved = sp.with_free_length(L0)
         elements = [resolved if e is sp else e for e in elements]
         corners.append(Corner(corner.name, corner.side, corner.wheel, resolved))
     return _replace(susp, elements=tuple(elements), corners=tuple(corners))
@@ -398,13 +397,10 @@ def _build(root, mode: str, source, text: str) -> Suspension:
     for sp in extension_elements(root, "spring"):
         sname = attr_str(sp, "name", source=source)
         s1, s2 = frame(attr_str(sp, "frame1"), f"spring '{sname}'"), frame(attr_str(sp, "frame2"), f"spring '{sname}'")
-        rate = attr_float(sp, "rate", source=source)
-        if not (np.isfinite(rate) and rate > 0):
-            raise ModelFileError(f"spring '{sname}': rate must be finite and positive, got {rate}", source=source)
-        spring = CoilSpring(sname, frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
-                            rate=rate, free_length=float("nan"), mount=sp.get("mount"),
-                            sizing={k: float(sp.get(k)) for k in ("design_load", "free_length", "preload")
-                                    if sp.get(k) is not None})
+        spring = nonlinear_io.make_spring(sp, source, name=sname, frame1=s1, frame2=s2, joint_a=joint_of(s1),
+                                          joint_b=joint_of(s2), free_length=float("nan"), mount=sp.get("mount"),
+                                          sizing={k: float(sp.get(k)) for k in ("design_load", "free_length",
+                                                                                "preload") if sp.get(k) is not None})
         springs[sp.get("corner", model_side)] = spring
         elements.append(spring)
     for el in extension_elements(root, "anti_roll_bar"):
@@ -565,7 +561,7 @@ def _resolve_free_length(kin_susp: Suspension, source) -> list:
         if "free_length" in given:
             L0[corner.name] = float(given["free_length"])
         elif "preload" in given:
-            L0[corner.name] = L + float(given["preload"]) / spring.rate
+            L0[corner.name] = L + spring.deflection_at(float(given["preload"]))
         elif "design_load" in given:
             unknown.append(corner)
             q_c, _ = generalized_force(kin_susp, kin, WheelLoad.from_engineering(fz=float(given["design_load"])),
@@ -578,7 +574,7 @@ def _resolve_free_length(kin_susp: Suspension, source) -> list:
         for corner in kin_susp.corners:
             if corner.name in L0:  # a sized spring's known force is a load on the rest
                 sp = corner.spring
-                Q -= sp.rate * (sp.length(kin) - L0[corner.name]) * sp.length_gradient(kin)
+                Q -= sp.tension_at(sp.length(kin), L0[corner.name]) * sp.length_gradient(kin)
         J = design_constraint_jacobian(kin_susp, kin)
         A = np.hstack([-np.column_stack([c.spring.length_gradient(kin) for c in unknown]), J.T])
         if A.shape[0] != A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
@@ -587,7 +583,7 @@ def _resolve_free_length(kin_susp: Suspension, source) -> list:
                                 "travel)", source=source)
         S = np.linalg.solve(A, Q)[:len(unknown)]
         for corner, force in zip(unknown, S):
-            L0[corner.name] = corner.spring.length(kin) + force / corner.spring.rate
+            L0[corner.name] = corner.spring.length(kin) + corner.spring.deflection_at(force)
     out = []
     for corner in kin_susp.corners:
         if not L0[corner.name] > 0:

@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from .curves import DEFAULT_BLEND, stop_curve  # noqa: F401  (re-exported)
-from .elements import Bushing, ForceElement
+from .curves import DEFAULT_BLEND, HermiteCurve, stop_curve  # noqa: F401  (re-exported)
+from .elements import Bushing, CoilSpring, ForceElement
 from .kinematics import cross3, point_hessian, point_jacobian
 from .nonlinear_io import BUSHING_DIRECTIONS
 
@@ -304,3 +304,120 @@ class TableBushing(Bushing):
         return TableBushing(self.name, curves=curves, frame_i=self.frame_i, frame_j=self.frame_j,
                             joint_a=self.joint_a, joint_b=self.joint_b, k_trans=self.k_trans,
                             k_rot=self.k_rot, mount=self.mount)
+
+
+class TableSpring(CoilSpring):
+    """A coil spring with a force-deflection curve, a preload spacer and/or a helper spring.
+
+    Compression ``x = L0 + spacer - L`` [m] (``L0`` free length, ``spacer`` the thickness of
+    a preload spacer under the seat, ``L`` the seat distance); ``V = E(x)``, ``E = integral_0^x
+    F``, ``F`` the C1 compression force [N] of ``curve`` (:func:`spring_curve`). Sized like
+    the linear spring (design_load, free_length or preload) through :meth:`deflection_at`.
+    Parameter: ``<name>.scale`` (ordinate factor of the curve, 1 as given).
+    """
+
+    def __init__(self, name, *, curve, spacer=0.0, frame1, frame2, joint_a, joint_b, free_length,
+                 mount=None, sizing=None, options=None):
+        rate = curve.value(0.0)[1]
+        super().__init__(name, frame1=frame1, frame2=frame2, joint_a=joint_a, joint_b=joint_b,
+                         rate=rate, free_length=free_length, mount=mount, sizing=sizing)
+        self.curve = curve
+        self.spacer = float(spacer)
+        #: the model file's options (table, spacer, helper), kept for reports
+        self.options = dict(options or {})
+
+    def with_free_length(self, free_length: float) -> "TableSpring":
+        return TableSpring(self.name, curve=self.curve, spacer=self.spacer, frame1=self.frame1,
+                           frame2=self.frame2, joint_a=self.joint_a, joint_b=self.joint_b,
+                           free_length=free_length, mount=self.mount, sizing=self.sizing, options=self.options)
+
+    def with_scale(self, scale: float) -> "TableSpring":
+        other = self.with_free_length(self.free_length)
+        other.curve = self.curve.scaled(scale)
+        return other
+
+    def compression(self, L: float, free_length: float | None = None) -> float:
+        L0 = self.free_length if free_length is None else free_length
+        return L0 + self.spacer - L
+
+    def deflection_at(self, force: float) -> float:
+        """``L0 - L`` [m] at which the spring pushes with ``force`` [N] (the curve inverted)."""
+        return _invert(self.curve, float(force)) - self.spacer
+
+    def tension_at(self, length: float, free_length: float) -> float:
+        return -self.curve.value(self.compression(length, free_length))[0]
+
+    def evaluate(self, kin, *, hessian=True):
+        F, dF, E = self.curve.value(self.compression(self.length(kin)))
+        g, H = _axial(kin, self.frame1, self.frame2, self.joint_a, self.joint_b, -F, dF, hessian)
+        return E, g, H
+
+    def force(self, kin) -> float:
+        return self.curve.value(self.compression(self.length(kin)))[0]
+
+    def wrenches(self, kin):
+        return self._axial_wrenches(kin, -self.force(kin))
+
+    _axial_wrenches = TwoPointElement._axial_wrenches
+
+    def report(self, kin):
+        L = self.length(kin)
+        F, dF, _ = self.curve.value(self.compression(L))
+        return {"length_mm": L * 1e3, "force_N": F, "free_length_mm": self.free_length * 1e3,
+                "spacer_mm": self.spacer * 1e3, "rate_N_per_mm": dF * 1e-3}
+
+    def parameter_names(self):
+        return (f"{self.name}.scale",)
+
+    def gradient_parameter_jacobian(self, kin):
+        F = self.curve.value(self.compression(self.length(kin)))[0]
+        return (-F * self.length_gradient(kin))[:, None]
+
+
+def _invert(curve, force: float) -> float:
+    """``x`` with ``F(x) = force`` on a non-decreasing curve (bisection to rounding)."""
+    lo, hi = -1e-3, 1e-3
+    while curve.value(lo)[0] > force:
+        lo *= 2.0
+        if lo < -1e3:
+            raise ValueError(f"the spring curve never comes down to {force:.6g} N")
+    while curve.value(hi)[0] < force:
+        hi *= 2.0
+        if hi > 1e3:
+            raise ValueError(f"the spring curve never reaches {force:.6g} N")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        if curve.value(mid)[0] < force:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+HELPER_BLEND = 1e-3  # [m] half-width of the C1 blend where a helper spring goes solid
+
+
+def spring_curve(*, rate=None, table=None, helper_rate=None, helper_travel=None) -> HermiteCurve:
+    """Compression force [N] against compression [m] of a coil spring: the monotone cubic
+    through ``table`` ((x, y) from ``[0, 0]``), or the straight line of ``rate`` [N/m].
+
+    A helper spring (``helper_rate`` [N/m], in series with a linear main spring, solid after
+    ``helper_travel`` [m] of its own travel): rate ``k k_h / (k + k_h)`` until the helper is
+    solid at the compression ``x_s = helper_travel (1 + k_h / k)``, ``k`` after, joined C1 by
+    the cubic over ``x_s -/+ 1 mm`` (:data:`HELPER_BLEND`)."""
+    if table is not None:
+        if helper_rate is not None:
+            raise ValueError("a helper spring needs a linear main spring (rate), not a table")
+        x, y = table
+        return HermiteCurve.pchip(x, y, x_ref=0.0)
+    if helper_rate is None:
+        return HermiteCurve([0.0, 1.0], [0.0, rate], [rate, rate], x_ref=0.0)
+    k, kh, s = float(rate), float(helper_rate), float(helper_travel)
+    ks = k * kh / (k + kh)
+    xs = s * (1.0 + kh / k)
+    w = min(HELPER_BLEND, 0.5 * xs)
+    fs = ks * xs  # force at which the helper goes solid
+    xa, xb = xs - w, xs + w
+    return HermiteCurve([0.0, xa, xb], [0.0, ks * xa, fs + k * w], [ks, ks, k], x_ref=0.0)

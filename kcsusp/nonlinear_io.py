@@ -343,3 +343,39 @@ def stops_report(eq) -> list:
         return []
     kin = eq.kinematics()
     return [s.report(kin) for s in stops]
+
+
+def make_spring(el, source, *, name, **kw):
+    """The coil spring of a ``<kcsusp:spring>`` element: the linear
+    :class:`~kcsusp.elements.CoilSpring` (``rate``), or a
+    :class:`~kcsusp.nonlinear.TableSpring` when it has a ``table``, a ``spacer`` or a helper."""
+    from .elements import CoilSpring
+
+    options = {k: el.get(k) for k in SPRING_KEYS if el.get(k) is not None}
+    rate = None
+    if el.get("rate") is not None or "table" not in options:
+        rate = attr_float(el, "rate", source=source)
+        if not (np.isfinite(rate) and rate > 0):
+            raise ModelFileError(f"spring '{name}': rate must be finite and positive, got {rate}", source=source)
+    if not options:
+        return CoilSpring(name, rate=rate, **kw)
+    from .nonlinear import TableSpring, spring_curve
+
+    if rate is not None and "table" in options:
+        raise ModelFileError(f"spring '{name}': give a rate or a table, not both", source=source)
+    table = _attr_table(el, "table", source) if "table" in options else None
+    if table is not None and (table[0][0] != 0.0 or table[1][0] != 0.0):
+        raise ModelFileError(f"spring '{name}': the table must start at [0, 0] (free length, no force)",
+                             source=source)
+    helper = {k: attr_float(el, k, source=source) for k in ("helper_rate", "helper_travel") if k in options}
+    if len(helper) == 1 or any(not (np.isfinite(v) and v > 0) for v in helper.values()):
+        raise ModelFileError(f"spring '{name}': give helper_rate and helper_travel together, both positive",
+                             source=source)
+    spacer = attr_float(el, "spacer", source=source, default=0.0) if "spacer" in options else 0.0
+    if not (np.isfinite(spacer) and spacer >= 0.0):
+        raise ModelFileError(f"spring '{name}': spacer must be >= 0, got {spacer}", source=source)
+    try:
+        curve = spring_curve(rate=rate, table=table, **helper)
+    except ValueError as exc:
+        raise ModelFileError(f"spring '{name}': {exc}", source=source) from None
+    return TableSpring(name, curve=curve, spacer=spacer, options=options, **kw)

@@ -46,7 +46,7 @@ class SpringSpec:
     """
 
     body: str
-    rate: float
+    rate: float | None  # None: a force-deflection table (kcsusp.nonlinear_io) replaces it
     design_load: float | None = None
     free_length: float | None = None
     preload: float | None = None
@@ -169,9 +169,11 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
     sp = raw.get("spring")
     if not isinstance(sp, dict):
         raise ModelFileError("the file has no [spring] table (body, rate, design_load)", source=source)
-    for key in ("body", "rate"):
+    for key in ("body",) + (() if "table" in sp else ("rate",)):  # a table replaces the rate
         if key not in sp:
             raise ModelFileError(f"[spring].{key} is missing", source=source)
+    if "table" in sp and "rate" in sp:
+        raise ModelFileError("[spring]: give rate or table, not both", source=source)
     given = [k for k in ("design_load", "free_length", "preload") if k in sp]
     if len(given) != 1:
         raise ModelFileError(
@@ -181,7 +183,8 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         )
     spring = SpringSpec(
         body=str(sp["body"]),
-        rate=_number(sp["rate"], "[spring].rate", source, positive=True) * units.stiffness,
+        rate=_number(sp["rate"], "[spring].rate", source, positive=True) * units.stiffness
+        if "rate" in sp else None,
         design_load=_number(sp["design_load"], "[spring].design_load", source) * units.force
         if "design_load" in sp else None,
         free_length=_number(sp["free_length"], "[spring].free_length", source, positive=True) * units.length

@@ -388,3 +388,84 @@ def test_stop_report_units(five_stops):
         assert s["compression_mm"] - s["clearance_mm"] == pytest.approx(travel - e.gap * 1e3, abs=1e-9)
         assert not s["engaged"] and s["force_N"] == 0.0
         assert math.isfinite(s["length_mm"])
+
+
+# ------------------------------------------------------------------ springs
+
+SPRING = 'rate = 90.0            # N/mm\ndesign_load = 4000.0   # N vertical at the contact point that holds the design position'
+
+
+def _spring_variant(tmp_path, new, name):
+    p = tmp_path / f"{name}.toml"
+    p.write_text(_with(FIVE.read_text(), SPRING, new))
+    return p
+
+
+def test_linear_spring_is_unchanged_and_a_straight_table_reproduces_it(tmp_path):
+    """No table: the spring stays the linear CoilSpring. A straight-line table of the same
+    rate, or a linear spring with a spacer and a free length shortened by the spacer, gives
+    the linear results to 1e-12 (wheel centre [m], spring force relative to the load)."""
+    from kcsusp.elements import CoilSpring
+    from kcsusp.nonlinear import TableSpring
+
+    base = kcsusp.load_model(FIVE)
+    assert type(base.spring) is CoilSpring
+    straight = kcsusp.load_model(_spring_variant(tmp_path, "table = [[0.0, 0.0], [100.0, 9000.0]]\ndesign_load = 4000.0", "straight"))
+    assert isinstance(straight.spring, TableSpring)
+    L0 = base.spring.free_length * 1e3
+    spaced = kcsusp.load_model(_spring_variant(tmp_path, f"rate = 90.0\nfree_length = {L0 - 12.5!r}\nspacer = 12.5", "spacer"))
+    assert straight.spring.free_length == pytest.approx(base.spring.free_length, abs=1e-15)
+    for kw in (dict(fz=6000.0, fy=2000.0), dict(fz=1000.0, fx=-1500.0)):
+        ra = solve(base, load=W(**kw))
+        for other in (straight, spaced):
+            rb = solve(other, load=W(**kw))
+            assert ra.converged and rb.converged
+            np.testing.assert_allclose(rb.wheel_centre, ra.wheel_centre, rtol=0, atol=1e-12)
+            assert rb.spring_force == pytest.approx(ra.spring_force, abs=1e-12 * 6000)
+
+
+def test_progressive_and_helper_springs_hold_the_design_load_with_exact_derivatives(tmp_path):
+    """A progressive table spring and a linear spring with a helper, both sized by the
+    design load: the kinematic rig at design holds exactly the design load (the inverse
+    of the curve sized the free length); the helper curve has the series rate before it
+    goes solid and the main rate after, C1 between; gradient, Hessian and the scale
+    parameter's Jacobian match central differences."""
+    from kcsusp.nonlinear import TableSpring
+
+    prog = _spring_variant(tmp_path, "table = [[0.0, 0.0], [30.0, 2400.0], [60.0, 5400.0], [90.0, 9500.0], "
+                                     "[120.0, 15000.0]]\ndesign_load = 4000.0", "progressive")
+    helper = _spring_variant(tmp_path, "rate = 90.0\nhelper_rate = 30.0\nhelper_travel = 10.0\ndesign_load = 4000.0",
+                             "helper")
+    for path in (prog, helper):
+        kin_model = kcsusp.load_model(path, mode="kinematic")
+        eq = solve(kin_model, wheel_travel=0.0)
+        assert eq.converged and eq.rig_force == pytest.approx(4000.0, rel=1e-9)
+        susp = kcsusp.load_model(path)
+        assert isinstance(susp.spring, TableSpring)
+        for q in _states(susp, (1000.0, 9000.0), seed=11, scale=5e-3):
+            _check_element(susp, susp.spring, q)
+        (q,) = _states(susp, (7000.0,), seed=12)
+        kin = susp.kinematics(q)
+        h = 1e-7
+        fd = (susp.spring.with_scale(1 + h).evaluate(kin)[1] - susp.spring.with_scale(1 - h).evaluate(kin)[1]) / (2 * h)
+        assert relative_error(susp.spring.gradient_parameter_jacobian(kin)[:, 0], fd) < 1e-6
+    c = kcsusp.load_model(helper).spring.curve
+    ks = 90e3 * 30e3 / 120e3
+    assert c.value(0.005)[1] == pytest.approx(ks, rel=1e-12)
+    assert c.value(0.030)[1] == pytest.approx(90e3, rel=1e-12)
+    xs = 0.010 * (1 + 30.0 / 90.0)
+    for knot in (xs - 1e-3, xs + 1e-3):
+        lo, hi = c.value(knot - 1e-12), c.value(knot + 1e-12)
+        assert hi[1] == pytest.approx(lo[1], rel=1e-6)
+
+
+@pytest.mark.parametrize("new,message", [
+    ("rate = 90.0\ntable = [[0.0, 0.0], [10.0, 900.0]]\ndesign_load = 4000.0", "rate or table, not both"),
+    ("table = [[5.0, 0.0], [10.0, 900.0]]\ndesign_load = 4000.0", "must start at \\[0, 0\\]"),
+    ("rate = 90.0\nhelper_rate = 30.0\ndesign_load = 4000.0", "helper_rate and helper_travel together"),
+    ("table = [[0.0, 0.0], [10.0, 900.0]]\nhelper_rate = 30.0\nhelper_travel = 5.0\ndesign_load = 4000.0",
+     "helper spring needs a linear main spring"),
+])
+def test_bad_spring_options_are_named(tmp_path, new, message):
+    with pytest.raises(kcsusp.ModelFileError, match=message):
+        kcsusp.load_model(_spring_variant(tmp_path, new, "bad"))
