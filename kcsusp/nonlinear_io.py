@@ -379,3 +379,21 @@ def make_spring(el, source, *, name, **kw):
     except ValueError as exc:
         raise ModelFileError(f"spring '{name}': {exc}", source=source) from None
     return TableSpring(name, curve=curve, spacer=spacer, options=options, **kw)
+
+
+def stop_columns(res, corner) -> dict:
+    """Bounce-table columns of one corner's stops: ``bump_stop_force_N`` and
+    ``rebound_stop_force_N`` (sum of the forces [N] of the stops of each kind, >= 0), absent
+    for a corner without stops. An axle's stops are those named ``<corner>.<name>``."""
+    from .nonlinear import Stop
+
+    stops = [e for e in res.suspension.elements if isinstance(e, Stop)]
+    if res.suspension.is_axle:
+        stops = [e for e in stops if e.name.startswith(f"{corner.name}.")]
+    if not stops:
+        return {}
+    kin = res.kinematics()
+    out = {"bump_stop_force_N": 0.0, "rebound_stop_force_N": 0.0}
+    for s in stops:
+        out[f"{s.kind}_stop_force_N"] += s.force(kin)
+    return out

@@ -20,6 +20,8 @@ LABELS = {
     "mechanical_trail_mm": "mechanical trail [mm]",
     "rig_force_N": "vertical load (rig) [N]",
     "wheel_rate_N_per_mm": "wheel rate [N/mm]",
+    "bump_stop_force_N": "bump stop force [N], + pushing",
+    "rebound_stop_force_N": "rebound stop force [N], + pulling",
     "roll_centre_height_mm": "kinematic roll centre height [mm], above ground",
     "track_change_mm": "track change [mm], + outward",
     "lateral_force_N": "lateral force Fy at CP [N]",
@@ -78,7 +80,7 @@ def plot_test(test, y, *, ax=None, label=None):
 def _overlay(results, test, cols, fname, out_dir, title):
     """One figure, one panel per column, every model and mode overlaid; returns the path or None."""
     curves = [(r, t) for r in results for name, t in r.tests.items() if t.test == test]
-    if not curves:
+    if not any(col in row for _, t in curves for row in t.rows for col in cols):  # e.g. no stops
         return None
     n = len(cols)
     ncols = 2 if n > 1 else 1
@@ -108,6 +110,8 @@ def standard_plots(results, out_dir) -> list:
          "Bounce: toe, camber, caster, track change vs wheel travel"),
         ("bounce", ["rig_force_N", "wheel_rate_N_per_mm"], "bounce_wheel_rate.png",
          "Bounce: vertical load and wheel rate vs wheel travel"),
+        ("bounce", ["bump_stop_force_N", "rebound_stop_force_N"], "bounce_stops.png",
+         "Bounce: bump and rebound stop forces vs wheel travel"),
         ("bounce", ["roll_centre_height_mm", "kpi_deg", "scrub_radius_mm", "mechanical_trail_mm"],
          "bounce_roll_centre_steer_axis.png", "Bounce: roll centre migration and steer axis"),
         ("lateral", ["toe_deg", "camber_deg", "wc_dy_mm"], "lateral_toe_camber.png",

@@ -28,6 +28,7 @@ from .kinematics import skew
 from .linearize import Linearization
 from .loads import WheelLoad
 from .model import Suspension
+from .nonlinear_io import stop_columns
 from .solve import CornerResult, Equilibrium, solve
 
 CORNER_TESTS = ("bounce", "steer", "lateral", "braking", "traction", "aligning", "load_cases")
@@ -163,6 +164,7 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
         "fx_N": f[0], "fy_N": f[1], "fz_N": f[2], "mz_Nm": m[2],
         "rack_mm": res.inputs.rack_travel * 1e3,
     }
+    row.update(stop_columns(res, cn))
     if lin is not None:
         try:
             axis = lin.steer_axis()
