@@ -381,19 +381,43 @@ def make_spring(el, source, *, name, **kw):
     return TableSpring(name, curve=curve, spacer=spacer, options=options, **kw)
 
 
-def stop_columns(res, corner) -> dict:
-    """Bounce-table columns of one corner's stops: ``bump_stop_force_N`` and
-    ``rebound_stop_force_N`` (sum of the forces [N] of the stops of each kind, >= 0), absent
-    for a corner without stops. An axle's stops are those named ``<corner>.<name>``."""
-    from .nonlinear import Stop
-
-    stops = [e for e in res.suspension.elements if isinstance(e, Stop)]
+def _of_corner(res, corner, cls):
+    items = [e for e in res.suspension.elements if isinstance(e, cls)]
     if res.suspension.is_axle:
-        stops = [e for e in stops if e.name.startswith(f"{corner.name}.")]
-    if not stops:
+        items = [e for e in items if e.name.startswith(f"{corner.name}.")]
+    return items
+
+
+def stop_columns(res, corner) -> dict:
+    """K&C table columns of one corner's stops and damper: ``bump_stop_force_N`` and
+    ``rebound_stop_force_N`` (sum of the forces [N] of the stops of each kind, >= 0),
+    ``damper_length_mm`` and ``damper_compression_mm`` (from design, + in compression);
+    absent for a corner without them. An axle's elements are named ``<corner>.<name>``."""
+    from .nonlinear import Damper, Stop
+
+    stops, dampers = _of_corner(res, corner, Stop), _of_corner(res, corner, Damper)
+    if not stops and not dampers:
         return {}
     kin = res.kinematics()
-    out = {"bump_stop_force_N": 0.0, "rebound_stop_force_N": 0.0}
-    for s in stops:
-        out[f"{s.kind}_stop_force_N"] += s.force(kin)
+    out = {}
+    if stops:
+        out = {"bump_stop_force_N": 0.0, "rebound_stop_force_N": 0.0}
+        for s in stops:
+            out[f"{s.kind}_stop_force_N"] += s.force(kin)
+    for d in dampers[:1]:
+        rep = d.report(kin)
+        out["damper_length_mm"], out["damper_compression_mm"] = rep["length_mm"], rep["compression_mm"]
     return out
+
+
+def damper_motion_ratio(res, corner, lin, dv) -> dict:
+    """``damper_motion_ratio``: d (damper compression) / d z_wc [-] for the wheel-travel
+    response ``dv`` of the linearisation ``lin`` (empty without a damper)."""
+    from .nonlinear import Damper
+
+    dampers = _of_corner(res, corner, Damper)
+    if not dampers:
+        return {}
+    d = dampers[0]
+    rk = lin.kin.restricted(d.support_joints())
+    return {"damper_motion_ratio": -float(d.length_gradient(rk) @ dv[rk.idx])}

@@ -469,3 +469,19 @@ def test_progressive_and_helper_springs_hold_the_design_load_with_exact_derivati
 def test_bad_spring_options_are_named(tmp_path, new, message):
     with pytest.raises(kcsusp.ModelFileError, match=message):
         kcsusp.load_model(_spring_variant(tmp_path, new, "bad"))
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "compliant"])
+def test_damper_motion_ratio_is_the_slope_of_its_compression(mode):
+    """Bounce table of the double wishbone with a damper: ``damper_motion_ratio`` (exact,
+    from the linearisation) equals the central difference of ``damper_compression_mm`` over
+    +/-0.1 mm of wheel travel (CONVENTIONS.md's check step; its truncation ~1e-8), and the
+    stop-force columns are there (zero inside the gaps)."""
+    from kcsusp import rig
+
+    susp = kcsusp.load_model(DW_STOPS, mode=mode)
+    rows = rig.bounce(susp, travels_mm=(-0.1, 0.0, 0.1)).rows
+    slope = (rows[2]["damper_compression_mm"] - rows[0]["damper_compression_mm"]) / 0.2
+    assert rows[1]["damper_motion_ratio"] == pytest.approx(slope, rel=1e-6)
+    assert 0.6 < slope < 0.9
+    assert rows[1]["bump_stop_force_N"] == 0.0 and rows[1]["rebound_stop_force_N"] == 0.0
