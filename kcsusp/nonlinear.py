@@ -309,11 +309,12 @@ class TableBushing(Bushing):
 class TableSpring(CoilSpring):
     """A coil spring with a force-deflection curve, a preload spacer and/or a helper spring.
 
-    Compression ``x = L0 + spacer - L`` [m] (``L0`` free length, ``spacer`` the thickness of
-    a preload spacer under the seat, ``L`` the seat distance); ``V = E(x)``, ``E = integral_0^x
-    F``, ``F`` the C1 compression force [N] of ``curve`` (:func:`spring_curve`). Sized like
-    the linear spring (design_load, free_length or preload) through :meth:`deflection_at`.
-    Parameter: ``<name>.scale`` (ordinate factor of the curve, 1 as given).
+    Compression ``x = L0 - L`` [m], ``L`` the seat distance and ``L0`` the effective free
+    length: the spring's own free length plus the thickness ``spacer`` of a preload spacer
+    under its seat (a file's ``free_length`` sizing gives the spring's own; ``design_load`` and
+    ``preload`` sizing solve ``L0`` directly, through :meth:`deflection_at`). ``V = E(x)``,
+    ``E = integral_0^x F``, ``F`` the C1 compression force [N] of ``curve``
+    (:func:`spring_curve`). Parameter: ``<name>.scale`` (ordinate factor, 1 as given).
     """
 
     def __init__(self, name, *, curve, spacer=0.0, frame1, frame2, joint_a, joint_b, free_length,
@@ -336,24 +337,20 @@ class TableSpring(CoilSpring):
         other.curve = self.curve.scaled(scale)
         return other
 
-    def compression(self, L: float, free_length: float | None = None) -> float:
-        L0 = self.free_length if free_length is None else free_length
-        return L0 + self.spacer - L
-
     def deflection_at(self, force: float) -> float:
         """``L0 - L`` [m] at which the spring pushes with ``force`` [N] (the curve inverted)."""
-        return _invert(self.curve, float(force)) - self.spacer
+        return _invert(self.curve, float(force))
 
     def tension_at(self, length: float, free_length: float) -> float:
-        return -self.curve.value(self.compression(length, free_length))[0]
+        return -self.curve.value(free_length - length)[0]
 
     def evaluate(self, kin, *, hessian=True):
-        F, dF, E = self.curve.value(self.compression(self.length(kin)))
+        F, dF, E = self.curve.value(self.free_length - self.length(kin))
         g, H = _axial(kin, self.frame1, self.frame2, self.joint_a, self.joint_b, -F, dF, hessian)
         return E, g, H
 
     def force(self, kin) -> float:
-        return self.curve.value(self.compression(self.length(kin)))[0]
+        return self.curve.value(self.free_length - self.length(kin))[0]
 
     def wrenches(self, kin):
         return self._axial_wrenches(kin, -self.force(kin))
@@ -362,7 +359,7 @@ class TableSpring(CoilSpring):
 
     def report(self, kin):
         L = self.length(kin)
-        F, dF, _ = self.curve.value(self.compression(L))
+        F, dF, _ = self.curve.value(self.free_length - L)
         return {"length_mm": L * 1e3, "force_N": F, "free_length_mm": self.free_length * 1e3,
                 "spacer_mm": self.spacer * 1e3, "rate_N_per_mm": dF * 1e-3}
 
@@ -370,7 +367,7 @@ class TableSpring(CoilSpring):
         return (f"{self.name}.scale",)
 
     def gradient_parameter_jacobian(self, kin):
-        F = self.curve.value(self.compression(self.length(kin)))[0]
+        F = self.curve.value(self.free_length - self.length(kin))[0]
         return (-F * self.length_gradient(kin))[:, None]
 
 

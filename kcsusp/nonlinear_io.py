@@ -378,7 +378,10 @@ def make_spring(el, source, *, name, **kw):
         curve = spring_curve(rate=rate, table=table, **helper)
     except ValueError as exc:
         raise ModelFileError(f"spring '{name}': {exc}", source=source) from None
-    return TableSpring(name, curve=curve, spacer=spacer, options=options, **kw)
+    sizing = dict(kw.pop("sizing"))
+    if "free_length" in sizing:  # the spacer lengthens the effective free length
+        sizing["free_length"] += spacer
+    return TableSpring(name, curve=curve, spacer=spacer, options=options, sizing=sizing, **kw)
 
 
 def _of_corner(res, corner, cls):
