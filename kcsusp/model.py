@@ -377,9 +377,9 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                 closures.append(BallJoint(name, frame1=fi, frame2=fj, joint_a=joint_of(fi), joint_b=joint_of(fj)))
             continue
         ja = joint_of(fi)
-        bushing = nonlinear_io.make_bushing(name=name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
-                                            k_trans=kt, k_rot=kr, mount=name if ja == 0 else None,
-                                            curves=nonlinear_io.bushing_curves(b, source))
+        bushing = nonlinear_io.make_bushing(b, source, name=name, frame_i=fi, frame_j=fj, joint_a=ja,
+                                            joint_b=joint_of(fj), k_trans=kt, k_rot=kr,
+                                            mount=name if ja == 0 else None)
         # its rigid kinematic equivalent (axes in frame I), for the assembly-branch check
         bushing.kinematic = b.get("kinematic")
         bushing.kinematic_axes = tuple(attr_vec(b, k, source=source) for k in ("axis1", "axis2")

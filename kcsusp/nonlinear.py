@@ -188,44 +188,57 @@ class Damper(TwoPointElement):
         return np.zeros((kin.nv, 0))
 
 
-
-
 class TableBushing(Bushing):
     """A 6-DoF bushing whose directions may each follow a force-deflection (or
-    moment-rotation) table instead of a linear rate.
+    moment-rotation) table instead of a linear rate, optionally with the two radial
+    directions of a cylindrical bushing coupled.
 
     Deflection ``d`` [m] and rotation ``theta = log3(R_I^T R_J)`` [rad] in frame ``I`` as for
     :class:`~kcsusp.elements.Bushing`. ``V = sum_i E_i(d_i) + sum_i E_ri(theta_i)`` with
     ``E = integral_0 F``: ``F_i`` the C1 curve of direction ``i`` (``curves[i]``, None: the
-    linear rate ``k_trans[i]`` / ``k_rot[i]``). A separable potential keeps the tangent exact
-    and symmetric; a table through the origin leaves the bushing unloaded at design.
+    linear rate ``k_trans[i]`` / ``k_rot[i]``). With ``radial = (axis, curve)`` (``axis`` 0, 1
+    or 2: the bushing's axis in ``I``) the two directions across the axis share one curve of
+    the radial deflection magnitude ``r = |d_perp|`` (Adams-style coupling): their energy is
+    ``E_r(r)`` and the force ``F_r(r)`` points along ``d_perp``, so a bushing is equally stiff
+    in every radial direction. The potential stays well defined, so the tangent is exact and
+    symmetric; tables through the origin leave the bushing unloaded at design.
     Parameters: ``<name>.k_<dir>`` for linear directions, ``<name>.scale_<dir>`` (ordinate
-    factor, 1 as given) for table directions.
+    factor, 1 as given) for table directions, ``<name>.scale_radial`` for the radial pair.
     """
 
-    def __init__(self, name, *, curves, **kw):
+    def __init__(self, name, *, curves, radial=None, **kw):
         super().__init__(name, **kw)
         self.curves = tuple(curves)
         if len(self.curves) != 6:
             raise ValueError(f"bushing '{name}': give six direction curves (None for linear)")
+        self.radial = radial
+        if radial is not None:
+            axis = radial[0]
+            self._radial_idx = [i for i in range(3) if i != axis]
+            if any(self.curves[i] is not None for i in self._radial_idx):
+                raise ValueError(f"bushing '{name}': a radial table replaces the tables across its axis")
 
     def batch_key(self):
         return None  # the chassis batch evaluates linear bushings only
 
     def _rates(self, d, theta):
-        """Forces [N], moments [N*m], tangent rates and energy of the six directions."""
+        """Forces [N], translational tangent [3, 3] and rotational rates, moments [N*m] and
+        energy [J] of the bushing directions."""
         f = np.empty(3)
-        kt = np.empty(3)
+        Kt = np.zeros((3, 3))
         tau = np.empty(3)
         kr = np.empty(3)
         V = 0.0
+        skip = self._radial_idx if self.radial is not None else ()
         for i in range(3):
             c = self.curves[i]
-            if c is None:
-                f[i], kt[i] = self.k_trans[i] * d[i], self.k_trans[i]
+            if i in skip:
+                pass
+            elif c is None:
+                f[i], Kt[i, i] = self.k_trans[i] * d[i], self.k_trans[i]
                 V += 0.5 * self.k_trans[i] * d[i] * d[i]
             else:
-                f[i], kt[i], e = c.value(float(d[i]))
+                f[i], Kt[i, i], e = c.value(float(d[i]))
                 V += e
             c = self.curves[3 + i]
             if c is None:
@@ -234,7 +247,26 @@ class TableBushing(Bushing):
             else:
                 tau[i], kr[i], e = c.value(float(theta[i]))
                 V += e
-        return f, kt, tau, kr, V
+        if skip:
+            a, b = skip
+            fr, kr_, er = self._radial(d)
+            f[a], f[b] = fr
+            Kt[np.ix_(skip, skip)] = kr_
+            V += er
+        return f, Kt, tau, kr, V
+
+    def _radial(self, d, scale=1.0):
+        """Radial pair: force [2] (along the radial deflection), tangent [2, 2], energy."""
+        a, b = self._radial_idx
+        u = np.array([d[a], d[b]])
+        r = math.hypot(u[0], u[1])
+        F, dF, E = self.radial[1].value(r)
+        if r < 1e-12:  # at the axis: F(r) / r -> F'(0), an isotropic rate
+            k0 = self.radial[1].value(0.0)[1]
+            return k0 * u, k0 * np.eye(2), 0.5 * k0 * r * r
+        n = u / r
+        K = dF * np.outer(n, n) + (F / r) * (np.eye(2) - np.outer(n, n))
+        return F * n, K, E
 
     def _forces(self, kin):
         import pinocchio as pin
@@ -256,7 +288,7 @@ class TableBushing(Bushing):
                                  jlog3_transpose_derivative, skew)
 
         Ri, Rj, pj, d, theta, Jl, tau, f, m = self._forces(kin)
-        _, kt, _, kr, V = self._rates(d, theta)
+        _, Kt, _, kr, V = self._rates(d, theta)
         Ub, Wb = kin.body(self.joint_b)
         JpB = point_jacobian(Ub, Wb, pj)
         if self.joint_a:
@@ -274,16 +306,27 @@ class TableBushing(Bushing):
             H += column_derivative(Ua, Wa, pj, JpB, f, O) + angular_column_derivative(Wa, m, O)
             H += Gp.T @ (skew(f) @ Wa)
         GpR = Gp.T @ Ri
-        H += (GpR * kt) @ GpR.T
+        H += GpR @ Kt @ GpR.T
         H += Gw.T @ (skew(m) @ Wb)
         N = Jl.T * kr + jlog3_transpose_derivative(theta, tau)
         GwR = Gw.T @ Rj
         H += GwR @ (N @ Jl) @ GwR.T
         return V, g, H
 
+    def _parameter_columns(self):
+        """(name, kind, index) of each parameter: kind 'k' (linear rate), 's' (table scale),
+        'radial' (the radial pair's scale)."""
+        out = []
+        for i, (c, ax) in enumerate(zip(self.curves, BUSHING_DIRECTIONS)):
+            if self.radial is not None and i in self._radial_idx:
+                if i == self._radial_idx[0]:
+                    out.append((f"{self.name}.scale_radial", "radial", i))
+                continue
+            out.append((f"{self.name}.{'scale' if c is not None else 'k'}_{ax}", "s" if c is not None else "k", i))
+        return out
+
     def parameter_names(self):
-        return tuple(f"{self.name}.{'scale' if c is not None else 'k'}_{ax}"
-                     for c, ax in zip(self.curves, BUSHING_DIRECTIONS))
+        return tuple(name for name, _, _ in self._parameter_columns())
 
     def gradient_parameter_jacobian(self, kin):
         Ri, Rj, pj, d, theta, Jl, _, _, _ = self._forces(kin)
@@ -292,16 +335,28 @@ class TableBushing(Bushing):
         Ub, Wb = kin.body(self.joint_b)
         Gp = point_jacobian(Ub, Wb, pj) - point_jacobian(Ua, Wa, pj)
         Gw = Wb - Wa
-        # linear direction: d grad / dk_i = (...) d_i; table direction: d grad / dscale_i = (...) F_i
-        wt = np.where([c is None for c in self.curves[:3]], d, ft)
-        wr = np.where([c is None for c in self.curves[3:]], theta, tau)
-        return np.hstack([Gp.T @ (Ri * wt), Gw.T @ (Rj @ (Jl.T * wr))])
+        # grad = Gp^T Ri f_t + Gw^T Rj Jl^T tau: linear in each rate (times d_i or theta_i)
+        # and in each table's ordinates (times F_i)
+        trans = np.where([c is None for c in self.curves[:3]], d, ft)
+        rot = np.where([c is None for c in self.curves[3:]], theta, tau)
+        cols = []
+        for _, kind, i in self._parameter_columns():
+            if kind == "radial":
+                w = np.zeros(3)
+                w[self._radial_idx] = ft[self._radial_idx]
+                cols.append(Gp.T @ (Ri @ w))
+            elif i < 3:
+                cols.append(Gp.T @ (Ri[:, i] * trans[i]))
+            else:
+                cols.append(Gw.T @ (Rj @ (Jl.T[:, i - 3] * rot[i - 3])))
+        return np.column_stack(cols)
 
-    def with_scales(self, scales) -> "TableBushing":
+    def with_scales(self, scales, radial_scale: float = 1.0) -> "TableBushing":
         """A copy whose table ordinates are scaled by ``scales`` (six factors, ignored for
-        linear directions)."""
+        linear directions) and the radial curve by ``radial_scale``."""
         curves = [c if c is None else c.scaled(s) for c, s in zip(self.curves, scales)]
-        return TableBushing(self.name, curves=curves, frame_i=self.frame_i, frame_j=self.frame_j,
+        radial = None if self.radial is None else (self.radial[0], self.radial[1].scaled(radial_scale))
+        return TableBushing(self.name, curves=curves, radial=radial, frame_i=self.frame_i, frame_j=self.frame_j,
                             joint_a=self.joint_a, joint_b=self.joint_b, k_trans=self.k_trans,
                             k_rot=self.k_rot, mount=self.mount)
 

@@ -43,7 +43,8 @@ BUSHING_DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 STOP_KINDS = ("bump", "rebound")
 
 #: extra keys a [bushings.<name>] table may hold
-BUSHING_TABLE_KEYS = tuple(f"table_{d}" for d in BUSHING_DIRECTIONS)
+BUSHING_TABLE_KEYS = tuple(f"table_{d}" for d in BUSHING_DIRECTIONS) + ("radial_axis", "table_radial")
+AXES = ("x", "y", "z")
 #: directions whose deflection changes sign in a bushing frame mirrored to the right side
 #: (translation along y; rotations about x and z, a rotation vector being a pseudovector)
 MIRROR_FLIPPED = {"y", "rx", "rz"}
@@ -94,6 +95,24 @@ def bushing_tables(name: str, raw: dict, units, *, mirror: bool, source) -> dict
         if mirror and d in MIRROR_FLIPPED:
             x, y = -x[::-1], -y[::-1]
         out[d] = (x, y)
+    if ("radial_axis" in raw) != ("table_radial" in raw):
+        raise ModelFileError(f"bushing '{name}': give radial_axis and table_radial together", source=source)
+    if "radial_axis" in raw:
+        axis = raw["radial_axis"]
+        if axis not in AXES:
+            raise ModelFileError(f"bushing '{name}': radial_axis must be one of x, y, z, got {axis!r}",
+                                 source=source)
+        across = [a for a in AXES if a != axis]
+        if any(a in out for a in across):
+            raise ModelFileError(f"bushing '{name}': table_radial replaces table_{across[0]} and "
+                                 f"table_{across[1]} (the directions across its axis): give one or the other",
+                                 source=source)
+        x, y = _table(raw["table_radial"], f"bushing '{name}' table_radial", units.length, units.force, source)
+        if x[0] != 0.0 or y[0] != 0.0:
+            raise ModelFileError(f"bushing '{name}' table_radial: the table of the radial deflection must "
+                                 "start at [0, 0]", source=source)
+        out["radial"] = (x, y)  # a magnitude: the same on both sides
+        out["radial_axis"] = axis
     return out
 
 
@@ -192,8 +211,13 @@ def _flat(x, y):
 
 
 def bushing_attrs(tables: dict) -> dict:
-    """Extension attributes of a bushing's tables (``table_<dir>``, SI)."""
-    return {f"table_{d}": _flat(*tables[d]) for d in BUSHING_DIRECTIONS if d in tables}
+    """Extension attributes of a bushing's tables (``table_<dir>``, ``radial_axis`` and
+    ``table_radial``, SI)."""
+    out = {f"table_{d}": _flat(*tables[d]) for d in BUSHING_DIRECTIONS if d in tables}
+    if "radial" in tables:
+        out["radial_axis"] = tables["radial_axis"]
+        out["table_radial"] = _flat(*tables["radial"])
+    return out
 
 
 def spring_attrs(curve: dict | None) -> dict:
@@ -256,10 +280,8 @@ def _attr_table(el, key, source):
         raise ModelFileError(str(exc), source=source) from None
 
 
-def bushing_curves(el, source) -> tuple | None:
-    """The six direction curves of a bushing extension element (None: a linear bushing)."""
-    if not any(el.get(f"table_{d}") is not None for d in BUSHING_DIRECTIONS):
-        return None
+def _bushing_curves(el, source) -> tuple | None:
+    """The six direction curves of a bushing extension element (None for a linear direction)."""
     curves = []
     for d in BUSHING_DIRECTIONS:
         if el.get(f"table_{d}") is None:
@@ -273,12 +295,31 @@ def bushing_curves(el, source) -> tuple | None:
     return tuple(curves)
 
 
-def make_bushing(*, curves, **kw):
-    """A linear :class:`~kcsusp.elements.Bushing`, or a :class:`TableBushing` when ``curves``."""
+def make_bushing(el, source, **kw):
+    """The bushing of a ``<kcsusp:bushing>`` element: the linear
+    :class:`~kcsusp.elements.Bushing`, or a :class:`~kcsusp.nonlinear.TableBushing` when it
+    has direction tables or a radial table."""
     from .elements import Bushing
     from .nonlinear import TableBushing
 
-    return Bushing(**kw) if curves is None else TableBushing(curves=curves, **kw)
+    has_tables = any(el.get(f"table_{d}") is not None for d in BUSHING_DIRECTIONS)
+    if not has_tables and el.get("table_radial") is None:
+        return Bushing(**kw)
+    curves = _bushing_curves(el, source)
+    radial = None
+    if el.get("table_radial") is not None:
+        axis = el.get("radial_axis")
+        if axis not in AXES:
+            raise ModelFileError(f"bushing '{el.get('name')}': radial_axis must be one of x, y, z, got {axis!r}",
+                                 source=source)
+        x, y = _attr_table(el, "table_radial", source)
+        if x[0] != 0.0 or y[0] != 0.0:
+            raise ModelFileError(f"bushing '{el.get('name')}' table_radial must start at [0, 0]", source=source)
+        radial = (AXES.index(axis), HermiteCurve.pchip(x, y, x_ref=0.0))
+    try:
+        return TableBushing(curves=curves, radial=radial, **kw)
+    except ValueError as exc:
+        raise ModelFileError(str(exc), source=source) from None
 
 
 def elements_from_urdf(root, model, frame, joint_of, source) -> list:

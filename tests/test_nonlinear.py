@@ -485,3 +485,80 @@ def test_damper_motion_ratio_is_the_slope_of_its_compression(mode):
     assert rows[1]["damper_motion_ratio"] == pytest.approx(slope, rel=1e-6)
     assert 0.6 < slope < 0.9
     assert rows[1]["bump_stop_force_N"] == 0.0 and rows[1]["rebound_stop_force_N"] == 0.0
+
+
+# ------------------------------------------------------------------ radial coupling
+
+LFI = "[bushings.lower_front_inner]\nk_trans = [30000.0, 35000.0, 2500.0]\nk_rot   = [16000.0, 3000.0, 3000.0]\n"
+
+
+def _radial_variant(tmp_path, lines, name):
+    p = tmp_path / f"{name}.toml"
+    p.write_text(_with(FIVE.read_text(), LFI, LFI + lines))
+    return p
+
+
+def test_linear_radial_table_is_the_linear_bushing(tmp_path):
+    """A radial table that is the straight line of the common radial rate (k_x = k_z of a
+    bushing whose axis is y: here both set to 2500 N/mm) gives the linear bushing's
+    equilibrium to 1e-12: E_r(r) = k r^2 / 2 = k (d_x^2 + d_z^2) / 2."""
+    text_lin = _with(FIVE.read_text(), "k_trans = [30000.0, 35000.0, 2500.0]", "k_trans = [2500.0, 35000.0, 2500.0]")
+    p_lin = tmp_path / "lin.toml"
+    p_lin.write_text(text_lin)
+    p_rad = tmp_path / "rad.toml"
+    p_rad.write_text(_with(text_lin, "k_trans = [2500.0, 35000.0, 2500.0]\nk_rot   = [16000.0, 3000.0, 3000.0]\n",
+                           "k_trans = [2500.0, 35000.0, 2500.0]\nk_rot   = [16000.0, 3000.0, 3000.0]\n"
+                           'radial_axis = "y"\ntable_radial = [[0.0, 0.0], [10.0, 25000.0]]\n'))
+    a, b = kcsusp.load_model(p_lin), kcsusp.load_model(p_rad)
+    assert sum(isinstance(e, TableBushing) for e in b.elements) == 1
+    ra, rb = solve(a, load=W(fz=5000.0, fy=3000.0, fx=-2000.0)), solve(b, load=W(fz=5000.0, fy=3000.0, fx=-2000.0))
+    assert ra.converged and rb.converged
+    np.testing.assert_allclose(rb.wheel_centre, ra.wheel_centre, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rb.bushings()["lower_front_inner"]["force_N"],
+                               ra.bushings()["lower_front_inner"]["force_N"], rtol=0, atol=1e-12 * 5000)
+
+
+def test_radial_coupling_is_isotropic_with_exact_derivatives(tmp_path):
+    """Adams-style radial coupling: the force across the axis has the magnitude of the
+    radial table at the radial deflection magnitude and points along the radial
+    deflection; gradient, Hessian and the radial scale's parameter column match central
+    differences at perturbed equilibria; at the axis (r = 0) the tangent is the isotropic limit."""
+    p = _radial_variant(tmp_path, 'radial_axis = "y"\ntable_radial = [[0.0, 0.0], [0.5, 1200.0], [1.0, 3000.0], '
+                                  '[2.0, 9000.0]]\n', "radial")
+    susp = kcsusp.load_model(p)
+    bush = next(e for e in susp.elements if isinstance(e, TableBushing))
+    assert bush.parameter_names() == ("lower_front_inner.scale_radial", "lower_front_inner.k_y",
+                                      "lower_front_inner.k_rx", "lower_front_inner.k_ry", "lower_front_inner.k_rz")
+    # at the axis (r = 0) the energy is only C2 (E ~ k0 r^2 / 2 + c r^3), so finite
+    # differences of the Hessian err by O(h); there the tangent must be the isotropic
+    # limit k0 = F_r'(0): the linear bushing with that rate across the axis
+    from kcsusp.elements import Bushing
+
+    kin0 = susp.kinematics(susp.neutral())
+    k0 = bush.radial[1].value(0.0)[1]
+    lin = Bushing(bush.name, frame_i=bush.frame_i, frame_j=bush.frame_j, joint_a=bush.joint_a,
+                  joint_b=bush.joint_b, k_trans=[k0, bush.k_trans[1], k0], k_rot=bush.k_rot)
+    np.testing.assert_allclose(bush.evaluate(kin0)[2], lin.evaluate(kin0)[2], rtol=0, atol=1e-9 * k0)
+    for q in _states(susp, (7000.0,), seed=5) + _states(susp, (2000.0,), seed=6, scale=2e-2):
+        kin = _check_element(susp, bush, q)
+        d, _ = bush.deflection(kin)
+        rep = bush.report(kin)
+        f_perp = np.array(rep["force_N"])[[0, 2]]
+        r = math.hypot(d[0], d[2])
+        assert r > 1e-5
+        assert np.linalg.norm(f_perp) == pytest.approx(bush.radial[1].value(r)[0], rel=1e-12)
+        assert abs(f_perp[0] * d[2] - f_perp[1] * d[0]) < 1e-9 * np.linalg.norm(f_perp) * r  # parallel
+        assert f_perp @ d[[0, 2]] < 0  # restoring
+        h = 1e-7
+        g = lambda s: bush.with_scales([1] * 6, radial_scale=s).evaluate(kin, hessian=False)[1]  # noqa: E731
+        assert relative_error(bush.gradient_parameter_jacobian(kin)[:, 0], (g(1 + h) - g(1 - h)) / (2 * h)) < 1e-6
+
+
+def test_radial_input_errors_are_named(tmp_path):
+    with pytest.raises(kcsusp.ModelFileError, match="radial_axis and table_radial together"):
+        kcsusp.load_model(_radial_variant(tmp_path, 'radial_axis = "y"\n', "a"))
+    with pytest.raises(kcsusp.ModelFileError, match="table_radial replaces table_x and table_z"):
+        kcsusp.load_model(_radial_variant(tmp_path, 'radial_axis = "y"\ntable_radial = [[0.0, 0.0], [1.0, 100.0]]\n'
+                                                    'table_x = [[0.0, 0.0], [1.0, 100.0]]\n', "b"))
+    with pytest.raises(kcsusp.ModelFileError, match="radial_axis must be one of x, y, z"):
+        kcsusp.load_model(_radial_variant(tmp_path, 'radial_axis = "w"\ntable_radial = [[0.0, 0.0], [1.0, 100.0]]\n', "c"))
