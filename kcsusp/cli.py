@@ -242,6 +242,12 @@ def format_equilibrium(d: dict) -> str:
             flag = "  ROTATION > 10 deg (beyond the linear range)" if b.get("rotation_beyond_10deg") else ""
             lines.append(f"  {name:<20}{_norm(b['deflection_mm']):10.3f}{_norm(b['rotation_deg']):15.3f}"
                          f"{_norm(b['force_N']):10.1f}{flag}")
+    if d.get("stops"):
+        lines += ["", "stops: compression beyond contact, clearance still open"]
+        lines.append(f"  {'stop':<20}{'kind':>8}{'compr. [mm]':>13}{'clear. [mm]':>13}{'F [N]':>10}")
+        for st in d["stops"]:
+            lines.append(f"  {st['name']:<20}{st['kind']:>8}{st['compression_mm']:13.2f}{st['clearance_mm']:13.2f}"
+                         f"{st['force_N']:10.1f}{'  engaged' if st['engaged'] else ''}")
     return "\n".join(lines)
 
 

@@ -48,6 +48,15 @@ def _axial(kin, frame1, frame2, joint_a, joint_b, tension, rate, hessian):
     return g, H
 
 
+def _axial_wrenches(kin, frame1, frame2, joint_a, joint_b, tension):
+    """Wrenches (about the origin) of a tension [N] between two points, on B and on A."""
+    p1 = kin.oMf[frame1].translation
+    p2 = kin.oMf[frame2].translation
+    e = (p2 - p1) / np.linalg.norm(p2 - p1)
+    f2 = -tension * e  # on B
+    return [(joint_b, f2, cross3(p2, f2)), (joint_a, -f2, cross3(p1, -f2))]
+
+
 class TwoPointElement(ForceElement):
     """Shared geometry of an element acting along the line between point 1 (frame on body
     A) and point 2 (frame on body B)."""
@@ -74,11 +83,7 @@ class TwoPointElement(ForceElement):
         return e @ (point_jacobian(Ub, Wb, p2) - point_jacobian(Ua, Wa, p1))
 
     def _axial_wrenches(self, kin, tension):
-        p1 = kin.oMf[self.frame1].translation
-        p2 = kin.oMf[self.frame2].translation
-        e = (p2 - p1) / np.linalg.norm(p2 - p1)
-        f2 = -tension * e  # on B
-        return [(self.joint_b, f2, cross3(p2, f2)), (self.joint_a, -f2, cross3(p1, -f2))]
+        return _axial_wrenches(kin, self.frame1, self.frame2, self.joint_a, self.joint_b, tension)
 
 
 class Stop(TwoPointElement):
@@ -408,9 +413,7 @@ class TableSpring(CoilSpring):
         return self.curve.value(self.free_length - self.length(kin))[0]
 
     def wrenches(self, kin):
-        return self._axial_wrenches(kin, -self.force(kin))
-
-    _axial_wrenches = TwoPointElement._axial_wrenches
+        return _axial_wrenches(kin, self.frame1, self.frame2, self.joint_a, self.joint_b, -self.force(kin))
 
     def report(self, kin):
         L = self.length(kin)

@@ -62,13 +62,12 @@ def _table(raw, what, x_unit, y_unit, source):
 
 
 def _number(raw, what, source, *, positive=False, nonnegative=False):
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not np.isfinite(raw):
-        raise ModelFileError(f"{what} must be a finite number, got {raw!r}", source=source)
-    if positive and not raw > 0:
-        raise ModelFileError(f"{what} must be positive, got {raw!r}", source=source)
-    if nonnegative and raw < 0:
+    from .spec import _number as number
+
+    x = number(raw, what, source, positive=positive)
+    if nonnegative and x < 0:
         raise ModelFileError(f"{what} must not be negative, got {raw!r}", source=source)
-    return float(raw)
+    return x
 
 
 # ------------------------------------------------------------------ hardpoint file

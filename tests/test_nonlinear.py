@@ -562,3 +562,21 @@ def test_radial_input_errors_are_named(tmp_path):
                                                     'table_x = [[0.0, 0.0], [1.0, 100.0]]\n', "b"))
     with pytest.raises(kcsusp.ModelFileError, match="radial_axis must be one of x, y, z"):
         kcsusp.load_model(_radial_variant(tmp_path, 'radial_axis = "w"\ntable_radial = [[0.0, 0.0], [1.0, 100.0]]\n', "c"))
+
+
+def test_cli_solve_reports_the_stops(capsys):
+    """``kcsusp solve MODEL --fz 12000``: the text report lists each stop with its
+    compression and force, the JSON the same numbers as the library (exit 0)."""
+    import json
+
+    from kcsusp.cli import main
+
+    assert main(["solve", str(FIVE_STOPS), "--fz", "12000", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    lib = solve(kcsusp.load_model(FIVE_STOPS), load=W(fz=12000.0)).to_dict()["stops"]
+    assert [s["name"] for s in d["stops"]] == ["bump_stop", "rebound_stop"]
+    assert d["stops"][0]["force_N"] == pytest.approx(lib[0]["force_N"], rel=1e-12)
+    assert main(["solve", str(FIVE_STOPS), "--fz", "12000"]) == 0
+    text = capsys.readouterr().out
+    line = next(l for l in text.splitlines() if l.strip().startswith("bump_stop"))
+    assert "engaged" in line and f"{lib[0]['force_N']:.1f}" in line
