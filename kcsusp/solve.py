@@ -30,12 +30,12 @@ import scipy.linalg as sla
 from .constraints import BallJoint, JointDriver, WheelCentreHeight
 from .conventions import camber as camber_of, contact_point, toe as toe_of
 from .elements import JointSpring
-from .nonlinear_io import stops_report
 from .errors import InputError, NoEquilibrium
 from .kinematics import cross3
 from .loads import WheelLoad, generalized_force, load_wrench
 from . import stability
 from .model import L_REF, Suspension
+from .nonlinear_io import stops_report
 
 F_REF_MIN = 1000.0  # [N] residual force scale floor
 BUSHING_ROTATION_LIMIT_DEG = 10.0  # small-angle validity of a linear bushing (as Adams documents its BUSHING)
