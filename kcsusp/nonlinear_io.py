@@ -453,14 +453,28 @@ def stop_columns(res, corner) -> dict:
     return out
 
 
-def damper_motion_ratio(res, corner, lin, dv) -> dict:
-    """``damper_motion_ratio``: d (damper compression) / d z_wc [-] for the wheel-travel
-    response ``dv`` of the linearisation ``lin`` (empty without a damper)."""
-    from .nonlinear import Damper
+def travel_columns(res, corner, lin, dv) -> dict:
+    """Wheel-travel columns from the linearisation ``lin`` and the response ``dv`` to a unit
+    wheel-centre rise: ``damper_motion_ratio`` = d (damper compression) / d z_wc [-], and
+    each stop kind's share of the wheel rate, ``<kind>_stop_wheel_rate_N_per_mm`` = the stop's
+    rate times its motion ratio squared (``k MR^2``, the force-derivative part; the change of
+    its lever ``F dMR/dz`` is left out). Empty when the corner has neither."""
+    from .nonlinear import Damper, Stop
+
+    out = {}
+    kin = res.kinematics()
+
+    def ratio(e):
+        rk = lin.kin.restricted(e.support_joints())
+        return -float(e.length_gradient(rk) @ dv[rk.idx])
 
     dampers = _of_corner(res, corner, Damper)
-    if not dampers:
-        return {}
-    d = dampers[0]
-    rk = lin.kin.restricted(d.support_joints())
-    return {"damper_motion_ratio": -float(d.length_gradient(rk) @ dv[rk.idx])}
+    if dampers:
+        out["damper_motion_ratio"] = ratio(dampers[0])
+    stops = _of_corner(res, corner, Stop)
+    if stops:
+        out["bump_stop_wheel_rate_N_per_mm"] = out["rebound_stop_wheel_rate_N_per_mm"] = 0.0
+        for s in stops:
+            rate = s.curve.value(s.compression(kin))[1] * s.factor  # [N/m]
+            out[f"{s.kind}_stop_wheel_rate_N_per_mm"] += rate * ratio(s) ** 2 * 1e-3
+    return out

@@ -28,7 +28,7 @@ from .kinematics import skew
 from .linearize import Linearization
 from .loads import WheelLoad
 from .model import Suspension
-from .nonlinear_io import damper_motion_ratio, stop_columns
+from .nonlinear_io import stop_columns, travel_columns
 from .solve import CornerResult, Equilibrium, solve
 
 CORNER_TESTS = ("bounce", "steer", "lateral", "braking", "traction", "aligning", "load_cases")
@@ -180,7 +180,7 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
             row["camber_gain_deg_per_m"] = math.degrees(lin.camber_gradient() @ (lin.E[3:] @ dv))
             rk = lin.kin.restricted(cn.spring.support_joints())
             row["motion_ratio"] = -float(cn.spring.length_gradient(rk) @ dv[rk.idx])
-            row.update(damper_motion_ratio(res, cn, lin, dv))
+            row.update(travel_columns(res, cn, lin, dv))
     return row
 
 

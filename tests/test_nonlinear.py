@@ -580,3 +580,27 @@ def test_cli_solve_reports_the_stops(capsys):
     text = capsys.readouterr().out
     line = next(l for l in text.splitlines() if l.strip().startswith("bump_stop"))
     assert "engaged" in line and f"{lib[0]['force_N']:.1f}" in line
+
+
+def test_stop_share_of_the_wheel_rate():
+    """Kinematic five-link at 80 mm of bump, bump stop engaged: the rig holds the pose, so
+    the wheel rate with the stop minus the one without is exactly the stop's
+    d (F MR) / dz = k MR^2 (the reported share, ``bump_stop_wheel_rate_N_per_mm``) plus
+    F dMR/dz, with dMR/dz from the second difference of its closing travel over +/-0.1 mm
+    (truncation ~1e-8, rounding ~1e-9 of the term; the check holds to 1e-5 of the share)."""
+    from kcsusp import rig
+
+    with_stops = kcsusp.load_model(FIVE_STOPS, mode="kinematic")
+    plain = kcsusp.load_model(FIVE, mode="kinematic")
+    row = rig.bounce(with_stops, travels_mm=(80.0,)).rows[0]
+    row0 = rig.bounce(plain, travels_mm=(80.0,)).rows[0]
+    share = row["bump_stop_wheel_rate_N_per_mm"]
+    assert share > 50.0 and row["rebound_stop_wheel_rate_N_per_mm"] == 0.0
+    stop = next(e for e in with_stops.elements if e.name == "bump_stop")
+    h = 1e-4
+    s = [stop.sign * (stop.design_length - stop.length(r.kinematics()))
+         for r in sweep_wheel_travel(with_stops, [0.08 - h, 0.08, 0.08 + h])]
+    dmr = (s[2] - 2 * s[1] + s[0]) / h**2  # [1/m]
+    lever = row["bump_stop_force_N"] * dmr * 1e-3  # [N/mm]
+    assert row["wheel_rate_N_per_mm"] - row0["wheel_rate_N_per_mm"] == pytest.approx(share + lever, rel=1e-5)
+    assert abs(lever) < 0.05 * share  # the k MR^2 term is the stop's share
