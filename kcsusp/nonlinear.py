@@ -18,10 +18,7 @@ import numpy as np
 from .curves import DEFAULT_BLEND, HermiteCurve, stop_curve  # noqa: F401  (re-exported)
 from .elements import Bushing, CoilSpring, ForceElement
 from .kinematics import cross3, point_hessian, point_jacobian
-from .nonlinear_io import BUSHING_DIRECTIONS
-
-#: stop kinds: sign of the length change that closes the stop's gap
-STOP_KINDS = {"bump": 1.0, "rebound": -1.0}
+from .nonlinear_io import BUSHING_DIRECTIONS, STOP_KINDS
 
 
 def _axial(kin, frame1, frame2, joint_a, joint_b, tension, rate, hessian):

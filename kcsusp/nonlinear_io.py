@@ -40,7 +40,8 @@ from .errors import ModelFileError
 from .urdf import attr_float, attr_str, extension_elements
 
 BUSHING_DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
-STOP_KINDS = ("bump", "rebound")
+#: stop kinds: sign of the length change that closes the stop's gap (bump: the points approach)
+STOP_KINDS = {"bump": 1.0, "rebound": -1.0}
 
 #: extra keys a [bushings.<name>] table may hold
 BUSHING_TABLE_KEYS = tuple(f"table_{d}" for d in BUSHING_DIRECTIONS) + ("radial_axis", "table_radial")
