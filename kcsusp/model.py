@@ -601,7 +601,8 @@ def _resolve_springs(kin_susp: Suspension, source) -> tuple:
     free_length, design_load = [], []
     for i, c in enumerate(corners):
         sizing = c.spring.sizing
-        L0 = float(sizing["free_length"]) if "free_length" in sizing else float(lengths[i] + c.spring.deflection_at(S[i]))
+        L0 = (float(sizing["free_length"]) if "free_length" in sizing
+              else float(lengths[i] + c.spring.deflection_at(S[i])))
         if not L0 > 0:
             raise GeometryError(f"spring '{c.spring.name}' free length would be {L0 * 1e3:.4g} mm: "
                                 "the design load cannot be held by this spring", source=source)

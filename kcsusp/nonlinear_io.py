@@ -18,6 +18,8 @@ Hardpoint file (units of ``[model].units``; tables as ``[[x, y], ...]`` rows)::
     [bushings.<name>]             # any linear bushing, plus per-direction tables
     table_z  = [[-4, -2000], [0, 0], [2, 500], [4, 2500]]   # [length, force]
     table_rx = [[0, 0], [10, 8000], [20, 30000]]             # [angle, moment]
+    radial_axis = "x"             # optional: one curve of the radial deflection magnitude
+    table_radial = [[0, 0], [1, 500], [3, 2500]]             # [length, force] across x
 
     [spring]                      # the coil spring, plus optional
     table = [[0, 0], [40, 1200], [80, 3000]]  # [length, force]: force against compression
@@ -26,8 +28,9 @@ Hardpoint file (units of ``[model].units``; tables as ``[[x, y], ...]`` rows)::
     helper_travel = 15.0          # [length] ... that goes solid after this travel
 
 Moments are in the moment unit of ``rotational_stiffness`` (N*mm for "N*mm/rad"). A
-direction with a table ignores its linear rate. A bushing table whose first column has no negative entry is taken as symmetric
-(``F(-x) = -F(x)``). Every table passes through ``[0, 0]`` and its force never decreases.
+direction with a table ignores its linear rate. A bushing table whose first column has no
+negative entry is taken as symmetric (``F(-x) = -F(x)``). Every table passes through
+``[0, 0]`` and its force never decreases.
 In the URDF every table is an attribute of SI numbers ``"x1 y1 x2 y2 ..."``.
 """
 

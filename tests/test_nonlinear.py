@@ -171,8 +171,11 @@ def test_parameter_jacobians_match_finite_differences(five_stops):
     assert stop.compression(kin) > 0.002
     J = stop.gradient_parameter_jacobian(kin)
     h = 1e-7
-    d_factor = (stop.with_parameters(factor=1 + h).evaluate(kin)[1] - stop.with_parameters(factor=1 - h).evaluate(kin)[1]) / (2 * h)
-    d_gap = (stop.with_parameters(gap=stop.gap + h).evaluate(kin)[1] - stop.with_parameters(gap=stop.gap - h).evaluate(kin)[1]) / (2 * h)
+    def grad(**kw):
+        return stop.with_parameters(**kw).evaluate(kin, hessian=False)[1]
+
+    d_factor = (grad(factor=1 + h) - grad(factor=1 - h)) / (2 * h)
+    d_gap = (grad(gap=stop.gap + h) - grad(gap=stop.gap - h)) / (2 * h)
     assert relative_error(J[:, 0], d_factor) < 1e-6
     assert relative_error(J[:, 1], d_gap) < 1e-6
     assert stop.parameter_names() == ("bump_stop.factor", "bump_stop.gap")
