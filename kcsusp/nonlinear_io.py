@@ -18,8 +18,8 @@ Hardpoint file (units of ``[model].units``; tables as ``[[x, y], ...]`` rows)::
     [bushings.<name>]             # any linear bushing, plus per-direction tables
     table_z  = [[-4, -2000], [0, 0], [2, 500], [4, 2500]]   # [length, force]
     table_rx = [[0, 0], [10, 8000], [20, 30000]]             # [angle, moment]
-    radial_axis = "x"             # optional: one curve of the radial deflection magnitude
-    table_radial = [[0, 0], [1, 500], [3, 2500]]             # [length, force] across x
+    radial_axis = "z"             # optional: one curve of the radial deflection magnitude
+    table_radial = [[0, 0], [1, 500], [3, 2500]]             # [length, force] across z
 
     [spring]                      # the coil spring, plus optional
     table = [[0, 0], [40, 1200], [80, 3000]]  # [length, force]: force against compression
