@@ -8,9 +8,9 @@ global axes). They know elements and constraints only through the suspension's d
   Jacobian (rotational coordinates scaled by ``L_REF`` so that N/m and N*m/rad compare).
   Its smallest eigenvalue is the stiffness margin; a negative one is an unstable
   equilibrium, and the eigenvector names the motion (body and kind).
-- **Rank margin**: smallest / largest singular value of the scaled constraint Jacobian;
-  below the lock-up tolerance the constraints no longer determine the motion (a dead
-  centre).
+- **Rank margin**: smallest singular value of the scaled constraint Jacobian over the
+  largest (or over 1, when the largest is smaller); below the lock-up tolerance the
+  constraints no longer determine the motion (a dead centre).
 - **Assembly sign**: the sign of ``det A`` of the square matrix of the kinematic
   mechanism with every corner's wheel-centre height and the rack held (in compliant mode
   also each bushing's directions that are rigid in kinematic mode). ``det A`` is a
@@ -21,27 +21,43 @@ global axes). They know elements and constraints only through the suspension's d
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.linalg as sla
 
 from .kinematics import cross3, point_jacobian
 
 
-@dataclass(frozen=True)
 class Reduced:
-    """The reduced tangent at a point: eigen-decomposition and null-space basis (scaled)."""
+    """The reduced tangent at a point: its eigenvalues [N/m, scaled] and, on demand, the
+    modes (scaled tangent directions), with the rank margin of the constraint rows."""
 
-    eigenvalues: np.ndarray  # [N/m] of the scaled reduced stiffness, ascending
-    modes: np.ndarray  # scaled tangent directions [nv, k], one per eigenvalue
-    rank_margin: float  # smallest / largest singular value of the scaled constraint rows
-    left_null: np.ndarray  # row combination of the smallest singular value
+    __slots__ = ("eigenvalues", "rank_margin", "left_null", "_Z", "_Hr", "_modes")
+
+    def __init__(self, eigenvalues, rank_margin, left_null, Z, Hr):
+        self.eigenvalues = eigenvalues  # ascending
+        self.rank_margin = rank_margin  # smallest singular value of the scaled rows / max(largest, 1)
+        self.left_null = left_null  # row combination of the smallest singular value
+        self._Z, self._Hr, self._modes = Z, Hr, None
+
+    @property
+    def free_motions(self) -> int:
+        return int(self._Z.shape[1])
+
+    @property
+    def modes(self) -> np.ndarray:
+        """[nv, k] scaled tangent directions, one per eigenvalue (computed when asked)."""
+        if self._modes is None:
+            if self._Z.shape[1] == 0:
+                self._modes = np.zeros((self._Z.shape[0], 0))
+            else:
+                _, vec = np.linalg.eigh(self._Hr)
+                self._modes = self._Z @ vec
+        return self._modes
 
 
 def reduced_tangent(H, rows, scale) -> Reduced:
-    """Eigen-decomposition of the symmetric part of the scaled tangent on the null space
-    of the scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
+    """Eigenvalues of the symmetric part of the scaled tangent on the null space of the
+    scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
     nv = H.shape[0]
     A = rows * scale[None, :]
     Hs = H * scale[:, None] * scale[None, :]
@@ -54,13 +70,15 @@ def reduced_tangent(H, rows, scale) -> Reduced:
         # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
         Q, R = sla.qr(A.T, mode="full", check_finite=False)
         _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
-        rank_margin = float(sv[-1] / sv[0]) if sv[0] > 0 else 0.0
+        # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes at
+        # a dead centre counts, as a ratio of singular values would not
+        rank_margin = float(sv[-1] / max(sv[0], 1.0))
         left = vt[-1]  # A = R^T Q^T and R = U S V^T: A's left singular vectors are V's columns
         Z = Q[:, m:]
     if Z.shape[1] == 0:
-        return Reduced(np.zeros(0), np.zeros((nv, 0)), rank_margin, left)
-    ev, vec = np.linalg.eigh(Z.T @ Hs @ Z)
-    return Reduced(ev, Z @ vec, rank_margin, left)
+        return Reduced(np.zeros(0), rank_margin, left, Z, np.zeros((0, 0)))
+    Hr = Z.T @ Hs @ Z
+    return Reduced(np.linalg.eigvalsh(Hr), rank_margin, left, Z, Hr)
 
 
 def stiffness_margin(red: Reduced) -> float:
