@@ -6,10 +6,13 @@ Hardpoint file (units of ``[model].units``; tables as ``[[x, y], ...]`` rows)::
     [[stops]]
     name = "bump_stop"            # optional; default "<kind>_stop"
     kind = "bump"                 # bump: closes as the points approach; rebound: as they part
-    between = "spring"            # "spring", "damper", or two hardpoints ["a", "b"]
+    between = "spring"            # "spring", "damper", or "points" with points = ["a", "b"]
     gap = 45.0                    # [length] free travel from the design position
     table = [[0, 0], [5, 400], [10, 1500], [15, 4000], [20, 9000]]  # [length, force]
     blend = 1.0                   # [length] optional engagement blend width (default 1 mm)
+
+The keys are declared in :mod:`kcsusp.schema` (which checks them and converts the numbers
+with one unit); the tables' two columns are converted here.
 
     [damper]                      # the damper as geometry (no static force)
     upper = "damper_upper"        # hardpoints; default damper_upper / damper_lower
@@ -52,10 +55,10 @@ AXES = ("x", "y", "z")
 #: directions whose deflection changes sign in a bushing frame mirrored to the right side
 #: (translation along y; rotations about x and z, a rotation vector being a pseudovector)
 MIRROR_FLIPPED = {"y", "rx", "rz"}
-STOP_KEYS = ("name", "kind", "between", "gap", "table", "blend")
-DAMPER_KEYS = ("upper", "lower")
 SPRING_KEYS = ("table", "spacer", "helper_rate", "helper_travel")
 
+
+# ------------------------------------------------------------------ hardpoint file
 
 def _table(raw, what, x_unit, y_unit, source):
     try:
@@ -65,28 +68,21 @@ def _table(raw, what, x_unit, y_unit, source):
     return x * x_unit, y * y_unit
 
 
-def _number(raw, what, source, *, positive=False, nonnegative=False):
-    from .spec import _number as number
-
-    x = number(raw, what, source, positive=positive)
-    if nonnegative and x < 0:
-        raise ModelFileError(f"{what} must not be negative, got {raw!r}", source=source)
-    return x
-
-
-# ------------------------------------------------------------------ hardpoint file
-
 def bushing_tables(name: str, raw: dict, units, *, mirror: bool, source) -> dict:
-    """Direction -> ``(x, y)`` SI table of a ``[bushings.<name>]`` block (mirrored for the
-    right side: the directions in :data:`MIRROR_FLIPPED` see their deflection reversed)."""
+    """Direction -> ``(x, y)`` SI table of a checked ``[bushings.<name>]`` block (``units``:
+    the file's :class:`kcsusp.schema.Units`), mirrored for the right side: the directions in
+    :data:`MIRROR_FLIPPED` see their deflection reversed."""
+    where = f"[bushings.{name}]"
     out = {}
     for d in BUSHING_DIRECTIONS:
         key = f"table_{d}"
         if key not in raw:
             continue
         rot = d.startswith("r")
-        x, y = _table(raw[key], f"bushing '{name}' {key}", units.angle if rot else units.length,
-                      _moment_unit(units) if rot else units.force, source)
+        x, y = _table(raw[key], f"bushing '{name}' {key}",
+                      units.factor("angle" if rot else "length", f"{where}.{key}"),
+                      _moment_unit(units, f"{where}.{key}") if rot else units.factor("force", f"{where}.{key}"),
+                      source)
         if not np.any(x < 0):
             if x[0] != 0.0:
                 raise ModelFileError(f"bushing '{name}' {key}: a symmetric table must start at [0, 0]",
@@ -102,15 +98,14 @@ def bushing_tables(name: str, raw: dict, units, *, mirror: bool, source) -> dict
         raise ModelFileError(f"bushing '{name}': give radial_axis and table_radial together", source=source)
     if "radial_axis" in raw:
         axis = raw["radial_axis"]
-        if axis not in AXES:
-            raise ModelFileError(f"bushing '{name}': radial_axis must be one of x, y, z, got {axis!r}",
-                                 source=source)
         across = [a for a in AXES if a != axis]
         if any(a in out for a in across):
             raise ModelFileError(f"bushing '{name}': table_radial replaces table_{across[0]} and "
                                  f"table_{across[1]} (the directions across its axis): give one or the other",
                                  source=source)
-        x, y = _table(raw["table_radial"], f"bushing '{name}' table_radial", units.length, units.force, source)
+        x, y = _table(raw["table_radial"], f"bushing '{name}' table_radial",
+                      units.factor("length", f"{where}.table_radial"),
+                      units.factor("force", f"{where}.table_radial"), source)
         if x[0] != 0.0 or y[0] != 0.0:
             raise ModelFileError(f"bushing '{name}' table_radial: the table of the radial deflection must "
                                  "start at [0, 0]", source=source)
@@ -119,91 +114,69 @@ def bushing_tables(name: str, raw: dict, units, *, mirror: bool, source) -> dict
     return out
 
 
-def _moment_unit(units) -> float:
+def _moment_unit(units, where) -> float:
     """Factor to N*m of the moment unit of the file's rotational stiffness (N*mm for
     "N*mm/rad" or "N*mm/deg", N*m for "N*m/rad" or "N*m/deg")."""
     from .units import ANGLE
 
-    return units.rot_stiffness * ANGLE[units.names["rotational_stiffness"].split("/")[-1]]
+    return units.factor("rot_stiffness", where) * ANGLE[units.names["rotational_stiffness"].split("/")[-1]]
 
 
-def parse(raw: dict, units, *, source) -> dict:
-    """The ``[[stops]]``, ``[damper]`` and spring-curve entries of a hardpoint file, in SI,
-    for :attr:`kcsusp.spec.SuspensionSpec.extra` (empty entries left out)."""
+def parse(f: dict, *, source) -> dict:
+    """The ``[[stops]]``, ``[damper]`` and spring-curve entries of a checked model file
+    (:func:`kcsusp.schema.check_file`), in SI, for :attr:`kcsusp.spec.SuspensionSpec.extra`
+    (empty entries left out)."""
+    units = f["units"]
     out = {}
-    stops = raw.get("stops")
-    if stops is not None:
-        if not isinstance(stops, list) or not all(isinstance(s, dict) for s in stops):
-            raise ModelFileError("[[stops]] must be an array of tables", source=source)
-        out["stops"] = [_stop(s, i, units, source) for i, s in enumerate(stops)]
+    if "stops" in f:
+        out["stops"] = [_stop(s, i, units, source) for i, s in enumerate(f["stops"])]
         names = [s["name"] for s in out["stops"]]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ModelFileError(f"[[stops]]: names {dup} are used twice (give each stop a name)", source=source)
-    damper = raw.get("damper")
-    if damper is not None:
-        if not isinstance(damper, dict):
-            raise ModelFileError("[damper] must be a table (upper, lower)", source=source)
-        for key in damper:
-            if key not in DAMPER_KEYS:
-                raise ModelFileError(f"[damper]: unknown key '{key}' (known: {', '.join(DAMPER_KEYS)})",
-                                     source=source)
-        out["damper"] = {"upper": str(damper.get("upper", "damper_upper")),
-                         "lower": str(damper.get("lower", "damper_lower"))}
-    spring = raw.get("spring")
-    if isinstance(spring, dict) and any(k in spring for k in SPRING_KEYS):
+    if "damper" in f:
+        out["damper"] = {"upper": f["damper"]["upper"], "lower": f["damper"]["lower"]}
+    spring = f["spring"]
+    if any(k in spring for k in SPRING_KEYS):
         out["spring_curve"] = _spring_curve(spring, units, source)
     return out
 
 
 def _stop(s, i, units, source) -> dict:
-    where = f"[[stops]] entry {i + 1}" + (f" '{s['name']}'" if "name" in s else "")
-    for key in s:
-        if key not in STOP_KEYS:
-            raise ModelFileError(f"{where}: unknown key '{key}' (known: {', '.join(STOP_KEYS)})", source=source)
-    for key in ("kind", "between", "gap", "table"):
-        if key not in s:
-            raise ModelFileError(f"{where}: '{key}' is missing", source=source)
     kind = s["kind"]
-    if kind not in STOP_KINDS:
-        raise ModelFileError(f"{where}: kind must be one of {', '.join(STOP_KINDS)}, got {kind!r}", source=source)
+    name = s.get("name", f"{kind}_stop")
+    where = f"[[stops]] entry {i + 1} '{name}'"
     between = s["between"]
-    if isinstance(between, list):
-        if len(between) != 2 or not all(isinstance(p, str) for p in between) or between[0] == between[1]:
-            raise ModelFileError(f"{where}: between must be \"spring\", \"damper\" or two different "
-                                 f"hardpoint names, got {between!r}", source=source)
-        between = tuple(between)
-    elif between not in ("spring", "damper"):
-        raise ModelFileError(f"{where}: between must be \"spring\", \"damper\" or two hardpoint names, "
-                             f"got {between!r}", source=source)
-    name = str(s.get("name", f"{kind}_stop"))
-    x, y = _table(s["table"], f"stop '{name}' table", units.length, units.force, source)
-    blend = _number(s["blend"], f"stop '{name}' blend", source, positive=True) * units.length \
-        if "blend" in s else DEFAULT_BLEND
+    if between == "points":
+        if "points" not in s or s["points"][0] == s["points"][1]:
+            raise ModelFileError(f"{where}: between = \"points\" needs points = two different hardpoint "
+                                 "names", source=source)
+        between = tuple(s["points"])
+    elif "points" in s:
+        raise ModelFileError(f"{where}: points are for between = \"points\" (it says {between!r})", source=source)
+    x, y = _table(s["table"], f"stop '{name}' table", units.factor("length", f"{where}: table"),
+                  units.factor("force", f"{where}: table"), source)
     try:
-        stop_curve(x, y, blend=blend, what=f"stop '{name}'")
+        stop_curve(x, y, blend=s["blend"], what=f"stop '{name}'")
     except ValueError as exc:
         raise ModelFileError(str(exc), source=source) from None
-    return {"name": name, "kind": kind, "between": between,
-            "gap": _number(s["gap"], f"stop '{name}' gap", source, nonnegative=True) * units.length,
-            "table": (x, y), "blend": blend}
+    return {"name": name, "kind": kind, "between": between, "gap": s["gap"], "table": (x, y), "blend": s["blend"]}
 
 
 def _spring_curve(sp, units, source) -> dict:
     out = {}
     if "table" in sp:
-        x, y = _table(sp["table"], "[spring].table", units.length, units.force, source)
+        x, y = _table(sp["table"], "[spring].table", units.factor("length", "[spring].table"),
+                      units.factor("force", "[spring].table"), source)
         if x[0] != 0.0 or y[0] != 0.0:
             raise ModelFileError("[spring].table must start at [0, 0] (free length, no force)", source=source)
         out["table"] = (x, y)
     if "spacer" in sp:
-        out["spacer"] = _number(sp["spacer"], "[spring].spacer", source, nonnegative=True) * units.length
+        out["spacer"] = sp["spacer"]
     if ("helper_rate" in sp) != ("helper_travel" in sp):
         raise ModelFileError("[spring]: give helper_rate and helper_travel together", source=source)
     if "helper_rate" in sp:
-        out["helper_rate"] = _number(sp["helper_rate"], "[spring].helper_rate", source, positive=True) * units.stiffness
-        out["helper_travel"] = _number(sp["helper_travel"], "[spring].helper_travel", source,
-                                       positive=True) * units.length
+        out["helper_rate"], out["helper_travel"] = sp["helper_rate"], sp["helper_travel"]
     return out
 
 

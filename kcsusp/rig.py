@@ -150,7 +150,7 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
     cp = view.contact_point
     f, m, _ = view.applied_wrench()
     row = {
-        "converged": True, "status": res.status, "message": res.message, "warnings": "; ".join(res.warnings),
+        "converged": True, "status": res.status, "message": res.message,
         "wc_x_mm": wc[0] * 1e3, "wc_y_mm": wc[1] * 1e3, "wc_z_mm": wc[2] * 1e3,
         "wc_dx_mm": (wc - wc0)[0] * 1e3, "wc_dy_mm": (wc - wc0)[1] * 1e3, "wc_dz_mm": (wc - wc0)[2] * 1e3,
         "toe_deg": math.degrees(view.toe) + 0.0, "camber_deg": math.degrees(view.camber) + 0.0,
@@ -164,6 +164,8 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
         "fx_N": f[0], "fy_N": f[1], "fz_N": f[2], "mz_Nm": m[2],
         "rack_mm": res.inputs.rack_travel * 1e3,
     }
+    if res.warnings:  # a column only where some point has one
+        row["warnings"] = "; ".join(res.warnings)
     row.update(stop_columns(res, cn))
     if lin is not None:
         try:
@@ -200,7 +202,8 @@ def _axle_row(res: Equilibrium, extra: dict, keys) -> dict:
     :func:`corner_row` prefixed ``left_`` / ``right_``."""
     row = dict(extra)
     row["converged"], row["status"], row["message"] = True, res.status, res.message
-    row["warnings"] = "; ".join(res.warnings)
+    if res.warnings:  # a column only where some point has one
+        row["warnings"] = "; ".join(res.warnings)
     for side in ("left", "right"):
         r = corner_row(res, side)
         for k in keys:
@@ -288,7 +291,7 @@ def _load_sweep(susp, test, values, make_load, xcol, progress):
     return TestResult(f"{test}_{susp.mode}", test, susp.mode, susp.name, xcol, rows, eqs)
 
 
-#: the static load cases of the foundation issue: name -> WheelLoad keywords [N, N*m] (loads
+#: the standard static load cases: name -> WheelLoad keywords [N, N*m] (loads
 #: at the contact point, traction at the wheel centre), each on the stated vertical load
 LOAD_CASES = {
     "Fz2000": dict(fz=2000.0), "Fz4000": dict(fz=4000.0), "Fz6000": dict(fz=6000.0),

@@ -220,7 +220,8 @@ table = [[0.0, 0.0], [5.0, 500.0], [10.0, 2000.0]]
 [[stops]]
 name = "far_rebound"
 kind = "rebound"
-between = ["upper_front_outer", "upper_front_inner"]
+between = "points"
+points = ["upper_front_outer", "upper_front_inner"]
 gap = 200.0
 table = [[0.0, 0.0], [5.0, 500.0]]
 """
@@ -358,10 +359,11 @@ def test_shipped_variants_equal_their_regeneration():
 
 BAD = [
     ('kind = "bump"', 'kind = "jounce"', "kind must be one of bump, rebound"),
-    ("gap = 30.0", "gap = -3.0", "gap must not be negative"),
+    ("gap = 30.0", "gap = -3.0", "gap = -3.0 mm is outside"),
     ("[15.0, 2200.0], [20.0, 4800.0]", "[15.0, 2200.0], [20.0, 1800.0]", "force must not decrease"),
-    ('between = "spring"\ngap = 30.0', 'between = ["spring_upper", "no_such_point"]\ngap = 30.0',
+    ('between = "spring"\ngap = 30.0', 'between = "points"\npoints = ["spring_upper", "no_such_point"]\ngap = 30.0',
      "hardpoint 'no_such_point' is not a point"),
+    ('between = "spring"\ngap = 30.0', 'between = "points"\ngap = 30.0', "needs points = two different"),
     ("blend = 1.0", "blend = 8.0", "blend width"),
     ("blend = 1.0", "blend = 1.0\nstiffness = 3.0", "unknown key 'stiffness'"),
     ('between = "spring"\ngap = 30.0', 'between = "damper"\ngap = 30.0', "needs a \\[damper\\] block"),
@@ -463,7 +465,7 @@ def test_progressive_and_helper_springs_hold_the_design_load_with_exact_derivati
 
 
 @pytest.mark.parametrize("new,message", [
-    ("rate = 90.0\ntable = [[0.0, 0.0], [10.0, 900.0]]\ndesign_load = 4000.0", "rate or table, not both"),
+    ("rate = 90.0\ntable = [[0.0, 0.0], [10.0, 900.0]]\ndesign_load = 4000.0", "exactly one of rate or table"),
     ("table = [[5.0, 0.0], [10.0, 900.0]]\ndesign_load = 4000.0", "must start at \\[0, 0\\]"),
     ("rate = 90.0\nhelper_rate = 30.0\ndesign_load = 4000.0", "helper_rate and helper_travel together"),
     ("table = [[0.0, 0.0], [10.0, 900.0]]\nhelper_rate = 30.0\nhelper_travel = 5.0\ndesign_load = 4000.0",

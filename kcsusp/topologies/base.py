@@ -38,9 +38,11 @@ def universal_axes(inner: np.ndarray, outer: np.ndarray):
 
 def check_known_hardpoints(spec, required, errors_module):
     hp = spec.hardpoints
+    unknown = [n for n in hp if n not in required]
     for name in required:
         if name not in hp:
-            raise errors_module.MissingHardpoint(name, hp, template=spec.template, source=spec.source)
+            raise errors_module.MissingHardpoint(name, hp, template=spec.template, source=spec.source,
+                                                 unknown=unknown)
     for name in hp:
         if name not in required:
             raise errors_module.UnknownHardpoint(name, required, template=spec.template, source=spec.source)
@@ -65,12 +67,13 @@ def add_knuckle(b: UrdfBuilder, spec, *, pivot=None):
 
 
 def add_rack(b: UrdfBuilder, spec, at_hardpoint: str):
-    """The steering rack: a body on a prismatic joint along global y at ``at_hardpoint``.
-    Rack travel [m] is the rack's +y displacement."""
+    """The steering rack: a body on a prismatic joint along ``[rack].axis`` (default global
+    y) at ``at_hardpoint``. Rack travel [m] is the rack's displacement along that axis
+    (to the left for +travel)."""
     p = spec.hardpoints[at_hardpoint]
     lim = spec.rack.travel_limit
     b.add_body(RACK, parent=CHASSIS, joint="rack_travel", joint_type="prismatic", position=p,
-               axis_world=np.array([0.0, 1.0, 0.0]), limit=(-lim, lim))
+               axis_world=np.array(spec.rack.axis), limit=(-lim, lim))
     b.extension("rack", name="rack", joint="rack_travel", body=RACK, travel_limit=lim,
                 stiffness=spec.rack.stiffness)
     b.extension("mount", name="rack", body=RACK, point=p)

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- kcsusp five_link model 'five_link_stops' (left), generated from models/five_link_stops.toml; SI units -->
+<!-- kcsusp five_link model 'five_link_stops' (left), generated from five_link_stops.toml; SI units -->
 <robot name="five_link_stops" xmlns:kcsusp="urn:kcsusp:urdf:1">
   <link name="chassis"/>
   <link name="knuckle"/>
