@@ -315,20 +315,19 @@ class TableBushing(Bushing):
         H += GwR @ (N @ Jl) @ GwR.T
         return V, g, H
 
-    def _parameter_columns(self):
-        """(name, kind, index) of each parameter: kind 'k' (linear rate), 's' (table scale),
-        'radial' (the radial pair's scale)."""
-        out = []
-        for i, (c, ax) in enumerate(zip(self.curves, BUSHING_DIRECTIONS)):
-            if self.radial is not None and i in self._radial_idx:
-                if i == self._radial_idx[0]:
-                    out.append((f"{self.name}.scale_radial", "radial", i))
-                continue
-            out.append((f"{self.name}.{'scale' if c is not None else 'k'}_{ax}", "s" if c is not None else "k", i))
-        return out
+    def linear_directions(self) -> tuple:
+        """Per direction (x, y, z, rx, ry, rz): True where its linear rate acts (no table, not
+        in the radial pair), i.e. where ``<name>.k_<dir>`` is a rate parameter."""
+        radial = self._radial_idx if self.radial is not None else ()
+        return tuple(c is None and i not in radial for i, c in enumerate(self.curves))
 
     def parameter_names(self):
-        return tuple(name for name, _, _ in self._parameter_columns())
+        """Six direction parameters in the linear bushing's order (``k_<dir>`` where the linear
+        rate acts or is unused, ``scale_<dir>`` for a table direction), then ``scale_radial``
+        for a radial pair."""
+        names = tuple(f"{self.name}.{'scale' if c is not None else 'k'}_{ax}"
+                      for c, ax in zip(self.curves, BUSHING_DIRECTIONS))
+        return names + ((f"{self.name}.scale_radial",) if self.radial is not None else ())
 
     def gradient_parameter_jacobian(self, kin):
         Ri, Rj, pj, d, theta, Jl, _, _, _ = self._forces(kin)
@@ -338,20 +337,16 @@ class TableBushing(Bushing):
         Gp = point_jacobian(Ub, Wb, pj) - point_jacobian(Ua, Wa, pj)
         Gw = Wb - Wa
         # grad = Gp^T Ri f_t + Gw^T Rj Jl^T tau: linear in each rate (times d_i or theta_i)
-        # and in each table's ordinates (times F_i)
-        trans = np.where([c is None for c in self.curves[:3]], d, ft)
-        rot = np.where([c is None for c in self.curves[3:]], theta, tau)
-        cols = []
-        for _, kind, i in self._parameter_columns():
-            if kind == "radial":
-                w = np.zeros(3)
-                w[self._radial_idx] = ft[self._radial_idx]
-                cols.append(Gp.T @ (Ri @ w))
-            elif i < 3:
-                cols.append(Gp.T @ (Ri[:, i] * trans[i]))
-            else:
-                cols.append(Gw.T @ (Rj @ (Jl.T[:, i - 3] * rot[i - 3])))
-        return np.column_stack(cols)
+        # and in each table's ordinates (times F_i); a radial pair's own rates do not act
+        lin = self.linear_directions()
+        trans = np.array([d[i] if lin[i] else (ft[i] if self.curves[i] is not None else 0.0) for i in range(3)])
+        rot = np.array([theta[i] if lin[3 + i] else tau[i] for i in range(3)])
+        cols = [Gp.T @ (Ri * trans), Gw.T @ (Rj @ (Jl.T * rot))]
+        if self.radial is not None:
+            w = np.zeros(3)
+            w[self._radial_idx] = ft[self._radial_idx]
+            cols.append((Gp.T @ (Ri @ w))[:, None])
+        return np.hstack(cols)
 
     def with_scales(self, scales, radial_scale: float = 1.0) -> "TableBushing":
         """A copy whose table ordinates are scaled by ``scales`` (six factors, ignored for

@@ -532,8 +532,8 @@ def test_radial_coupling_is_isotropic_with_exact_derivatives(tmp_path):
                                   '[2.0, 9000.0]]\n', "radial")
     susp = kcsusp.load_model(p)
     bush = next(e for e in susp.elements if isinstance(e, TableBushing))
-    assert bush.parameter_names() == ("lower_front_inner.scale_radial", "lower_front_inner.k_y",
-                                      "lower_front_inner.k_rx", "lower_front_inner.k_ry", "lower_front_inner.k_rz")
+    assert bush.parameter_names()[-1] == "lower_front_inner.scale_radial"
+    assert bush.linear_directions() == (False, True, False, True, True, True)
     # at the axis (r = 0) the energy is only C2 (E ~ k0 r^2 / 2 + c r^3), so finite
     # differences of the Hessian err by O(h); there the tangent must be the isotropic
     # limit k0 = F_r'(0): the linear bushing with that rate across the axis
@@ -556,7 +556,9 @@ def test_radial_coupling_is_isotropic_with_exact_derivatives(tmp_path):
         assert f_perp @ d[[0, 2]] < 0  # restoring
         h = 1e-7
         g = lambda s: bush.with_scales([1] * 6, radial_scale=s).evaluate(kin, hessian=False)[1]  # noqa: E731
-        assert relative_error(bush.gradient_parameter_jacobian(kin)[:, 0], (g(1 + h) - g(1 - h)) / (2 * h)) < 1e-6
+        J = bush.gradient_parameter_jacobian(kin)
+        assert J.shape[1] == 7 and not np.any(J[:, [0, 2]])  # the radial pair's own rates do not act
+        assert relative_error(J[:, 6], (g(1 + h) - g(1 - h)) / (2 * h)) < 1e-6
 
 
 def test_radial_input_errors_are_named(tmp_path):
