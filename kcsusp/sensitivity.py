@@ -1,0 +1,562 @@
+"""Sensitivities of equilibrium outputs to model parameters, from the converged KKT system.
+
+At a converged equilibrium ``(q, lambda)`` of ``r(q, lambda, p) = 0``, ``phi(q, p) = 0``
+the derivative of the state with respect to the parameters ``p`` solves, for every
+parameter at once (the direct method, one LU factorisation)::
+
+    [H  A^T] [dq/dp  ]     [dr/dp  ]
+    [A   0 ] [dlam/dp] = - [dphi/dp]
+
+with ``(H, J)`` the exact tangent kept on the equilibrium (``A`` is ``J`` plus the active
+rack stops). No equilibrium is solved again.
+
+The partials ``dr/dp``, ``dphi/dp``:
+
+- bushing rates: exact, from each element's ``gradient_parameter_jacobian`` (the gradient
+  is linear in the rates);
+- the spring rate: exact, with the spring's sizing quantity of the model file held fixed
+  (its design load, preload or free length; with a design load or a preload the free
+  length moves with the rate, ``L0 = L_design + S / k``);
+- hardpoint coordinates, bushing orientation angles and the wheel radius change the model's
+  frame placements: those partials are a central difference of the residual at FIXED
+  ``q`` and ``lambda`` on the model rebuilt from its hardpoint table with the value moved
+  by +/- ``h`` (two rebuilds per parameter, no re-solve; ``h`` = ``GEOMETRY_STEP`` = 1e-5 m
+  or 1e-5 rad; measured truncation error ~1e-9 relative).
+
+Output derivatives ``dO/dp = O_q dq/dp + O_lambda dlam/dp + dO/dp|state``:
+
+- toe, camber, wheel centre, contact point, spring length and force, hardpoints: ``O_q``
+  exact (point Jacobians, the toe and camber gradients of the linearisation);
+- bushing deflections, rotations, forces and moments and the chassis reactions: the state
+  part is a central difference of the output along ``(dq/dp, dlam/dp)`` (a directional
+  derivative of a smooth function; the step moves no point by more than ``STATE_STEP`` =
+  10 um, rotations counted at 0.3 m), exact to about 1e-8 relative;
+- the explicit part (a bushing's force on its own rate, a hardpoint's position on its own
+  coordinate, the spring force on the rate): exact for rates on geometric outputs (only the
+  spring force depends on a rate at fixed state), otherwise a central difference at fixed
+  state on the varied model (rates: +/- 0.1 %; geometry: the rebuilt models);
+- compliance metrics (``metrics=True``): rates of the linearised equilibrium; their
+  derivative is a central difference of the metric through the exact tangent assembled at
+  the moved state (STATE_STEP) plus one on the varied model at fixed state.
+
+The tests check every parameter kind and output kind against finite differences of full
+re-solves (relative error <= 1e-5; reaction moments and compliance metrics, whose round-off
+is larger, 1e-4).
+
+Global axes (ISO 8855: x forward, y left, z up); outputs and parameters in engineering
+units (mm, N, N*m, deg, N/mm, N*mm/rad); derivatives in output unit per parameter unit;
+normalised derivatives are ``derivative * parameter value / 100``: the change of the
+output for +1 % of the parameter, in the output's unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fnmatch
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError
+from .solve import Equilibrium, _Problem
+from .variants import (KINDS, Parameter, _AXES, _design_spring_length, model_spec, parameters,  # noqa: F401
+                       spring_sizing, variant, with_geometry, with_rates)
+
+RATE_STEP = 1e-3  # relative step of the explicit partials of rates at fixed state
+GEOMETRY_STEP = 1e-5  # [m] or [rad] step of the geometric partials at fixed state
+STATE_STEP = 1e-5  # [m] largest point motion (rotations x 0.3 m) of a directional derivative
+
+
+# ---------------------------------------------------------------------- outputs
+
+class _Probe(Equilibrium):
+    """An equilibrium's state (or a nearby one) read through the result's own output
+    methods, with one kinematics snapshot and one problem per probe."""
+
+    def kinematics(self):
+        kin = self.__dict__.get("_kin")
+        if kin is None:
+            kin = self.suspension.kinematics(self.q)
+            object.__setattr__(self, "_kin", kin)
+        return kin
+
+    def _problem(self):
+        prob = self.__dict__.get("_prob")
+        if prob is None:
+            prob = _Problem(self.suspension, self.inputs)
+            object.__setattr__(self, "_prob", prob)
+        return prob
+
+
+def _probe(eq, **changes) -> _Probe:
+    values = {f.name: getattr(eq, f.name) for f in dataclasses.fields(Equilibrium)}
+    values.update(changes)
+    return _Probe(**values)
+
+
+def output_catalogue(susp) -> list:
+    """``[(name, unit), ...]`` of every output of a single-corner model, in table order."""
+    out = [("toe_deg", "deg"), ("camber_deg", "deg")]
+    out += [(f"wheel_centre_mm.{a}", "mm") for a in _AXES]
+    out += [(f"contact_point_mm.{a}", "mm") for a in _AXES]
+    out += [("spring_length_mm", "mm"), ("spring_force_N", "N")]
+    for name in susp.hardpoints:
+        out += [(f"hardpoints_mm.{name}.{a}", "mm") for a in _AXES]
+    for b in susp.bushings:
+        for what, unit in (("force_N", "N"), ("moment_Nm", "N*m"), ("deflection_mm", "mm"),
+                           ("rotation_deg", "deg")):
+            out += [(f"bushings.{b.name}.{what}.{a}", unit) for a in _AXES]
+    return out
+
+
+def _reaction_names(eq) -> list:
+    out = []
+    for r in eq.chassis_reactions():
+        out += [(f"chassis_reactions.{r['joint']}.force_N.{a}", "N") for a in _AXES]
+        out += [(f"chassis_reactions.{r['joint']}.moment_Nm.{a}", "N*m") for a in _AXES]
+    return out
+
+
+def evaluate_outputs(eq, names) -> np.ndarray:
+    """Values of the named outputs at ``eq`` (an Equilibrium or a probe) [their units]."""
+    groups = {n.split(".")[0] for n in names}
+    vals = {}
+    cr = eq._view()
+    if groups & {"toe_deg", "camber_deg"}:
+        vals["toe_deg"] = math.degrees(cr.toe)
+        vals["camber_deg"] = math.degrees(cr.camber)
+    if "wheel_centre_mm" in groups:
+        for a, x in zip(_AXES, cr.wheel_centre):
+            vals[f"wheel_centre_mm.{a}"] = x * 1e3
+    if "contact_point_mm" in groups:
+        for a, x in zip(_AXES, cr.contact_point):
+            vals[f"contact_point_mm.{a}"] = x * 1e3
+    if "spring_length_mm" in groups:
+        vals["spring_length_mm"] = cr.spring_length * 1e3
+    if "spring_force_N" in groups:
+        vals["spring_force_N"] = cr.spring_force
+    if "hardpoints_mm" in groups:
+        kin = eq.kinematics()
+        for n, f in eq.suspension.hardpoints.items():
+            for a, x in zip(_AXES, kin.oMf[f].translation):
+                vals[f"hardpoints_mm.{n}.{a}"] = x * 1e3
+    if "bushings" in groups:
+        kin = eq.kinematics()
+        for b in eq.suspension.bushings:
+            rep = b.report(kin)
+            for what in ("force_N", "moment_Nm", "deflection_mm", "rotation_deg"):
+                for a, x in zip(_AXES, rep[what]):
+                    vals[f"bushings.{b.name}.{what}.{a}"] = x
+    if "chassis_reactions" in groups:
+        for r in eq.chassis_reactions():
+            for what, v in (("force_N", r["force"]), ("moment_Nm", r["moment"])):
+                for a, x in zip(_AXES, v):
+                    vals[f"chassis_reactions.{r['joint']}.{what}.{a}"] = x
+    try:
+        return np.array([vals[n] for n in names], float)
+    except KeyError as exc:
+        raise InputError(f"unknown output {exc.args[0]!r}") from None
+
+
+def select_outputs(eq, patterns=None) -> list:
+    """``[(name, unit)]`` of the outputs of ``eq`` matching any of ``patterns`` (fnmatch;
+    None: all)."""
+    pats = None if patterns is None else ([patterns] if isinstance(patterns, str) else list(patterns))
+    # the reactions' names need the reactions: only when a pattern can match one
+    reactions = pats is None or any(fnmatch.fnmatchcase("chassis_reactions.", p.split(".")[0] + ".")
+                                    or p[:1] in "*?[" for p in pats)
+    cat = output_catalogue(eq.suspension) + (_reaction_names(eq) if reactions else [])
+    if pats is None:
+        return cat
+    wild = [p for p in pats if any(c in p for c in "*?[")]
+    exact = {p for p in pats if p not in wild}
+    out = [(n, u) for n, u in cat if n in exact or any(fnmatch.fnmatchcase(n, p) for p in wild)]
+    names = {n for n, _ in cat}
+    missing = [p for p in pats if (p not in names if p in exact else not any(fnmatch.fnmatchcase(n, p) for n in names))]
+    if missing:
+        raise InputError(f"no output matches {', '.join(repr(p) for p in missing)} "
+                         f"(outputs: toe_deg, camber_deg, wheel_centre_mm.x|y|z, contact_point_mm.x|y|z, "
+                         "spring_length_mm, spring_force_N, hardpoints_mm.<name>.x|y|z, "
+                         "bushings.<name>.force_N|moment_Nm|deflection_mm|rotation_deg.x|y|z, "
+                         "chassis_reactions.<joint>.force_N|moment_Nm.x|y|z)")
+    return out
+
+
+#: outputs that depend on q only through frame placements: exact Jacobians below
+_GEOMETRIC = ("toe_deg", "camber_deg", "wheel_centre_mm", "contact_point_mm", "spring_length_mm",
+              "spring_force_N", "hardpoints_mm")
+
+
+def _is_geometric(name) -> bool:
+    return name.split(".")[0] in _GEOMETRIC
+
+
+def geometric_jacobian(eq, names) -> np.ndarray:
+    """Exact ``d output / dv`` [output unit per tangent unit, nv columns] of geometric
+    outputs (toe, camber, wheel centre, contact point, spring, hardpoints) at ``eq``."""
+    from .linearize import Linearization
+    from .kinematics import point_jacobian
+
+    susp = eq.suspension
+    lin = Linearization(eq)
+    kin = lin.kin
+    U, W = kin.body(lin.wheel.joint)
+    sp = susp.spring
+    rows = {}
+    rows["toe_deg"] = np.degrees(lin.toe_gradient() @ W)
+    rows["camber_deg"] = np.degrees(lin.camber_gradient() @ W)
+    Jwc = point_jacobian(U, W, lin.wc) * 1e3
+    Jcp = lin.contact_point_jacobian() * 1e3
+    dL = np.zeros(susp.nv)
+    rk = kin.restricted(sp.support_joints())
+    dL[rk.idx] = sp.length_gradient(rk)
+    rows["spring_length_mm"] = dL * 1e3
+    rows["spring_force_N"] = -sp.rate * dL
+    out = np.zeros((len(names), susp.nv))
+    for i, n in enumerate(names):
+        head, *rest = n.split(".")
+        if head in rows:
+            out[i] = rows[head]
+        elif head == "wheel_centre_mm":
+            out[i] = Jwc[_AXES.index(rest[0])]
+        elif head == "contact_point_mm":
+            out[i] = Jcp[_AXES.index(rest[0])]
+        elif head == "hardpoints_mm":
+            f = susp.hardpoints[rest[0]]
+            Uh, Wh = kin.body(susp.model.frames[f].parentJoint)
+            out[i] = point_jacobian(Uh, Wh, kin.oMf[f].translation)[_AXES.index(rest[1])] * 1e3
+        else:
+            raise InputError(f"{n} is not a geometric output")
+    return out
+
+
+def _explicit_rate_term(eq, name, p) -> float:
+    """``d output / d p`` at fixed state of a geometric output [output unit per SI unit]:
+    only the spring force depends on the spring rate."""
+    if name != "spring_force_N" or p.kind != "spring":
+        return 0.0
+    sp = eq.suspension.spring
+    L = eq._view().spring_length
+    # F = k (L0(k) - L); with the design force held k L0 = k L_d + S, so dF/dk = L_d - L
+    ref = sp.free_length if "free_length" in sp.sizing else _design_spring_length(eq.suspension, sp)
+    return ref - L
+
+
+# ---------------------------------------------------------------------- the KKT system
+
+def _constraint_rows(eq):
+    """``A`` = constraint Jacobian plus the active rack stops; and the multiplier vector."""
+    H, J = eq.tangent
+    nv = H.shape[0]
+    rows = [J]
+    for (iq, iv, lo, hi) in eq.active_bounds:
+        e = np.zeros((1, nv))
+        e[0, iv] = 1.0
+        rows.append(e)
+    return H, np.vstack(rows)
+
+
+def residual(susp, eq, q=None, lam=None) -> np.ndarray:
+    """``[r; phi]`` of ``susp`` at ``eq``'s inputs and state (or ``q``, ``lam``), SI
+    (forces [N], moments [N*m], constraint rows [m]); active stops contribute their force."""
+    q = eq.q if q is None else q
+    lam = eq.multipliers if lam is None else lam
+    prob = _Problem(susp, eq.inputs)
+    kin = susp.kinematics(q)
+    _, g, _, phi, J = prob.assemble(kin, lam, hessian=False)
+    r = g + J.T @ lam
+    for (iq, iv, lo, hi), mu in zip(eq.active_bounds, eq.bound_multipliers):
+        r[iv] += mu
+    return np.concatenate([r, phi, np.zeros(len(eq.active_bounds))])
+
+
+def _rate_partials(eq, params) -> np.ndarray:
+    """Exact ``d[r; phi]/dp`` [SI per SI unit] of rate parameters at ``eq``."""
+    susp = eq.suspension
+    H, A = _constraint_rows(eq)
+    nv = H.shape[0]
+    kin = eq.kinematics()
+    out = np.zeros((nv + A.shape[0], len(params)))
+    by_name = {b.name: b for b in susp.bushings}
+    cache = {}
+    for j, p in enumerate(params):
+        if p.kind == "bushings":
+            name, what, i = p.target
+            if name not in cache:
+                cache[name] = by_name[name].gradient_parameter_jacobian(kin)
+            out[:nv, j] = cache[name][:, i + (3 if what == "k_rot" else 0)]
+        elif p.kind == "spring":
+            sp = susp.spring
+            # grad = k (L - L0(k)) dL/dv; with the design force S = k (L0 - L_d) held,
+            # d grad / dk = (L - L_d) dL/dv; with the free length held, (L - L0) dL/dv
+            ref = sp.free_length if "free_length" in sp.sizing else _design_spring_length(susp, sp)
+            out[:nv, j] = (sp.length(kin) - ref) * sp.length_gradient(kin)
+    return out
+
+
+def _geometry_partials(eq, params, spec):
+    """Central differences of ``[r; phi]`` at fixed ``(q, lambda)`` on rebuilt models;
+    returns the partials and the +/- models (kept for the output derivatives)."""
+    H, A = _constraint_rows(eq)
+    out = np.zeros((H.shape[0] + A.shape[0], len(params)))
+    models = []
+    for j, p in enumerate(params):
+        h = GEOMETRY_STEP
+        plus = with_geometry(eq.suspension, spec, p, p.si_value + h)
+        minus = with_geometry(eq.suspension, spec, p, p.si_value - h)
+        _check_same_layout(eq.suspension, plus, p)
+        out[:, j] = (residual(plus, eq) - residual(minus, eq)) / (2 * h)
+        models.append((plus, minus, h))
+    return out, models
+
+
+def _check_same_layout(susp, other, p):
+    if other.model.nv != susp.model.nv or list(other.model.names) != list(susp.model.names):
+        raise InputError(f"{p.name}: moving it changes the model's joints; no derivative")
+
+
+# ---------------------------------------------------------------------- front door
+
+@dataclass(frozen=True, eq=False)
+class Sensitivity:
+    """Derivatives of equilibrium outputs w.r.t. parameters at one equilibrium.
+
+    ``derivatives[i, j]`` = d output i / d parameter j [output unit per parameter unit];
+    ``normalised[i, j]`` = ``derivatives[i, j] * value_j / 100`` [output unit per +1 %].
+    ``dq`` [nv, n_params] and ``dlam`` are the state derivatives (SI per SI unit).
+    """
+
+    equilibrium: Equilibrium
+    outputs: list  # [(name, unit)]
+    values: np.ndarray  # output values [their units]
+    parameters: list  # [Parameter]
+    derivatives: np.ndarray
+    dq: np.ndarray = field(repr=False)
+    dlam: np.ndarray = field(repr=False)
+    spring_sizing: str = ""
+
+    @property
+    def normalised(self) -> np.ndarray:
+        return self.derivatives * np.array([p.value for p in self.parameters])[None, :] / 100.0
+
+    def table(self, *, normalised: bool = False):
+        """DataFrame: one row per output (index ``output``), one column per parameter."""
+        import pandas as pd
+
+        data = self.normalised if normalised else self.derivatives
+        return pd.DataFrame(data, index=pd.Index([n for n, _ in self.outputs], name="output"),
+                            columns=[p.name for p in self.parameters])
+
+    def outputs_table(self):
+        import pandas as pd
+
+        return pd.DataFrame({"output": [n for n, _ in self.outputs], "unit": [u for _, u in self.outputs],
+                             "value": self.values})
+
+    def parameters_table(self):
+        import pandas as pd
+
+        return pd.DataFrame({"parameter": [p.name for p in self.parameters], "kind": [p.kind for p in self.parameters],
+                             "unit": [p.unit for p in self.parameters], "value": [p.value for p in self.parameters]})
+
+    def ranked(self, output: str | None = None):
+        """Tidy DataFrame ranked per output by ``|normalised|`` (rank 1 = matters most):
+        output, output_unit, parameter, parameter_unit, parameter_value, derivative,
+        derivative_unit, normalised, rank. ``output``: just that one."""
+        import pandas as pd
+
+        names = [n for n, _ in self.outputs]
+        rows = range(len(names)) if output is None else [self._index(output)]
+        norm = self.normalised
+        frames = []
+        for i in rows:
+            order = np.argsort(-np.abs(norm[i]), kind="stable")
+            n, u = self.outputs[i]
+            frames.append(pd.DataFrame({
+                "output": n, "output_unit": u,
+                "parameter": [self.parameters[j].name for j in order],
+                "parameter_unit": [self.parameters[j].unit for j in order],
+                "parameter_value": [self.parameters[j].value for j in order],
+                "derivative": self.derivatives[i, order],
+                "derivative_unit": [f"{u}/({self.parameters[j].unit})" for j in order],
+                "normalised": norm[i, order],
+                "rank": np.arange(1, len(order) + 1)}))
+        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+    def _index(self, output):
+        for i, (n, _) in enumerate(self.outputs):
+            if n == output:
+                return i
+        raise InputError(f"no output '{output}' in this sensitivity table")
+
+    def derivative(self, output: str, parameter: str) -> float:
+        for j, p in enumerate(self.parameters):
+            if p.name == parameter:
+                return float(self.derivatives[self._index(output), j])
+        raise InputError(f"no parameter '{parameter}' in this sensitivity table")
+
+    def to_dict(self) -> dict:
+        """The JSON object of ``kcsusp sensitivity --json``."""
+        eq = self.equilibrium
+        return {"converged": bool(eq.converged), "mode": eq.suspension.mode, "spring_sizing": self.spring_sizing,
+                "outputs": [{"name": n, "unit": u, "value": float(v)} for (n, u), v in zip(self.outputs, self.values)],
+                "parameters": [{"name": p.name, "unit": p.unit, "value": p.value} for p in self.parameters],
+                "derivatives": self.derivatives.tolist(), "normalised": self.normalised.tolist()}
+
+
+def _metric_values(probe) -> tuple:
+    """(names, units, values) of the compliance metrics at ``probe`` (its own tangent)."""
+    from .rig import compliance_metrics_at
+
+    ms, _ = compliance_metrics_at(probe, mode=probe.suspension.mode)
+    return [m.name for m in ms], [m.unit for m in ms], np.array([m.value for m in ms])
+
+
+def _tangent_probe(eq, susp, q, lam, mu):
+    """A probe at ``(q, lam)`` of ``susp`` carrying the exact tangent assembled there."""
+    prob = _Problem(susp, eq.inputs)
+    _, _, H, _, J = prob.assemble(susp.kinematics(q), lam)
+    return _probe(eq, suspension=susp, q=q, multipliers=lam, bound_multipliers=tuple(mu), tangent=(H, J))
+
+
+def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metrics: bool = False) -> Sensitivity:
+    """Derivatives of the outputs of the converged equilibrium ``eq`` w.r.t. its model's
+    parameters, from the KKT system of ``eq`` (no re-solve).
+
+    ``params``: parameter kinds (``bushings``, ``spring``, ``orientation``, ``hardpoints``,
+    ``wheel``) or a list of :class:`Parameter`; ``outputs``: fnmatch patterns over output
+    names (None: every output; ``[]``: none). ``metrics=True`` adds the compliance metrics
+    of ``metrics.csv`` (lateral force steer, wheel rate, ...) evaluated at ``eq``: rates of
+    the linearised equilibrium, whose derivatives need the derivative of the tangent along
+    ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved
+    state, STATE_STEP, and on the moved model at fixed state, the parameter steps). Each
+    derivative holds every other parameter of the model file fixed, the spring's sizing
+    quantity included (``Sensitivity.spring_sizing``)."""
+    if not isinstance(eq, Equilibrium) or not eq.converged or eq.tangent is None:
+        raise InputError("sensitivities need a converged equilibrium"
+                         + (f": {eq.message}" if isinstance(eq, Equilibrium) else ""))
+    susp = eq.suspension
+    if params and all(isinstance(p, Parameter) for p in params):
+        plist = list(params)
+    else:
+        kinds = [params] if isinstance(params, str) else list(params)
+        needs_spec = any(k in kinds for k in ("orientation", "hardpoints", "wheel"))
+        spec = spec if spec is not None or not needs_spec else model_spec(susp)
+        plist = parameters(susp, kinds=kinds, spec=spec)
+    if any(p.kind in ("orientation", "hardpoints", "wheel") for p in plist) and spec is None:
+        spec = model_spec(susp)
+    base = _probe(eq)  # one kinematics snapshot and problem for every read of the equilibrium
+    outs = select_outputs(base, outputs) if outputs != [] else []
+    names = [n for n, _ in outs]
+    values = evaluate_outputs(base, names) if names else np.zeros(0)
+    state = _state_derivatives(eq, base, plist, spec)
+    D = _output_derivatives(eq, base, plist, names, state)
+    if metrics:
+        m_names, m_units, m_values = _metric_values(base)
+        D = np.vstack([D, _metric_derivatives(eq, plist, len(m_names), state)])
+        outs = outs + list(zip(m_names, m_units))
+        values = np.concatenate([values, m_values])
+    D *= np.array([p.si_per_unit for p in plist])[None, :]
+    dq, dlam_all, _ = state
+    return Sensitivity(eq, outs, values, plist, D, dq, dlam_all[:len(eq.multipliers)], spring_sizing(susp))
+
+
+def _state_derivatives(eq, base, plist, spec):
+    """``(dq/dp [nv, n], dlambda/dp [m, n] incl. active stops, {j: (model+, model-, step)})``
+    from one solve of the KKT system; the rebuilt models of geometric parameters are kept
+    for the output derivatives."""
+    H, A = _constraint_rows(eq)
+    nv, m = H.shape[0], A.shape[0]
+    n = len(plist)
+    rates = [j for j, p in enumerate(plist) if p.kind in ("bushings", "spring")]
+    geo = [j for j, p in enumerate(plist) if p.kind not in ("bushings", "spring")]
+    rhs = np.zeros((nv + m, n))
+    if rates:
+        rhs[:, rates] = _rate_partials(base, [plist[j] for j in rates])
+    models = {}
+    if geo:
+        part, mods = _geometry_partials(eq, [plist[j] for j in geo], spec)
+        rhs[:, geo] = part
+        models = dict(zip(geo, mods))
+    K = np.zeros((nv + m, nv + m))
+    K[:nv, :nv] = H
+    K[:nv, nv:] = A.T
+    K[nv:, :nv] = A
+    sol = np.linalg.solve(K, -rhs) if n else np.zeros((nv + m, 0))  # LAPACK gesv, all parameters at once
+    return sol[:nv], sol[nv:], models
+
+
+def _moved(eq, dq, dlam, s, **changes):
+    """A probe at ``q (+) s dq``, ``lambda + s dlam`` (the active stops' multipliers last)."""
+    n_eq = len(eq.multipliers)
+    mu0 = np.asarray(eq.bound_multipliers, float)
+    return _probe(eq, q=pin.integrate(eq.suspension.model, eq.q, s * dq),
+                  multipliers=eq.multipliers + s * dlam[:n_eq], bound_multipliers=tuple(mu0 + s * dlam[n_eq:]),
+                  **changes)
+
+
+def _state_step(eq, dq, dlam) -> float:
+    """The step along ``(dq, dlam)`` that moves no point by more than STATE_STEP."""
+    size = float(np.max(np.abs(dq * eq.suspension.coordinate_scale), initial=0.0))
+    size = max(size, float(np.max(np.abs(dlam), initial=0.0)) * 1e-9, 1e-300)
+    return STATE_STEP / size
+
+
+def _pair(eq, plist, j, models):
+    """The models at ``p_j +/- t`` and ``t`` (SI)."""
+    if j in models:
+        return models[j]
+    p = plist[j]
+    t = RATE_STEP * p.si_value
+    return variant(eq.suspension, p, p.si_value + t), variant(eq.suspension, p, p.si_value - t), t
+
+
+def _output_derivatives(eq, base, plist, names, state) -> np.ndarray:
+    """``d output / d p`` [output unit per SI unit]: state part (exact for geometric outputs,
+    a directional difference otherwise) plus the explicit part at fixed state."""
+    dq, dlam, models = state
+    D = np.zeros((len(names), len(plist)))
+    geometric = [i for i, nm in enumerate(names) if _is_geometric(nm)]
+    others = [i for i, nm in enumerate(names) if not _is_geometric(nm)]
+    other_names = [names[i] for i in others]
+    if geometric and plist:
+        D[geometric] = geometric_jacobian(base, [names[i] for i in geometric]) @ dq
+    for j, p in enumerate(plist):
+        if others:
+            tau = _state_step(eq, dq[:, j], dlam[:, j])
+            vp, vm = (evaluate_outputs(_moved(eq, dq[:, j], dlam[:, j], s), other_names) for s in (tau, -tau))
+            D[others, j] += (vp - vm) / (2 * tau)
+        if j in models:  # geometry: every output may depend on it explicitly
+            rows, sub = list(range(len(names))), names
+        else:  # rates: exact for geometric outputs, differences at fixed state for the others
+            D[geometric, j] += [_explicit_rate_term(base, names[i], p) for i in geometric]
+            if not others:
+                continue
+            rows, sub = others, other_names
+        plus, minus, t = _pair(eq, plist, j, models)
+        vp = evaluate_outputs(_probe(eq, suspension=plus), sub)
+        vm = evaluate_outputs(_probe(eq, suspension=minus), sub)
+        D[rows, j] += (vp - vm) / (2 * t)
+    return D
+
+
+def _metric_derivatives(eq, plist, n_metrics, state) -> np.ndarray:
+    """``d metric / d p`` [metric unit per SI unit]: the metric through the exact tangent at
+    the moved state, and on the moved model at fixed state."""
+    dq, dlam, models = state
+    susp = eq.suspension
+    mu0 = np.asarray(eq.bound_multipliers, float)
+    n_eq = len(eq.multipliers)
+    DM = np.zeros((n_metrics, len(plist)))
+    for j in range(len(plist)):
+        tau = _state_step(eq, dq[:, j], np.zeros(0))
+        vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
+                                              eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]))[2]
+                for s in (tau, -tau)]
+        DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
+        plus, minus, t = _pair(eq, plist, j, models)
+        vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0))[2] for model in (plus, minus)]
+        DM[:, j] += (vals[0] - vals[1]) / (2 * t)
+    return DM
