@@ -57,12 +57,15 @@ def parameters(susp, *, kinds=KINDS, spec=None) -> list:
     out = []
     if "bushings" in kinds:
         for b in susp.bushings:
+            linear = _linear_directions(b)
             for what, unit, si in (("k_trans", "N/mm", 1e3), ("k_rot", "N*mm/rad", 1e-3)):
                 for i, ax in enumerate(_AXES):
+                    if not linear[i + (3 if what == "k_rot" else 0)]:
+                        continue  # a table direction: its linear rate does not act
                     k = getattr(b, what)[i]
                     out.append(Parameter(f"bushings.{b.name}.{what}.{ax}", unit, k / si, "bushings", si,
                                          (b.name, what, i)))
-    if "spring" in kinds:
+    if "spring" in kinds and _is_linear_spring(susp.spring):
         sp = susp.spring
         out.append(Parameter("spring.rate", "N/mm", sp.rate / 1e3, "spring", 1e3, (sp.name,)))
     geometric = [k for k in ("orientation", "hardpoints", "wheel") if k in kinds]
@@ -137,6 +140,10 @@ def with_rates(susp, changes: dict):
             for what, k in (("k_trans", kt), ("k_rot", kr)):
                 if k.shape != (3,) or not (np.all(np.isfinite(k)) and np.all(k > 0)):
                     raise InputError(f"bushing '{e.name}': {what} must be 3 finite positive rates, got {k.tolist()}")
+            unused = [f"{what}[{i}]" for what, k, j0 in (("k_trans", kt, 0), ("k_rot", kr, 3)) for i in range(3)
+                      if not _linear_directions(e)[j0 + i] and k[i] != getattr(e, what)[i]]
+            if unused:
+                raise InputError(f"bushing '{e.name}': {', '.join(unused)} follow a table, not a linear rate")
             b = copy.copy(e)  # keeps everything else the bushing carries (its kinematic equivalent)
             b.k_trans, b.k_rot = kt, kr
             elements[i] = b
@@ -146,6 +153,8 @@ def with_rates(susp, changes: dict):
             raise InputError(f"spring rate must be finite and positive, got {k_new}")
         corner = susp._single()
         sp = corner.spring
+        if not _is_linear_spring(sp):
+            raise InputError(f"spring '{sp.name}' follows a force-deflection curve: its rate is not a parameter")
         L0 = _free_length_for_rate(susp, sp, k_new)
         new = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
                          rate=k_new, free_length=L0, mount=sp.mount, sizing=sp.sizing)
@@ -159,6 +168,17 @@ def with_rates(susp, changes: dict):
     # (the batch evaluators hold their members' rates) is rebuilt for the variant
     cache = {k: v for k, v in susp._support_cache.items() if _geometric_cache_key(k)}
     return dataclasses.replace(susp, elements=tuple(elements), corners=tuple(corners), _support_cache=cache)
+
+
+def _linear_directions(bushing) -> tuple:
+    """Per direction (x, y, z, rx, ry, rz): whether a linear rate acts there (a table
+    bushing's table directions do not have one; kcsusp.nonlinear)."""
+    return bushing.linear_directions() if hasattr(bushing, "linear_directions") else (True,) * 6
+
+
+def _is_linear_spring(spring) -> bool:
+    """A linear coil spring (not one with a force-deflection curve, kcsusp.nonlinear)."""
+    return getattr(spring, "curve", None) is None
 
 
 def _geometric_cache_key(key) -> bool:

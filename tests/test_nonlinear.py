@@ -611,3 +611,26 @@ def test_stop_share_of_the_wheel_rate():
     lever = row["bump_stop_force_N"] * dmr * 1e-3  # [N/mm]
     assert row["wheel_rate_N_per_mm"] - row0["wheel_rate_N_per_mm"] == pytest.approx(share + lever, rel=1e-5)
     assert abs(lever) < 0.05 * share  # the k MR^2 term is the stop's share
+
+
+def test_sensitivities_with_stops_engaged_match_resolves():
+    """Adjoint sensitivities on the five-link with stops at 12 kN (bump stop engaged, a
+    table bushing): a linear direction of the table bushing, another bushing's rate and the
+    spring rate match Richardson-extrapolated
+    central differences of re-solves (the sensitivity tests' own check, 1e-5); the table
+    direction's unused linear rate is not offered as a parameter, and asking to vary it is
+    a named error."""
+    from test_sensitivity import _check
+
+    from kcsusp import sensitivity as S
+    from kcsusp.errors import InputError
+
+    susp = kcsusp.load_model(FIVE_STOPS)
+    names = {p.name for p in S.parameters(susp, kinds=("bushings", "spring"))}
+    assert "bushings.lower_rear_inner.k_trans.y" not in names
+    assert {"bushings.lower_rear_inner.k_trans.x", "spring.rate"} <= names
+    with pytest.raises(InputError, match="follow a table"):
+        S.with_rates(susp, {"lower_rear_inner": {"k_trans": [3.2e6, 5e5, 2.5e5]}})
+    chosen = ["bushings.lower_rear_inner.k_trans.x", "bushings.upper_front_inner.k_rot.z", "spring.rate"]
+    _, kinds, worst = _check(FIVE_STOPS, "compliant", chosen, load=W(fz=12000.0))
+    assert "wheel_centre_mm" in kinds and worst < 1e-5
