@@ -331,10 +331,16 @@ SHIPPED = sorted((ROOT / "models").glob("*.toml"))
 def test_shipped_models_bump_limit_is_sharp(model, mode):
     """Every shipped model, both modes: a vertical load far past the travel stops at a limit
     (fold or lock-up) with the inputs there; 0.2 % below that limit the load converges on
-    the path, 0.2 % above it the same limit is reported again."""
+    the path, 0.2 % above it the same limit is reported again. A model with a bump stop may
+    instead carry the load on its stop (more than the wheel load in the stop: it sits at a
+    motion ratio below 1)."""
     susp = kcsusp.load_model(model, mode=mode)
     far = solve(susp, load=W(fz=60000.0))
-    assert not far.converged and far.status in ("fold", "lock-up"), far.message
+    if far.converged:  # only a bump stop may carry it: the stop, not the mechanism, holds the load
+        bump = [st for st in far.to_dict()["stops"] if st["kind"] == "bump"]
+        assert bump and bump[0]["engaged"] and bump[0]["force_N"] > 60000.0, far.message
+        return
+    assert far.status in ("fold", "lock-up"), far.message
     limit = far.limit["inputs"].loads[0].force[2]
     below = solve(susp, load=W(fz=limit * 0.998))
     assert below.converged, below.message
