@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from .constraints import AxisAlignment, BallJoint, DistanceLink, JointDriver, PointOnLine
+from . import nonlinear_io
 from .conventions import SIDES, contact_point
 from .elements import Bushing, CoilSpring, JointSpring
 from .errors import GeometryError, ModelFileError
@@ -303,8 +304,7 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
     corners, elements = [], list(susp.elements)
     for corner, L0, fz in zip(susp.corners, free_length, design_load):
         sp = corner.spring
-        resolved = CoilSpring(sp.name, frame1=sp.frame1, frame2=sp.frame2, joint_a=sp.joint_a, joint_b=sp.joint_b,
-                              rate=sp.rate, free_length=L0, mount=sp.mount, sizing=sp.sizing)
+        resolved = sp.with_free_length(L0)
         elements = [resolved if e is sp else e for e in elements]
         corners.append(Corner(corner.name, corner.side, corner.wheel, resolved, fz))
     return _replace(susp, elements=tuple(elements), corners=tuple(corners))
@@ -378,8 +378,9 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                 closures.append(BallJoint(name, frame1=fi, frame2=fj, joint_a=joint_of(fi), joint_b=joint_of(fj)))
             continue
         ja = joint_of(fi)
-        bushing = Bushing(name, frame_i=fi, frame_j=fj, joint_a=ja, joint_b=joint_of(fj),
-                          k_trans=kt, k_rot=kr, mount=name if ja == 0 else None)
+        bushing = nonlinear_io.make_bushing(b, source, name=name, frame_i=fi, frame_j=fj, joint_a=ja,
+                                            joint_b=joint_of(fj), k_trans=kt, k_rot=kr,
+                                            mount=name if ja == 0 else None)
         # its rigid kinematic equivalent (axes in frame I), for the assembly-branch check
         bushing.kinematic = b.get("kinematic")
         bushing.kinematic_axes = tuple(attr_vec(b, k, source=source) for k in ("axis1", "axis2")
@@ -405,15 +406,13 @@ def _build(root, mode: str, source, text: str) -> Suspension:
     for sp in extension_elements(root, "spring"):
         sname = attr_str(sp, "name", source=source)
         s1, s2 = frame(attr_str(sp, "frame1"), f"spring '{sname}'"), frame(attr_str(sp, "frame2"), f"spring '{sname}'")
-        rate = attr_float(sp, "rate", source=source)
-        if not (np.isfinite(rate) and rate > 0):
-            raise ModelFileError(f"spring '{sname}': rate must be finite and positive, got {rate}", source=source)
         if joint_of(s1) == joint_of(s2):
             raise ModelFileError(f"spring '{sname}': both ends are on the same body", source=source)
-        spring = CoilSpring(sname, frame1=s1, frame2=s2, joint_a=joint_of(s1), joint_b=joint_of(s2),
-                            rate=rate, free_length=float("nan"), mount=sp.get("mount"),
-                            sizing={k: attr_float(sp, k, source=source) for k in ("design_load", "free_length",
-                                                                                  "preload") if sp.get(k) is not None})
+        spring = nonlinear_io.make_spring(sp, source, name=sname, frame1=s1, frame2=s2, joint_a=joint_of(s1),
+                                          joint_b=joint_of(s2), free_length=float("nan"), mount=sp.get("mount"),
+                                          sizing={k: attr_float(sp, k, source=source)
+                                                  for k in ("design_load", "free_length", "preload")
+                                                  if sp.get(k) is not None})
         springs[sp.get("corner", model_side)] = spring
         elements.append(spring)
     for el in extension_elements(root, "anti_roll_bar"):
@@ -431,6 +430,7 @@ def _build(root, mode: str, source, text: str) -> Suspension:
                                     z0_left=float(d0.oMf[fl].translation[2]),
                                     z0_right=float(d0.oMf[fr].translation[2])))
 
+    elements.extend(nonlinear_io.elements_from_urdf(root, model, frame, joint_of, source))
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     rack_els = extension_elements(root, "rack")
@@ -572,7 +572,8 @@ def _resolve_springs(kin_susp: Suspension, source) -> tuple:
     One linear statics solve of the kinematic model at design: the spring compression
     forces ``S = M F`` that unit vertical contact-point loads ``F`` imply (``M`` [-], one
     column per corner). A corner sized by its design load gives ``F``; one sized by free
-    length or preload gives ``S`` (``rate * (L0 - L)``); the other follows from ``M``."""
+    length or preload gives ``S`` (``rate * (L0 - L)``, or the spring's curve); the other follows
+    from ``M``."""
     kin = kin_susp.kinematics(kin_susp.neutral())
     corners = kin_susp.corners
     for corner in corners:
@@ -590,7 +591,6 @@ def _resolve_springs(kin_susp: Suspension, source) -> tuple:
     n = len(corners)
     M = np.linalg.solve(A, unit)[:n]  # spring compression [N] per N of each corner's load
     lengths = np.array([c.spring.length(kin) for c in corners])
-    rates = np.array([c.spring.rate for c in corners])
     by_load = np.array(["design_load" in c.spring.sizing and "free_length" not in c.spring.sizing
                         and "preload" not in c.spring.sizing for c in corners])
     F = np.zeros(n)
@@ -600,7 +600,7 @@ def _resolve_springs(kin_susp: Suspension, source) -> tuple:
         if by_load[i]:
             F[i] = float(given["design_load"])
         elif "free_length" in given:
-            S[i] = rates[i] * (float(given["free_length"]) - lengths[i])
+            S[i] = -c.spring.tension_at(lengths[i], float(given["free_length"]))
         else:
             S[i] = float(given["preload"])
     k, d = ~by_load, by_load
@@ -614,7 +614,8 @@ def _resolve_springs(kin_susp: Suspension, source) -> tuple:
     free_length, design_load = [], []
     for i, c in enumerate(corners):
         sizing = c.spring.sizing
-        L0 = float(sizing["free_length"]) if "free_length" in sizing else float(lengths[i] + S[i] / rates[i])
+        L0 = (float(sizing["free_length"]) if "free_length" in sizing
+              else float(lengths[i] + c.spring.deflection_at(S[i])))
         if not L0 > 0:
             raise GeometryError(f"spring '{c.spring.name}' free length would be {L0 * 1e3:.4g} mm: "
                                 "the design load cannot be held by this spring", source=source)

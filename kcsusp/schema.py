@@ -155,7 +155,15 @@ SPRING = Block("spring", "table", "The coil spring between hardpoint spring_uppe
                "[layout].spring_upper_body) and hardpoint spring_lower (on body).", required=True,
                one_of=("design_load", "free_length", "preload"), keys=(
     Key("body", "name", "the moving body spring_lower is on (e.g. lower_rear, lca, knuckle)", default=REQUIRED),
-    Key("rate", "number", "spring rate along its axis", unit="stiffness", default=REQUIRED, positive=True),
+    Key("rate", "number", "spring rate along its axis (give rate or table)", unit="stiffness", positive=True),
+    Key("table", "table", "progressive spring: [length, force] rows of the compression force against the "
+        "compression from the free length, from [0, 0], instead of rate (docs/nonlinear.md)"),
+    Key("spacer", "number", "preload spacer under the seat: lengthens the effective free length",
+        unit="length", limits=_mm(0, 200, "a preload spacer's thickness")),
+    Key("helper_rate", "number", "helper spring in series with a linear main spring (with helper_travel)",
+        unit="stiffness", positive=True),
+    Key("helper_travel", "number", "the helper spring's own travel until it is solid", unit="length",
+        positive=True, limits=_mm(0.1, 300, "a helper spring's travel")),
     Key("design_load", "number", "vertical force at the contact point that holds the design position "
         "(the spring's free length follows)", unit="force", positive=True,
         limits=Limits(1.0, 1e5, "a corner's design load is between 1 N and 100 kN", "1 N to 100 kN")),
@@ -194,6 +202,28 @@ BUSHINGS = Block("bushings", "named", "[bushings.<hardpoint>]: a linear 6-DoF bu
         "sleeve), instead of orientation_zyx", size=3),
     Key("x_axis", "vector", "with z_axis: a direction the bushing frame's x axis lies towards (its part "
         "normal to z_axis is used)", size=3, default_text="global x (global y when z_axis is along x)"),
+    Key("table_x", "table", "force-deflection table along"
+        " the bushing frame's x axis, [length, force] rows through [0, 0] (no negative "
+        "entry: symmetric); replaces that direction's rate (docs/nonlinear.md)"),
+    Key("table_y", "table", "force-deflection table along"
+        " the bushing frame's y axis, [length, force] rows through [0, 0] (no negative "
+        "entry: symmetric); replaces that direction's rate (docs/nonlinear.md)"),
+    Key("table_z", "table", "force-deflection table along"
+        " the bushing frame's z axis, [length, force] rows through [0, 0] (no negative "
+        "entry: symmetric); replaces that direction's rate (docs/nonlinear.md)"),
+    Key("table_rx", "table", "moment-rotation table about"
+        " the bushing frame's x axis, [angle, moment] rows through [0, 0] (no negative "
+        "entry: symmetric); replaces that direction's rate (docs/nonlinear.md)"),
+    Key("table_ry", "table", "moment-rotation table about"
+        " the bushing frame's y axis, [angle, moment] rows through [0, 0] (no negative "
+        "entry: symmetric); replaces that direction's rate (docs/nonlinear.md)"),
+    Key("table_rz", "table", "moment-rotation table about"
+        " the bushing frame's z axis, [angle, moment] rows through [0, 0] (no negative "
+        "entry: symmetric); replaces that direction's rate (docs/nonlinear.md)"),
+    Key("radial_axis", "choice", "radial coupling: the bushing's axis; the two directions across it share "
+        "table_radial", choices=("x", "y", "z")),
+    Key("table_radial", "table", "with radial_axis: [length, force] rows of the force against the radial "
+        "deflection magnitude, from [0, 0]"),
 ))
 
 ANTI_ROLL_BAR = Block("anti_roll_bar", "table", "An anti-roll bar between the left and right corners "
@@ -203,6 +233,29 @@ ANTI_ROLL_BAR = Block("anti_roll_bar", "table", "An anti-roll bar between the le
         limits=_mm(10, 1000, "an anti-roll bar lever")),
     Key("point", "name", "hardpoint the drop link acts on, on each side", default="spring_lower",
         default_text="spring_lower"),
+))
+
+
+STOPS = Block("stops", "array", "[[stops]]: a bump or rebound stop: free over its gap from the design "
+              "position, then a force-compression table made C1 (docs/nonlinear.md).", keys=(
+    Key("name", "name", "stop name in reports (unique)", default_text="<kind>_stop"),
+    Key("kind", "choice", "bump: closes as its two points approach; rebound: as they part", default=REQUIRED,
+        choices=("bump", "rebound")),
+    Key("between", "choice", "on the spring axis, the damper axis ([damper]) or between two hardpoints "
+        "(points)", default="spring", default_text="spring", choices=("spring", "damper", "points")),
+    Key("points", "names", "between = \"points\": the two hardpoints, on two different bodies", size=2),
+    Key("gap", "number", "free travel from the design position to contact", unit="length", default=REQUIRED,
+        limits=_mm(0, 500, "a stop's free travel")),
+    Key("table", "table", "[length, force] rows of the force against the compression beyond contact, from "
+        "[0, 0]", default=REQUIRED),
+    Key("blend", "number", "engagement blend width (inside the first table interval)", unit="length",
+        default=1e-3, default_text="1 mm", positive=True, limits=_mm(0.001, 50, "an engagement blend")),
+))
+
+DAMPER = Block("damper", "table", "The damper as geometry (no static force): its length and motion ratio "
+               "over travel; the axis of stops with between = \"damper\".", keys=(
+    Key("upper", "name", "hardpoint of the upper end", default="damper_upper", default_text="damper_upper"),
+    Key("lower", "name", "hardpoint of the lower end", default="damper_lower", default_text="damper_lower"),
 ))
 
 
@@ -294,7 +347,8 @@ LAYOUT = Block("layout", "table", "template = \"generic\": the bodies and how th
 ))
 
 #: the top-level blocks, in the order the reference page and starter files show them
-BLOCKS = (MODEL, HARDPOINTS, HARDPOINT_BODIES, WHEEL, SPRING, RACK, BUSHINGS, ANTI_ROLL_BAR, VEHICLE, LAYOUT)
+BLOCKS = (MODEL, HARDPOINTS, HARDPOINT_BODIES, WHEEL, SPRING, RACK, BUSHINGS, STOPS, DAMPER, ANTI_ROLL_BAR,
+          VEHICLE, LAYOUT)
 BY_NAME = {b.name: b for b in BLOCKS}
 
 
@@ -422,6 +476,13 @@ def _check_value(key: Key, value, where: str, units: Units, source):
         return tuple(out)
     if kind == "block":
         return check_block(key.block, value, units, source, where=where)
+    if kind == "table":  # [x, y] rows in the file's units; kcsusp.nonlinear_io converts each column
+        if not isinstance(value, list) or len(value) < 2 or not all(
+                isinstance(r, list) and len(r) == 2 for r in value):
+            raise ModelFileError(f"{where} must be a table of two or more [x, y] rows, got {_show(value)}",
+                                 source=source)
+        return [(_number(r[0], f"{where}[{i}][0]", source), _number(r[1], f"{where}[{i}][1]", source))
+                for i, r in enumerate(value)]
     raise KeyError(kind)
 
 
@@ -568,7 +629,7 @@ def _type_text(key: Key) -> str:
         return "one of " + ", ".join(f"`{c}`" for c in key.choices)
     if key.kind == "block":
         return "table" if key.block.form == "table" else "array of tables"
-    return {"number": "number", "text": "string", "name": "name"}[key.kind]
+    return {"number": "number", "text": "string", "name": "name", "table": "table of [x, y] rows"}[key.kind]
 
 
 def _unit_text(key: Key) -> str:

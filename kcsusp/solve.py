@@ -35,6 +35,7 @@ from .kinematics import cross3
 from .loads import WheelLoad, generalized_force, load_wrench
 from . import stability
 from .model import L_REF, Suspension
+from .nonlinear_io import stops_report
 
 F_REF_MIN = 1000.0  # [N] residual force scale floor
 BUSHING_ROTATION_LIMIT_DEG = 10.0  # small-angle validity of a linear bushing (as Adams documents its BUSHING)
@@ -517,6 +518,7 @@ class Equilibrium:
         d["joint_reactions"] = [{"joint": r["joint"], "point_mm": (r["point"] * 1e3).tolist(),
                                  "force_N": r["force"].tolist()} for r in self.joint_reactions()]
         d["bushings"] = self.bushings()
+        d["stops"] = stops_report(self)
         if susp.is_axle:
             d["corners"] = {v.corner.name: v.to_dict() for v in views}
         d["warnings"] = self.warnings

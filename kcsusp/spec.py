@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import nonlinear_io
 from .conventions import MIRROR, SIDES, mirror_rotation, rotation_zyx
 from .errors import GeometryError, ModelFileError
 
@@ -30,6 +31,8 @@ class BushingSpec:
     k_trans: np.ndarray
     k_rot: np.ndarray
     rotation: np.ndarray
+    #: direction -> (x, y) SI force-deflection / moment-rotation table (kcsusp.nonlinear_io)
+    tables: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -41,7 +44,7 @@ class SpringSpec:
     """
 
     body: str
-    rate: float
+    rate: float | None  # None: a force-deflection table (kcsusp.nonlinear_io) replaces it
     design_load: float | None = None
     free_length: float | None = None
     preload: float | None = None
@@ -127,13 +130,16 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
     w = f["wheel"]
     wheel = WheelSpec(radius=w["radius"], toe=w["toe"], camber=w["camber"], tyre_rate=w.get("tyre_rate"))
     sp = f["spring"]
-    spring = SpringSpec(body=sp["body"], rate=sp["rate"], design_load=sp.get("design_load"),
+    if ("rate" in sp) == ("table" in sp):  # a table replaces the rate
+        raise ModelFileError("[spring] must give exactly one of rate or table", source=source)
+    spring = SpringSpec(body=sp["body"], rate=sp.get("rate"), design_load=sp.get("design_load"),
                         free_length=sp.get("free_length"), preload=sp.get("preload"))
     bushings = {}
     for name, b in f.get("bushings", {}).items():
         rot = _bushing_rotation(b, f"[bushings.{name}]", source)
         bushings[name] = BushingSpec(name, np.array(b["k_trans"]), np.array(b["k_rot"]),
-                                     mirror_rotation(rot) if mirror else rot)
+                                     mirror_rotation(rot) if mirror else rot,
+                                     nonlinear_io.bushing_tables(name, b, f["units"], mirror=mirror, source=source))
     rk = f.get("rack", {"travel_limit": 0.1})
     axis = np.array(rk.get("axis", (0.0, 1.0, 0.0)))
     n = float(np.linalg.norm(axis))
@@ -154,6 +160,7 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         extra["anti_roll_bar"] = dict(f["anti_roll_bar"])
     if "vehicle" in f:
         extra["vehicle"] = dict(f["vehicle"])
+    extra.update(nonlinear_io.parse(f, source=source))
     return SuspensionSpec(
         template=model["template"], name=model.get("name", model["template"]), side=side,
         hardpoints=hardpoints, wheel=wheel, spring=spring, bushings=bushings, rack=rack, source=source,

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import nonlinear_io
 from ..conventions import Z, spin_axis_from_angles
 from ..errors import ModelFileError
 from ..urdf import UrdfBuilder
@@ -79,7 +80,7 @@ def add_rack(b: UrdfBuilder, spec, at_hardpoint: str):
 
 
 def bushing_attrs(bs):
-    return dict(k_trans=bs.k_trans, k_rot=bs.k_rot)
+    return dict(k_trans=bs.k_trans, k_rot=bs.k_rot, **nonlinear_io.bushing_attrs(bs.tables))
 
 
 def add_two_point_link(b: UrdfBuilder, spec, link: str, inner: str, outer: str, *,
@@ -248,7 +249,7 @@ def add_spring(b: UrdfBuilder, spec, *, upper_body: str = CHASSIS):
     b.add_frame("spring_lower", body=sp.body, position=hp["spring_lower"])
     b.extension("spring", name="spring", frame1="spring_upper", frame2="spring_lower", rate=sp.rate,
                 design_load=sp.design_load, free_length=sp.free_length, preload=sp.preload,
-                mount="spring_upper")
+                mount="spring_upper", **nonlinear_io.spring_attrs(spec.extra.get("spring_curve")))
     b.extension("hardpoint", name="spring_upper", frame="spring_upper")
     b.extension("hardpoint", name="spring_lower", frame="spring_lower")
 
