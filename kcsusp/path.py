@@ -84,17 +84,23 @@ class _Path:
     def problem(self, s: float) -> _Problem:
         return _Problem(self.susp, self.inputs(s), preload=s if self.preload_ramp else 1.0)
 
-    def rates(self, kin):
-        """``d r / d s`` [nv] and ``d phi / d s`` [m] at a configuration (exact: both are
-        linear in the inputs and in the springs' free lengths)."""
+    def rates(self, kin, s: float):
+        """``d r / d s`` [nv] and ``d phi / d s`` [m] at a configuration and ``s`` (exact for
+        the inputs, which the residual is linear in; the springs' free-length ramp by a
+        central difference of each spring's gradient, exact for a linear spring)."""
         a, b = self._ends
         ga, pa = a.input_residual(kin)
         gb, pb = b.input_residual(kin)
         dg = gb - ga
         if self.preload_ramp:
+            h = 1e-6  # [m] of free length
             for c in self.susp.corners:
                 sp = c.spring
-                dg -= sp.rate * (sp.free_length - _design_spring_length(self.susp, sp)) * sp.length_gradient(kin)
+                L_d = _design_spring_length(self.susp, sp)
+                L0 = L_d + s * (sp.free_length - L_d)
+                plus = sp.with_free_length(L0 + h).evaluate(kin, hessian=False)[1]
+                minus = sp.with_free_length(L0 - h).evaluate(kin, hessian=False)[1]
+                dg += (plus - minus) / (2 * h) * (sp.free_length - L_d)
         return dg, pb - pa
 
     def relative_width(self, s: float, ds: float) -> float:
@@ -151,7 +157,7 @@ def _tangent(path: _Path, prob: _Problem, kin, diag):
     H, J = diag["H"], diag["J"]
     rows = _constraint_rows(prob, diag)
     nv, m, mr = H.shape[0], J.shape[0], rows.shape[0]
-    dg, dphi = path.rates(kin)
+    dg, dphi = path.rates(kin, prob.preload if path.preload_ramp else 1.0)
     K = np.zeros((nv + mr, nv + mr))
     K[:nv, :nv] = H
     K[:nv, nv:] = rows.T
