@@ -129,7 +129,7 @@ def _vertical_limits_by_virtual_work(susp):
     hi = i
     while hi < len(F) - 2 and F[hi + 1] > F[hi]:  # toward bump while it rises
         hi += 1
-    assert 1 < lo and hi < len(F) - 2, "the sweep must pass both turning points"
+    assert lo > 1 and hi < len(F) - 2, "the sweep must pass both turning points"
     return F[lo], F[hi]
 
 
