@@ -36,8 +36,8 @@ import pinocchio as pin
 from . import stability
 from .loads import WheelLoad
 from .solve import (Equilibrium, Inputs, SolveOptions, _constraint_rows, _describe_inputs, _design_spring_length,
-                    _finish, _Iterate, _input_vector, _lockup_text, _newton, _Problem, _start_multipliers,
-                    _stiffness_text)
+                    _finish, _Iterate, _input_vector, _kkt_step, _lockup_text, _newton, _Problem,
+                    _start_multipliers, _stiffness_text)
 
 #: input-vector floors for relative brackets: rack [m]; per corner Fx, Fy, Fz [N], Mx, My,
 #: Mz [N*m], traction [N], wheel travel [m]
@@ -82,6 +82,8 @@ class _Path:
         return self.start.blend(self.target, s)
 
     def problem(self, s: float) -> _Problem:
+        if not self.preload_ramp and s >= 1.0:
+            return self._ends[1]
         return _Problem(self.susp, self.inputs(s), preload=s if self.preload_ramp else 1.0)
 
     def rates(self, kin, s: float):
@@ -464,15 +466,37 @@ def _trust_region(prob, q0, lam0, opts):
 
 
 def _polish(path, point: _Point, opts):
-    """Newton iterations at the end of a path while each halves the residual (at most three),
-    down to round-off: the answer then does not depend on the route (steps, warm starts)
-    that reached it."""
-    ok, msg, it, diag = _newton(point.prob, _Iterate(point.eq.q.copy(), point.eq.multipliers.copy()),
-                                replace(opts, max_iterations=4), polish=3)
-    if not ok:
+    """One more Newton step at the end of a path, from the converged point's own tangent,
+    kept when it lowers the residual: the answer is then at round-off and does not depend
+    on the route (steps, warm starts) that reached it. Nothing to do when the corrector
+    already reached round-off."""
+    d, prob = point.diag, point.prob
+    floor = opts.tolerance * 1e-3
+    if (np.max(np.abs(d["r"] * prob.r_weight), initial=0.0) < floor
+            and np.max(np.abs(d["phi"]), initial=0.0) * prob.phi_weight < floor):
         return point.eq, 0
-    res = _finish(point.prob, point.eq.inputs, it, ok, msg, diag, opts)
-    return (res, it.iterations) if res.status == "ok" else (point.eq, 0)
+    q, lam = point.eq.q, point.eq.multipliers
+    if d["active"]:  # a stop is active: the Newton loop keeps its active set
+        ok, msg, it, diag = _newton(prob, _Iterate(q.copy(), lam.copy()), replace(opts, max_iterations=2),
+                                    polish=1)
+    else:
+        dv, lam_all, _, _ = _kkt_step(prob, d["H"], d["J"], d["r"] - d["J"].T @ lam, d["phi"], q, [])
+        if not np.all(np.isfinite(dv)):
+            return point.eq, 0
+        trial = _Iterate(pin.integrate(prob.susp.model, q, dv), lam_all[:prob.m].copy())
+        ok, msg, it, diag = _newton(prob, trial, replace(opts, max_iterations=0))
+        it = _Iterate(it.q, it.lam, 1)
+    if not ok or not diag["merit"] < d["merit"]:
+        return point.eq, 0
+    # a round-off move: the converged point's stability check stands for it
+    diag["reduced"] = d["reduced"]
+    r, phi = diag["r"], diag["phi"]
+    res = replace(point.eq, q=it.q, multipliers=it.lam, residual=diag["merit"],
+                  force_residual=float(np.max(np.abs(r / prob.susp.coordinate_scale), initial=0.0)),
+                  constraint_residual=float(np.max(np.abs(phi), initial=0.0)), tangent=(diag["H"], diag["J"]),
+                  active_bounds=tuple(b for b, _ in diag["active"]),
+                  bound_multipliers=tuple(float(x) for x in diag["mu"]), _diag=diag, _memo={})
+    return res, it.iterations
 
 
 def _indicators(susp, point: _Point, tv):

@@ -1017,8 +1017,7 @@ def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel
 
     opts = options or SolveOptions()
     inputs = make_inputs(susp, load, rack_travel, wheel_travel)
-    _Problem(susp, inputs)  # refuses inputs the model cannot take (rack beyond its stops, corners)
-    return solve_path(susp, inputs, warm_start, opts)
+    return solve_path(susp, inputs, warm_start, opts)  # refuses inputs the model cannot take
 
 
 def _describe_inputs(inp: Inputs) -> str:
@@ -1042,15 +1041,21 @@ def _describe_inputs(inp: Inputs) -> str:
 
 def sweep_wheel_travel(susp: Suspension, travels, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
                        options: SolveOptions | None = None) -> list:
-    """Bounce sweep: the rig holds the wheel centre at each of ``travels`` [m], in the order
-    given; each point starts from the previous converged one where that lies on its path
-    from the design state. A failed point stays in the list with its reason."""
-    out = []
-    warm = None
-    for t in travels:
-        res = solve(susp, load=load, rack_travel=rack_travel, wheel_travel=float(t), warm_start=warm,
-                    options=options)
-        out.append(res)
-        if res.converged:
-            warm = res
+    """Bounce sweep: the rig holds the wheel centre at each of ``travels`` [m]. The points
+    are solved outward from the one nearest design, each from its inward neighbour (a point
+    of its own path from the design state), and returned in the order given. A failed point
+    stays in the list with its reason."""
+    values = [float(t) for t in travels]
+    out = [None] * len(values)
+    if not values:
+        return out
+    i0 = int(np.argmin(np.abs(values)))
+    for branch in (range(i0, len(values)), range(i0, -1, -1)):
+        warm = out[i0]
+        for i in branch:
+            if out[i] is None:
+                out[i] = solve(susp, load=load, rack_travel=rack_travel, wheel_travel=values[i], warm_start=warm,
+                               options=options)
+            if out[i].converged:
+                warm = out[i]
     return out
