@@ -121,6 +121,15 @@ def _pose(susp, kin):
     return pts, rots
 
 
+def _pose_of(eq, kin):
+    """The pose of an equilibrium (kept with it: a warm start's is computed once)."""
+    key = ("pose", eq.q.tobytes())
+    pose = eq._memo.get(key)
+    if pose is None:
+        pose = eq._memo[key] = _pose(eq.suspension, kin)
+    return pose
+
+
 def _motion(pose_a, pose_b):
     """(largest hardpoint displacement [m], largest body rotation [rad]) between two poses."""
     d = float(np.max(np.linalg.norm(pose_a[0] - pose_b[0], axis=1), initial=0.0))
@@ -149,7 +158,9 @@ def _rate_limits(susp, kin, tv):
     if not frames:
         return 0.0, wmax
     p = np.array([kin.oMf[f].translation for f in frames])
-    v = u[idx] + np.cross(w[idx], p)
+    wi = w[idx]
+    v = u[idx] + np.column_stack([wi[:, 1] * p[:, 2] - wi[:, 2] * p[:, 1], wi[:, 2] * p[:, 0] - wi[:, 0] * p[:, 2],
+                                  wi[:, 0] * p[:, 1] - wi[:, 1] * p[:, 0]])  # u + w x p
     return float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v)))), wmax
 
 
@@ -332,7 +343,7 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
     if eq.status != "ok":
         return _stall_result(path, [_Point(s0, eq, diag, _pose(susp, kin), prob)], s0, 0.0,
                              [eq.status], opts, total_iters, 0, origin=origin)
-    points = [_Point(s0, eq, diag, _pose(susp, kin), prob)]
+    points = [_Point(s0, eq, diag, _pose_of(eq, kin), prob)]
     history = []  # (s, path-mode stiffness, other softest stiffness, rank margin)
     s, ds = s0, 1.0 - s0
     reasons, trust_steps = [], []
@@ -418,6 +429,7 @@ def _accept(path, cur: _Point, s_new, prob_new, ok, msg, it, diag, opts, sign0, 
     if sign0 and _sign_of(susp, kin_new, prob_new, diag["J"]) != sign0:
         return "branch", None
     pose = _pose(susp, kin_new)
+    new._memo[("pose", new.q.tobytes())] = pose
     moved, turned = _motion(cur.pose, pose)
     if moved > 2e-3 * opts.path_step_mm or turned > 2.0 * math.radians(opts.path_step_deg):
         return "motion", None
