@@ -94,7 +94,7 @@ def is_unstable(red: Reduced, tolerance: float) -> bool:
 
 # ---------------------------------------------------------------------- naming motions
 
-def describe_mode(susp, kin, mode_scaled) -> str:
+def describe_mode(susp, kin, mode_scaled) -> tuple:
     """Which body moves in a tangent direction (scaled coordinates), and how: ``("the
     lower_rear spins about its own axis (97 % of the mode)", "rotation")``."""
     v = np.asarray(mode_scaled, float) * susp.coordinate_scale

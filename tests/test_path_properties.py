@@ -15,6 +15,7 @@ import kcsusp
 from kcsusp import path as P
 from kcsusp.solve import solve
 
+from balance import assert_balanced
 from conftest import ROOT
 
 W = kcsusp.WheelLoad.from_engineering
@@ -37,12 +38,7 @@ def _check(susp, res):
             assert res.last_equilibrium is not None and res.limit is not None
         return False
     if not susp.is_axle and res.inputs.wheel_travel is None:
-        f, m, c = res.applied_wrench()
-        tf = sum(r["force"] for r in res.chassis_reactions())
-        tm = sum(r["moment"] + np.cross(r["point"] - c, r["force"]) for r in res.chassis_reactions())
-        scale = max(np.linalg.norm(f), 1.0)
-        assert np.linalg.norm(tf - f) < 1e-9 * scale
-        assert np.linalg.norm(tm - m) < 1e-9 * scale
+        assert_balanced(res)
     kin = susp.kinematics(res.q)
     nclos = sum(c.size for c in susp.closures)
     assert P._sign_of(susp, kin, None, res.tangent[1][:nclos] if nclos else np.zeros((0, susp.nv))) \

@@ -9,6 +9,7 @@ from hypothesis import given, settings, strategies as st
 import kcsusp
 from kcsusp.solve import solve
 
+from balance import assert_balanced
 from conftest import FIVE_LINK_TOML
 
 W = kcsusp.WheelLoad.from_engineering
@@ -30,12 +31,7 @@ def test_random_loads_balance(load, rack_mm, mode, load_point):
     if not res.converged:  # allowed, but then it must say why and keep the last equilibrium
         assert res.status in ("fold", "no-convergence", "unstable", "lock-up") and res.message
         return
-    f, m, c = res.applied_wrench()
-    tf = sum(r["force"] for r in res.chassis_reactions())
-    tm = sum(r["moment"] + np.cross(r["point"] - c, r["force"]) for r in res.chassis_reactions())
-    scale = max(np.linalg.norm(f), 1.0)
-    assert np.linalg.norm(tf - f) < 1e-9 * scale
-    assert np.linalg.norm(tm - m) < 1e-9 * scale
+    assert_balanced(res)
     again = solve(susp, load=res.inputs.load, rack_travel=res.inputs.rack_travel, warm_start=res)
     assert again.converged and again.iterations <= 1
     assert np.max(np.abs(again.wheel_centre - res.wheel_centre)) < 1e-12
