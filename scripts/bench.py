@@ -1,6 +1,6 @@
 """Benchmarks of the equilibrium solver on the shipped five-link corner (prints figures).
 
-Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only]
+Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only] [--fuzz-models STEM ...]
 
 Medians on this machine for: a cold compliant solve (design pose to Fz = 6000 N), a warm
 solve (one 250 N step from an equilibrium), a 41-point compliant and a 41-point kinematic
@@ -88,18 +88,22 @@ def path_overhead(susp, base, load, rounds=200):
     return spent[0] / total, total / rounds
 
 
-def fuzz(n: int, seed: int = 20261216):
+def fuzz(n: int, seed: int = 20261216, only: list[str] | None = None):
     """Random loads on every shipped model in both modes; prints one table row per model and
-    mode. Returns the number of unflagged wrong answers (must be 0)."""
+    mode. Returns the number of unflagged wrong answers (must be 0). Solve times are the
+    thread's CPU time, so that figures from a run sharing the machine stay comparable.
+    ``only``: model stems to run (default: all)."""
     from kcsusp import path as P
 
     rng = np.random.default_rng(seed)
     W = kcsusp.WheelLoad.from_engineering
     models = sorted((MODEL.parent).glob("*.toml"))
+    if only:
+        models = [m for m in models if m.stem in only]
     print(f"\nrandom loads: {n} per model and mode (Fx, Fy +-4 kN, Fz -2..12 kN, Mz +-300 N*m, traction "
           "+-3 kN, rack +-30 mm, wheel travel free or +-120 mm)")
     print(f"{'model':28s} {'mode':10s} {'ok':>6s} {'fold':>6s} {'lockup':>6s} {'unstab':>6s} {'failed':>6s} "
-          f"{'p50 ms':>8s} {'p99 ms':>8s} {'max ms':>8s} {'unflagged':>9s}")
+          f"{'p50 ms':>8s} {'p99 ms':>8s} {'max ms':>8s} {'unflagged':>9s}   (ms: thread CPU time)")
     bad_total = 0
     for path in models:
         for mode in ("kinematic", "compliant"):
@@ -114,9 +118,9 @@ def fuzz(n: int, seed: int = 20261216):
                          fz=0.0 if travel is not None else rng.uniform(-2000, 12000), mz=rng.uniform(-300, 300),
                          traction=rng.uniform(-3000, 3000))
                 rack = float(rng.uniform(-0.03, 0.03)) if susp.rack is not None else 0.0
-                t = time.perf_counter()
+                t = time.thread_time()
                 res = solve(susp, load=load, rack_travel=rack, wheel_travel=travel)
-                times.append(time.perf_counter() - t)
+                times.append(time.thread_time() - t)
                 counts[res.status if res.status in counts else "no-convergence"] += 1
                 if res.converged:
                     ok = True
@@ -136,7 +140,7 @@ def fuzz(n: int, seed: int = 20261216):
             bad_total += bad
             print(f"{path.stem:28s} {mode:10s} {counts['ok']:6d} {counts['fold']:6d} {counts['lock-up']:6d} "
                   f"{counts['unstable']:6d} {counts['no-convergence']:6d} {np.percentile(ms, 50):8.2f} "
-                  f"{np.percentile(ms, 99):8.2f} {ms.max():8.2f} {bad:9d}")
+                  f"{np.percentile(ms, 99):8.2f} {ms.max():8.2f} {bad:9d}", flush=True)
     print(f"unflagged wrong answers: {bad_total}")
     return bad_total
 
@@ -146,9 +150,10 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--fuzz", type=int, default=10000, help="random loads per model and mode (0: none)")
     ap.add_argument("--fuzz-only", action="store_true", help="only the random-load table")
+    ap.add_argument("--fuzz-models", nargs="+", metavar="STEM", help="shipped models to fuzz (default: all)")
     args = ap.parse_args(argv)
     if args.fuzz_only:
-        return 1 if fuzz(args.fuzz) else 0
+        return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
     R = args.repeat
     comp = kcsusp.load_model(MODEL, mode="compliant")
     kin = kcsusp.load_model(MODEL, mode="kinematic")
@@ -237,7 +242,7 @@ def main(argv=None):
     print(f"path checks (assembly branch sign, step limits, poses) in a warm 250 N solve: {100 * share:.1f} % "
           f"of {per * 1e3:.2f} ms")
     if args.fuzz:
-        return 1 if fuzz(args.fuzz) else 0
+        return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
     return 0
 
 
