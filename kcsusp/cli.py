@@ -71,6 +71,13 @@ def _parser() -> argparse.ArgumentParser:
                     help="add the compliance metrics of metrics.csv (lateral force steer and camber, braking and "
                          "traction steer, wheel rate, ...) at this equilibrium; with --fz at the design load they "
                          "are those of 'kcsusp kc'")
+    se.add_argument("--test", choices=SENSITIVITY_TESTS, default=None,
+                    help="differentiate the metrics of this K&C test, as metrics.csv names them, at its reference "
+                         "state (the rig holds the wheel centre at design height, or --wheel-travel; with load "
+                         "flags and no --wheel-travel the compliance metrics at that load): bounce (bump steer, "
+                         "camber gain, motion ratio, wheel rate, roll centre height, steer axis), lateral, "
+                         "braking, traction, aligning, or compliance (all of the compliance metrics); "
+                         "other outputs only with --outputs")
     se.add_argument("--out", metavar="DIR", default=None, help="write tables and plots to this folder")
     se.add_argument("--top", type=int, default=12, metavar="N", help="parameters per bar chart (default 12)")
     se.add_argument("--no-plots", action="store_true", help="tables only")
@@ -209,6 +216,9 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+SENSITIVITY_TESTS = ("bounce", "lateral", "braking", "traction", "aligning", "compliance")
+
+
 def _add_solve_flags(s):
     """MODEL and the load, travel, mode and side flags of ``solve`` (shared by ``sensitivity``)."""
     s.add_argument("model", metavar="MODEL", help="hardpoint file (.toml) or kcsusp model (.urdf)")
@@ -278,12 +288,22 @@ def _cmd_sensitivity(args) -> int:
                             else "bushings,spring")
     kinds = tuple(k.strip() for k in given.split(",") if k.strip())
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else None
+    which = args.metrics
+    if args.test is not None:
+        loaded = any(getattr(args, k) for k in ("fx", "fy", "fz", "mx", "my", "mz", "traction"))
+        if args.wheel_travel is None and (args.test == "bounce" or not loaded):
+            args.wheel_travel = 0.0  # the reference state
+        which = "bounce" if args.test == "bounce" else "compliance"
+        if outputs is None:
+            outputs = []
     res = _solve_from_flags(args)
     if not res.converged:
         print(f"{PROG}: not converged ({res.status}): {res.message}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
     t0 = time.perf_counter()
-    sens = sensitivity(res, params=kinds, outputs=outputs, metrics=args.metrics)
+    sens = sensitivity(res, params=kinds, outputs=outputs, metrics=which)
+    if args.test not in (None, "bounce", "compliance"):
+        sens = sens.select([f"{args.test}_*"] + (outputs or []))
     elapsed = time.perf_counter() - t0
     if args.out is not None:
         paths = write_report(sens, args.out, top=args.top, plots=not args.no_plots)

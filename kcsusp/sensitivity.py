@@ -337,6 +337,12 @@ class Sensitivity:
     dlam: np.ndarray = field(repr=False)
     spring_sizing: str = ""
 
+    def select(self, patterns) -> "Sensitivity":
+        """The rows of the outputs whose names match any of the fnmatch ``patterns``."""
+        keep = [i for i, (n, _) in enumerate(self.outputs) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
+        return dataclasses.replace(self, outputs=[self.outputs[i] for i in keep], values=self.values[keep],
+                                   derivatives=self.derivatives[keep])
+
     @property
     def normalised(self) -> np.ndarray:
         return self.derivatives * np.array([p.value for p in self.parameters])[None, :] / 100.0
@@ -406,11 +412,32 @@ class Sensitivity:
                 "derivatives": self.derivatives.tolist(), "normalised": self.normalised.tolist()}
 
 
-def _metric_values(probe) -> tuple:
-    """(names, units, values) of the compliance metrics at ``probe`` (its own tangent)."""
-    from .rig import compliance_metrics_at
+METRIC_SETS = ("compliance", "bounce")
 
-    ms, _ = compliance_metrics_at(probe, mode=probe.suspension.mode)
+
+def _metric_values(probe, which: str = "compliance", names=None) -> tuple:
+    """(names, units, values) of the metrics at ``probe`` (its own tangent): ``compliance``,
+    those of :func:`~kcsusp.rig.compliance_metrics_at` (the free corner); ``bounce``, the
+    bounce test's metrics at this point of it (the rig holds the wheel centre height): bump
+    steer, camber gain, motion ratio, wheel rate along the test, roll centre height and the
+    steer axis, as :func:`~kcsusp.rig.bounce_metrics` reports them. ``names``: keep these,
+    in this order (nan where one is not available at ``probe``)."""
+    from . import rig
+
+    if which == "compliance":
+        ms, _ = rig.compliance_metrics_at(probe, mode=probe.suspension.mode)
+    else:
+        from .linearize import Linearization
+
+        row = rig.corner_row(probe, lin=Linearization(probe, hold_wheel_centre=True), travel=True)
+        row["wheel_travel_mm"] = probe.inputs.wheel_travel * 1e3
+        test = rig.TestResult(name="bounce", test="bounce", mode=probe.suspension.mode,
+                              model=probe.suspension.name, x="wheel_travel_mm", rows=[row])
+        ms = rig.bounce_metrics(probe.suspension, test, mode=probe.suspension.mode)
+    if names is not None:
+        by = {m.name: m for m in ms}
+        values = np.array([by[n].value if n in by else math.nan for n in names])
+        return list(names), [by[n].unit if n in by else "" for n in names], values
     return [m.name for m in ms], [m.unit for m in ms], np.array([m.value for m in ms])
 
 
@@ -421,15 +448,18 @@ def _tangent_probe(eq, susp, q, lam, mu):
     return _probe(eq, suspension=susp, q=q, multipliers=lam, bound_multipliers=tuple(mu), tangent=(H, J))
 
 
-def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metrics: bool = False) -> Sensitivity:
+def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metrics: bool | str = False) -> Sensitivity:
     """Derivatives of the outputs of the converged equilibrium ``eq`` w.r.t. its model's
     parameters, from the KKT system of ``eq`` (no re-solve).
 
     ``params``: parameter kinds (``bushings``, ``spring``, ``orientation``, ``hardpoints``,
     ``wheel``) or a list of :class:`Parameter`; ``outputs``: fnmatch patterns over output
     names (None: every output; ``[]``: none). ``metrics=True`` adds the compliance metrics
-    of ``metrics.csv`` (lateral force steer, wheel rate, ...) evaluated at ``eq``: rates of
-    the linearised equilibrium, whose derivatives need the derivative of the tangent along
+    of ``metrics.csv`` (lateral force steer, wheel rate, ...) evaluated at ``eq``;
+    ``metrics="bounce"`` the bounce test's metrics (bump steer, camber gain, motion ratio,
+    wheel rate, roll centre height, steer axis) at ``eq``, which must be a point of the
+    bounce test (solved with ``wheel_travel``: the rig holds the wheel centre; 0 is the
+    reference state). Both are rates of the linearised equilibrium, whose derivatives need the derivative of the tangent along
     ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved
     state, STATE_STEP, and on the moved model at fixed state, the parameter steps). Each
     derivative holds every other parameter of the model file fixed, the spring's sizing
@@ -437,6 +467,12 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     if not isinstance(eq, Equilibrium) or not eq.converged or eq.tangent is None:
         raise InputError("sensitivities need a converged equilibrium"
                          + (f": {eq.message}" if isinstance(eq, Equilibrium) else ""))
+    which = "compliance" if metrics is True else (metrics or None)
+    if which is not None and which not in METRIC_SETS:
+        raise InputError(f"unknown metric set {metrics!r}: expected one of {', '.join(METRIC_SETS)}")
+    if which == "bounce" and eq.inputs.wheel_travel is None:
+        raise InputError("the bounce metrics are rates along the bounce test: solve with wheel_travel "
+                         "(the rig holding the wheel centre; 0 mm is the reference state)")
     susp = eq.suspension
     if params and all(isinstance(p, Parameter) for p in params):
         plist = list(params)
@@ -453,9 +489,9 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     values = evaluate_outputs(base, names) if names else np.zeros(0)
     state = _state_derivatives(eq, base, plist, spec)
     D = _output_derivatives(eq, base, plist, names, state)
-    if metrics:
-        m_names, m_units, m_values = _metric_values(base)
-        D = np.vstack([D, _metric_derivatives(eq, plist, len(m_names), state)])
+    if which is not None:
+        m_names, m_units, m_values = _metric_values(base, which)
+        D = np.vstack([D, _metric_derivatives(eq, plist, m_names, state, which)])
         outs = outs + list(zip(m_names, m_units))
         values = np.concatenate([values, m_values])
     D *= np.array([p.si_per_unit for p in plist])[None, :]
@@ -542,21 +578,23 @@ def _output_derivatives(eq, base, plist, names, state) -> np.ndarray:
     return D
 
 
-def _metric_derivatives(eq, plist, n_metrics, state) -> np.ndarray:
+def _metric_derivatives(eq, plist, names, state, which="compliance") -> np.ndarray:
     """``d metric / d p`` [metric unit per SI unit]: the metric through the exact tangent at
     the moved state, and on the moved model at fixed state."""
     dq, dlam, models = state
     susp = eq.suspension
     mu0 = np.asarray(eq.bound_multipliers, float)
     n_eq = len(eq.multipliers)
-    DM = np.zeros((n_metrics, len(plist)))
+    DM = np.zeros((len(names), len(plist)))
     for j in range(len(plist)):
         tau = _state_step(eq, dq[:, j], np.zeros(0))
         vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
-                                              eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]))[2]
+                                              eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]),
+                               which, names)[2]
                 for s in (tau, -tau)]
         DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
         plus, minus, t = _pair(eq, plist, j, models)
-        vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0))[2] for model in (plus, minus)]
+        vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0), which, names)[2]
+                for model in (plus, minus)]
         DM[:, j] += (vals[0] - vals[1]) / (2 * t)
     return DM

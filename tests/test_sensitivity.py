@@ -26,7 +26,7 @@ import kcsusp
 from kcsusp import sensitivity as S
 from kcsusp.errors import InputError
 from kcsusp.solve import SolveOptions, solve
-from tests.conftest import ROOT
+from tests.conftest import FIVE_LINK_TOML, ROOT
 from tests.derivative_checks import chart, fd_jacobian
 
 TIGHT = SolveOptions(tolerance=1e-12)
@@ -249,7 +249,6 @@ def test_cli_json_matches_python_and_report_files_are_written(tmp_path, capsys, 
     import pandas as pd
 
     from kcsusp.cli import main
-    from tests.conftest import FIVE_LINK_TOML
 
     code = main(["sensitivity", str(FIVE_LINK_TOML), "--fz", "5000", "--fy", "1000", "--params", "bushings,spring",
                  "--outputs", "toe_deg,camber_deg,wheel_centre_mm.*", "--out", str(tmp_path), "--json"])
@@ -312,6 +311,72 @@ def test_compliance_metric_derivatives_match_resolved_metrics(compliant):
     assert set(checked) == {"bushings", "spring", "hardpoints", "orientation", "wheel"}
 
 
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_bounce_metric_derivatives_match_resolved_metrics(mode, compliant):
+    """Derivatives of the bounce test's metrics (bump steer, camber gain, motion ratio, wheel
+    rate along the test, roll centre height, steer axis) at the reference state (the rig
+    holds the wheel centre at design height), against the same metrics of re-solved
+    variants (Richardson-extrapolated central differences). Rates of the linearisation, as
+    the compliance metrics: tolerance 1e-4 where the effect of a typical change is at least
+    1 % of the largest one on that metric."""
+    susp = compliant if mode == "compliant" else kcsusp.load_model(FIVE_LINK_TOML, mode=mode)
+    spec = S.model_spec(susp)
+    eq = solve(susp, wheel_travel=0.0, options=TIGHT)
+    chosen = ["spring.rate", "hardpoints.upper_front_inner.z", "hardpoints.lower_rear_outer.y", "wheel.radius"]
+    if mode == "compliant":
+        chosen += ["bushings.lower_rear_inner.k_trans.z", "bushings.lower_rear_inner.orientation_zyx.y"]
+    allp = {p.name: p for p in S.parameters(susp, spec=spec)}
+    params = [allp[n] for n in chosen]
+    sens = S.sensitivity(eq, params=params, outputs=[], metrics="bounce", spec=spec)
+    # "significant" is judged within a group: the bushings' effects (1 % of a rate, 1 deg of an
+    # orientation) are small beside a 1 mm hardpoint move, but are what a bushing study ranks
+    geo = np.array([p.kind in ("hardpoints", "wheel") for p in params])
+    rowmax_geo = np.abs(_effects(sens)[:, geo]).max(axis=1)
+    rowmax_soft = rowmax_geo
+    if mode == "compliant":
+        soft = S.sensitivity(eq, params=("bushings", "spring", "orientation"), outputs=[], metrics="bounce", spec=spec)
+        rowmax_soft = np.abs(_effects(soft)).max(axis=1)
+    names = [n for n, _ in sens.outputs]
+    assert {"bump_steer", "camber_gain", "spring_motion_ratio", "bounce_wheel_rate", "roll_centre_height",
+            "caster", "kpi"} <= set(names)
+    # the values are those of the K&C suite's bounce test at design
+    from kcsusp.rig import bounce, bounce_metrics
+    suite = {m.name: m.value for m in bounce_metrics(susp, bounce(susp, travels_mm=[-1.0, 0.0, 1.0]), mode=mode)}
+    for n, v in zip(names, sens.values):
+        assert v == pytest.approx(suite[n], rel=1e-9, abs=1e-9), n
+
+    def metrics(e):
+        return S._metric_values(e, "bounce", names)[2]
+
+    checked = []
+    for j, p in enumerate(params):
+        h = 4e-2 * p.si_value if p.kind in ("bushings", "spring") else 1.6e-4
+
+        def central(step):
+            v = [metrics(solve(S.variant(susp, p, p.si_value + sg * step, spec=spec), wheel_travel=0.0,
+                               options=TIGHT)) for sg in (1.0, -1.0)]
+            return (v[0] - v[1]) / (2 * step) * p.si_per_unit
+
+        d1, d2, d4 = central(h), central(h / 2), central(h / 4)
+        ref = (16 * (4 * d4 - d2) / 3 - (4 * d2 - d1) / 3) / 15
+        big = np.abs(ref) * _change(p) > 1e-2 * (rowmax_geo if geo[j] else rowmax_soft)
+        if big.any():
+            checked.append(p.kind)
+            err = np.abs(sens.derivatives[big, j] - ref[big]) / np.abs(ref[big])
+            assert err.max() <= 1e-4, (p.name, np.array(names)[big][np.argmax(err)], err.max())
+    assert {"spring", "hardpoints", "wheel"} <= set(checked)
+    if mode == "compliant":
+        assert {"bushings", "orientation"} <= set(checked)
+
+
+def test_bounce_metrics_need_a_point_of_the_bounce_test(compliant):
+    eq = solve(compliant, load=kcsusp.WheelLoad.from_engineering(fz=4000.0))
+    with pytest.raises(InputError, match="wheel_travel"):
+        S.sensitivity(eq, params=("spring",), outputs=[], metrics="bounce")
+    with pytest.raises(InputError, match="unknown metric set"):
+        S.sensitivity(eq, params=("spring",), outputs=[], metrics="roll")
+
+
 def test_left_and_right_corners_have_mirrored_sensitivities(compliant, compliant_right):
     """Mirror symmetry (y -> -y) under mirrored loads: toe, camber, wheel-centre x and z and
     bushing forces along x have the same derivatives on both sides w.r.t. every rate and the
@@ -351,3 +416,26 @@ def test_compliant_rack_against_its_stop_matches_resolves(tmp_path):
     _, kinds, _ = _check(path, "compliant", ["bushings.lower_rear_inner.k_trans.y", "spring.rate",
                                              "hardpoints.tierod_outer.x"], load=load)
     assert "chassis_reactions.force_N" in kinds
+
+
+def test_cli_test_flag_differentiates_that_tests_metrics_at_the_reference_state(capsys, compliant):
+    """``--test bounce``: the bounce metrics at the reference state (rig at design height);
+    ``--test lateral``: only the lateral compliance metrics, at the reference state too."""
+    import json
+
+    from kcsusp.cli import main
+
+    assert main(["sensitivity", str(FIVE_LINK_TOML), "--test", "bounce", "--params", "spring", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    eq = solve(compliant, wheel_travel=0.0)
+    sens = S.sensitivity(eq, params=("spring",), outputs=[], metrics="bounce")
+    assert [o["name"] for o in d["outputs"]] == [n for n, _ in sens.outputs]
+    assert np.allclose(np.array(d["derivatives"]), sens.derivatives, rtol=1e-9, atol=1e-15)
+    assert main(["sensitivity", str(FIVE_LINK_TOML), "--test", "lateral", "--params", "spring", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert {o["name"] for o in d["outputs"]} == {"lateral_force_compliance", "lateral_force_steer", "lateral_force_camber"}
+    full = S.sensitivity(eq, params=("spring",), outputs=[], metrics=True)
+    for o, row in zip(d["outputs"], d["derivatives"]):
+        i = [n for n, _ in full.outputs].index(o["name"])
+        assert o["value"] == pytest.approx(full.values[i], rel=1e-12)
+        assert row[0] == pytest.approx(full.derivatives[i, 0], rel=1e-9)
