@@ -1,7 +1,8 @@
-"""Bushing-rate and spring-rate optimisation against K&C targets, with exact gradients.
+"""Bushing-rate, spring-rate and hardpoint optimisation against K&C targets, with exact gradients.
 
 Methods (scipy SLSQP, in log-rates ``x = ln(k / k_initial)`` so rates stay positive and
-every variable has the same scale):
+every variable has the same scale; hardpoint coordinates as offsets ``x`` [mm] from the
+file's value):
 
 - ``goal`` -- Gembicki's goal attainment: minimise ``gamma`` subject to, per target,
   ``|F_i(x) - goal_i| <= w_i gamma`` (two-sided, so a reachable goal is met rather than
@@ -20,22 +21,26 @@ last accepted iterate inside a box of half the distance to the rejected point (a
 widened again when a run ends on its edge), so the optimiser backs off the fold.
 
 Variants are the file's :class:`~kcsusp.model.Suspension` with new rates
-(:func:`kcsusp.sensitivity.with_rates`): the file is read once.
+(:func:`kcsusp.sensitivity.with_rates`): the file is read once. With hardpoint variables
+each iterate's model is rebuilt from the file's hardpoint spec with the moved points and
+the new rates (:class:`_Builder`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import fnmatch
 import math
 import re
 import time
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import sensitivity as sens_mod
+from .conventions import MIRROR
 from .errors import InputError
 from .loads import WheelLoad
 from .targets import LOAD_KEYS, Problem, Target, Variables, load_targets, targets_from_dict  # noqa: F401
@@ -63,6 +68,8 @@ class OptimisationResult:
     iterations: int
     evaluations: int
     rejected: int
+    #: hardpoint name -> its optimised position [m] (this side's global frame), when any moved
+    hardpoints: dict = field(default_factory=dict)
 
     def targets_table(self):
         import pandas as pd
@@ -113,7 +120,12 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     if missing:
         raise InputError(f"targets need the model in {', '.join(sorted(missing))} mode")
     base = susp_by_mode.get("compliant") or next(iter(susp_by_mode.values()))
-    params, groups, x_lo, x_hi = _variables(base, problem.variables)
+    spec0 = None
+    if any(pat.startswith("hardpoints") for pat in problem.variables.include):
+        spec0 = sens_mod.model_spec(base)
+    params, groups, x_lo, x_hi = _variables(base, problem.variables, spec0)
+    linear = [params[g[0]].kind == "hardpoints" for g in groups]
+    builder = _Builder(susp_by_mode, spec0, params) if any(linear) else None
     targets = problem.targets
     cases = {}
     for i, t in enumerate(targets):
@@ -127,10 +139,12 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     units = {}
 
     def rates_at(x):
-        scale = np.ones(len(params))
+        """Parameter values [SI] at ``x``: rates k0 exp(x_g), coordinates c0 + x_g mm."""
+        values = [p.si_value for p in params]
         for g, members in enumerate(groups):
-            scale[members] = math.exp(x[g])
-        return [p.si_value * s for p, s in zip(params, scale)]
+            for m in members:
+                values[m] = params[m].si_value + 1e-3 * x[g] if linear[g] else params[m].si_value * math.exp(x[g])
+        return values
 
     def evaluate(x):
         key = np.asarray(x, float).tobytes()
@@ -139,9 +153,12 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
         counters["evaluations"] += 1
         values = rates_at(x)
         try:
-            F, G = _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options)
-            # chain rule to log-rates of groups: dF/dx_g = sum_members dF/dk * k
-            Gx = np.column_stack([G[:, m] @ np.asarray(values)[m] for m in groups]) if groups else np.zeros((len(F), 0))
+            F, G = _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options,
+                             builder)
+            # chain rule to the group variables: log-rates dF/dx_g = sum_members dF/dk * k,
+            # coordinate offsets [mm] dF/dx_g = sum_members dF/dc * 1e-3
+            Gx = (np.column_stack([G[:, m] @ (np.full(len(m), 1e-3) if linear[g] else np.asarray(values)[m])
+                                   for g, m in enumerate(groups)]) if groups else np.zeros((len(F), 0)))
             out = (True, F, Gx)
         except _Rejected as exc:
             counters["rejected"] += 1
@@ -284,19 +301,22 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
                          f"{accepted[-1] if accepted else 'none'}")
     record(x_best, "final")
     values = rates_at(x_best)
-    rates = _rates_dict(base, params, values)
+    rate_params = [(p, v) for p, v in zip(params, values) if p.kind != "hardpoints"]
+    rates = _rates_dict(base, [p for p, _ in rate_params], [v for _, v in rate_params])
+    hardpoints = _hardpoints_dict(spec0, params, values) if builder is not None else {}
     elapsed = time.perf_counter() - t0
     t_rows, unmet = _target_rows(targets, F0, F_best, units)
-    v_rows = _variable_rows(params, groups, values, x_best, x_lo, x_hi)
+    v_rows = _variable_rows(params, groups, values, x_best, x_lo, x_hi, linear)
     converged = bool(res.success) and not unmet
     if unmet:
         message = ("targets not met (conflicting or out of reach within the bounds): " + "; ".join(unmet)
                    + f"; optimiser: {res.message}")
     else:
         message = f"every target met; optimiser: {res.message}"
+    final = builder.model(base.mode, values) if builder is not None else with_rates(base, rates)
     return OptimisationResult(converged, message, method, t_rows, v_rows, history,
-                              with_rates(base, rates), rates, elapsed, counters["iterations"],
-                              counters["evaluations"], counters["rejected"])
+                              final, rates, elapsed, counters["iterations"],
+                              counters["evaluations"], counters["rejected"], hardpoints)
 
 
 def _target_rows(targets, F0, F_best, units):
@@ -317,13 +337,16 @@ def _target_rows(targets, F0, F_best, units):
     return t_rows, unmet
 
 
-def _variable_rows(params, groups, values, x_best, x_lo, x_hi):
-    """Per rate: initial, optimised and bounds in its unit, at a bound, tie group."""
+def _variable_rows(params, groups, values, x_best, x_lo, x_hi, linear):
+    """Per variable: initial, optimised and bounds in its unit, at a bound, tie group."""
     v_rows = []
     for g, members in enumerate(groups):
         for m in members:
             p = params[m]
-            lo, hi = math.exp(x_lo[g]) * p.value, math.exp(x_hi[g]) * p.value
+            if linear[g]:
+                lo, hi = p.value + x_lo[g], p.value + x_hi[g]
+            else:
+                lo, hi = math.exp(x_lo[g]) * p.value, math.exp(x_hi[g]) * p.value
             opt = values[m] / p.si_per_unit
             v_rows.append({"name": p.name, "unit": p.unit, "initial": p.value, "optimised": opt, "lower": lo,
                            "upper": hi, "at_bound": bool(abs(x_best[g] - x_lo[g]) < 1e-9 or abs(x_best[g] - x_hi[g]) < 1e-9),
@@ -344,18 +367,21 @@ def _metric_names(susp_by_mode, targets) -> set:
     return names
 
 
-def _variables(susp, v: Variables):
-    """Parameters, tie groups (lists of parameter indices), log bounds per group."""
-    allp = parameters(susp, kinds=("bushings", "spring"))
+def _variables(susp, v: Variables, spec=None):
+    """Parameters, tie groups (lists of parameter indices), bounds per group: log-rates for
+    rates, offsets [mm] for hardpoint coordinates (those need the model's ``spec``)."""
+    kinds = ("bushings", "spring") + (("hardpoints",) if spec is not None else ())
+    allp = parameters(susp, kinds=kinds, spec=spec)
     names = [p.name for p in allp]
     chosen = [p for p in allp if any(fnmatch.fnmatchcase(p.name, pat) for pat in v.include)
               and not any(fnmatch.fnmatchcase(p.name, pat) for pat in v.exclude)]
     for pat in v.include:
         if not any(fnmatch.fnmatchcase(n, pat) for n in names):
-            raise InputError(f"[variables].include: no rate matches {pat!r} (rates: bushings.<name>.k_trans|k_rot.x|y|z, "
-                             "spring.rate)")
+            raise InputError(f"[variables].include: no variable matches {pat!r} (rates: "
+                             "bushings.<name>.k_trans|k_rot.x|y|z, spring.rate; hardpoint coordinates: "
+                             "hardpoints.<name>.x|y|z)")
     if not chosen:
-        raise InputError("[variables]: no rate is left to optimise")
+        raise InputError("[variables]: no variable is left to optimise")
     index = {p.name: i for i, p in enumerate(chosen)}
     groups, seen = [], set()
     for g in v.tie:
@@ -369,13 +395,23 @@ def _variables(susp, v: Variables):
     groups += [[i] for i, p in enumerate(chosen) if p.name not in seen]
     x_lo, x_hi = [], []
     for members in groups:
+        coords = {chosen[m].kind == "hardpoints" for m in members}
+        if len(coords) > 1:
+            raise InputError(f"[variables].tie: group {[chosen[m].name for m in members]} mixes rates and "
+                             "hardpoint coordinates")
         lo, hi = -math.inf, math.inf
         for m in members:
             p = chosen[m]
-            a, b = math.log(v.relative[0]), math.log(v.relative[1])
-            for pat, (alo, ahi) in v.absolute.items():
-                if fnmatch.fnmatchcase(p.name, pat):
-                    a, b = math.log(alo / p.value), math.log(ahi / p.value)
+            if p.kind == "hardpoints":  # x = offset from the initial coordinate [mm]
+                a, b = v.offset
+                for pat, (alo, ahi) in v.absolute.items():
+                    if fnmatch.fnmatchcase(p.name, pat):
+                        a, b = alo - p.value, ahi - p.value
+            else:
+                a, b = math.log(v.relative[0]), math.log(v.relative[1])
+                for pat, (alo, ahi) in v.absolute.items():
+                    if fnmatch.fnmatchcase(p.name, pat):
+                        a, b = math.log(alo / p.value), math.log(ahi / p.value)
             lo, hi = max(lo, a), min(hi, b)
         if lo > 0 or hi < 0:
             raise InputError(f"[variables].bounds: the initial value of {chosen[members[0]].name} "
@@ -385,6 +421,62 @@ def _variables(susp, v: Variables):
         x_lo.append(lo)
         x_hi.append(hi)
     return chosen, groups, np.array(x_lo), np.array(x_hi)
+
+
+class _Builder:
+    """Models of the file with moved hardpoints and new rates, rebuilt from its hardpoint
+    spec (one build per mode and parameter vector; the last ones kept)."""
+
+    def __init__(self, susp_by_mode, spec0, params):
+        self.susp_by_mode, self.spec0, self.params = susp_by_mode, spec0, params
+        self._cache = {}
+
+    def spec(self, values):
+        """The spec with every variable at ``values`` [SI]."""
+        s0 = self.spec0
+        hp, bushings, spring = dict(s0.hardpoints), dict(s0.bushings), s0.spring
+        for p, v in zip(self.params, values):
+            if p.kind == "hardpoints":
+                name, i = p.target
+                c = np.array(hp[name], float)
+                c[i] = v
+                hp[name] = c
+            elif p.kind == "bushings":
+                name, what, i = p.target
+                b = bushings[name]
+                k = np.array(getattr(b, what), float)
+                k[i] = v
+                bushings[name] = dataclasses.replace(b, **{what: k})
+            elif p.kind == "spring":
+                spring = dataclasses.replace(spring, rate=v)
+        return dataclasses.replace(s0, hardpoints=hp, bushings=bushings, spring=spring)
+
+    def model(self, mode, values):
+        from .model import suspension_from_urdf
+        from .topologies import build_urdf
+
+        key = (mode, np.asarray(values, float).tobytes())
+        if key not in self._cache:
+            if len(self._cache) > 8:
+                self._cache.clear()
+            spec = self.spec(values)
+            base = self.susp_by_mode[mode]
+            self._cache[key] = (suspension_from_urdf(build_urdf(spec), mode=mode, source=base.source), spec)
+        return self._cache[key][0]
+
+    def spec_of(self, mode, values):
+        self.model(mode, values)
+        return self._cache[(mode, np.asarray(values, float).tobytes())][1]
+
+
+def _hardpoints_dict(spec0, params, values) -> dict:
+    out = {}
+    for p, v in zip(params, values):
+        if p.kind == "hardpoints":
+            name, i = p.target
+            c = out.setdefault(name, np.array(spec0.hardpoints[name], float))
+            c[i] = v
+    return out
 
 
 def _rates_dict(susp, params, values) -> dict:
@@ -407,17 +499,23 @@ def _inputs(load: dict):
     return wl, float(load.get("rack_travel", 0.0)) * 1e-3, None if wt is None else float(wt) * 1e-3
 
 
-def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options=None):
-    """Target values F [their units] and dF/dk [per SI rate] at rates ``values``."""
+def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options=None,
+              builder=None):
+    """Target values F [their units] and dF/dp [per SI unit] at parameter values ``values``."""
     from .solve import solve
 
     F = np.zeros(len(targets))
     G = np.zeros((len(targets), len(params)))
     for (mode, _), idx in cases.items():
         base = susp_by_mode[mode]
-        own = [j for j, p in enumerate(params) if mode == "compliant" or p.kind == "spring"]
-        rates = _rates_dict(base, [params[j] for j in own], [values[j] for j in own])
-        susp = with_rates(base, rates)
+        own = [j for j, p in enumerate(params) if mode == "compliant" or p.kind != "bushings"]
+        spec = None
+        if builder is not None:
+            susp = builder.model(mode, values)
+            spec = builder.spec_of(mode, values)
+        else:
+            rates = _rates_dict(base, [params[j] for j in own], [values[j] for j in own])
+            susp = with_rates(base, rates)
         load, rack, travel = _inputs(targets[idx[0]].load)
         eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=solve_options)
         if not eq.converged:
@@ -425,9 +523,10 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         outs = sorted({targets[i].output for i in idx if targets[i].output not in metric_names})
         use_metrics = any(targets[i].output in metric_names for i in idx)
         own_params = [params[j] for j in own]
-        s = sens_mod.sensitivity(eq, params=[p for p in parameters(susp, kinds=("bushings", "spring"))
+        kinds = ("bushings", "spring") + (("hardpoints",) if spec is not None else ())
+        s = sens_mod.sensitivity(eq, params=[p for p in parameters(susp, kinds=kinds, spec=spec)
                                              if p.name in {q.name for q in own_params}],
-                                 outputs=outs if outs else [], metrics=use_metrics)
+                                 outputs=outs if outs else [], metrics=use_metrics, spec=spec)
         names = [nm for nm, _ in s.outputs]
         col = {p.name: k for k, p in enumerate(s.parameters)}
         for i in idx:
@@ -465,6 +564,15 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
         if m:
             section = m.group(1).strip()
             continue
+        if section == "hardpoints" and result.hardpoints:
+            m = re.match(r"(\s*)([A-Za-z0-9_]+)(\s*=\s*)(\[[^\]]*\])(.*)$", line)
+            if m and m.group(2) in result.hardpoints:
+                c = np.asarray(result.hardpoints[m.group(2)], float)
+                c = MIRROR @ c if result.suspension.side == "right" else c  # the file gives the left side
+                lines[k] = f"{m.group(1)}{m.group(2)}{m.group(3)}[" + ", ".join(f"{v / units.length:.12g}" for v in c) \
+                    + f"]{m.group(5)}"
+                done.add(("hardpoints", m.group(2)))
+            continue
         m = re.match(r"(\s*)(k_trans|k_rot|rate)(\s*=\s*)(\[[^\]]*\]|[-+0-9.eE]+)(.*)$", line)
         if not m or section is None:
             continue
@@ -478,9 +586,14 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
             continue
         lines[k] = f"{m.group(1)}{key}{m.group(3)}{new}{m.group(5)}"
         done.add((section, key))
-    header = f"# Rates optimised by kcsusp optimize{(': ' + note) if note else ''}"
+    what = "Rates and hardpoints" if result.hardpoints else "Rates"
+    header = f"# {what} optimised by kcsusp optimize{(': ' + note) if note else ''}"
     out_path.write_text(header + "\n" + "\n".join(lines) + "\n")
-    spec = load_spec(out_path)
+    spec = load_spec(out_path, side=result.suspension.side)
+    for name, c in result.hardpoints.items():
+        if name not in spec.hardpoints or not np.allclose(spec.hardpoints[name], c, rtol=0, atol=1e-9):
+            raise InputError(f"could not write the optimised hardpoint '{name}' into {out_path}: the model file "
+                             "gives it in a layout this writer does not edit (name = [x, y, z] on one line)")
     for name, r in result.rates.items():
         if name == "spring":
             ok = math.isclose(spec.spring.rate, r, rel_tol=1e-5)

@@ -58,15 +58,19 @@ class Target:
 
 @dataclass(frozen=True)
 class Variables:
-    """Which rates move: ``include`` / ``exclude`` patterns over parameter names, bounds
-    (relative factors on the initial value, and absolute [lo, hi] per pattern in the
-    parameter's unit) and ties (each group moves by one common factor)."""
+    """Which rates and hardpoint coordinates move: ``include`` / ``exclude`` patterns over
+    parameter names, bounds (rates: relative factors on the initial value; hardpoint
+    coordinates: an ``offset`` [mm] from the initial value; either: absolute [lo, hi] per
+    pattern in the parameter's unit) and ties (each group of rates moves by one common
+    factor, each group of coordinates by one common offset)."""
 
     include: tuple = ("bushings.*.k_trans.*", "bushings.*.k_rot.*")
     exclude: tuple = ()
     relative: tuple = (0.1, 10.0)
     absolute: dict = field(default_factory=dict)
     tie: tuple = ()
+    #: [mm] the move of a hardpoint coordinate from its initial value, lo <= 0 <= hi
+    offset: tuple = (-5.0, 5.0)
 
 
 @dataclass(frozen=True)
@@ -162,11 +166,24 @@ def targets_from_dict(raw: dict, *, source: str | None = None) -> Problem:
         raise ModelFileError("[variables].bounds must be a table: { relative = [lo, hi], \"pattern\" = [lo, hi] }",
                              source=source)
     relative = (0.1, 10.0)
+    offset = (-5.0, 5.0)
     absolute = {}
     for key, b in bounds.items():
         if not isinstance(b, list) or len(b) != 2:
             raise ModelFileError(f"[variables].bounds.{key} must be [lo, hi]", source=source)
         lo, hi = _num(b[0], f"bounds.{key}", source), _num(b[1], f"bounds.{key}", source)
+        if key == "offset":
+            if not lo <= 0.0 <= hi:
+                raise ModelFileError(f"[variables].bounds.offset [mm] must satisfy lo <= 0 <= hi, got [{lo}, {hi}]",
+                                     source=source)
+            offset = (lo, hi)
+            continue
+        if key.startswith("hardpoints."):
+            if not lo <= hi:
+                raise ModelFileError(f"[variables].bounds.{key} must satisfy lo <= hi, got [{lo}, {hi}]",
+                                     source=source)
+            absolute[key] = (lo, hi)
+            continue
         if not 0 < lo <= hi:
             raise ModelFileError(f"[variables].bounds.{key} must satisfy 0 < lo <= hi, got [{lo}, {hi}]",
                                  source=source)
@@ -178,5 +195,5 @@ def targets_from_dict(raw: dict, *, source: str | None = None) -> Problem:
     if not isinstance(tie, list) or not all(isinstance(g, list) and all(isinstance(n, str) for n in g) for g in tie):
         raise ModelFileError("[variables].tie must be a list of lists of parameter names", source=source)
     variables = Variables(patterns("include", Variables.include), patterns("exclude", ()), relative, absolute,
-                          tuple(tuple(g) for g in tie))
+                          tuple(tuple(g) for g in tie), offset)
     return Problem(tuple(targets), variables, source)

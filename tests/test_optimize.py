@@ -162,3 +162,64 @@ def test_targets_in_both_modes_recover_the_rates_that_made_them(compliant, kinem
     got = {v["name"]: v["optimised"] for v in res.variables}
     assert got["spring.rate"] == pytest.approx(110.0, rel=1e-6)
     assert got["bushings.lower_rear_inner.k_trans.y"] == pytest.approx(300.0, rel=1e-5)
+
+
+HP_TRUTH = {"hardpoints.tierod_inner.z": 1.5, "hardpoints.upper_front_inner.y": -2.0}
+
+
+@pytest.fixture(scope="module")
+def hardpoint_targets(kinematic):
+    """Toe and camber at +/-50 mm of rig travel of a variant with the tie-rod inner point
+    1.5 mm higher and the upper front inner point 2 mm inboard: an optimum by construction."""
+    spec = S.model_spec(kinematic)
+    allp = {p.name: p for p in S.parameters(kinematic, kinds=("hardpoints",), spec=spec)}
+    build = O._Builder({"kinematic": kinematic}, spec, [allp[n] for n in HP_TRUTH])
+    truth = build.model("kinematic", [allp[n].si_value + 1e-3 * d for n, d in HP_TRUTH.items()])
+    targets = []
+    for wt in (50.0, -50.0):
+        e = solve(truth, wheel_travel=wt * 1e-3)
+        for name, value in (("toe_deg", np.degrees(e.toe)), ("camber_deg", np.degrees(e.camber))):
+            targets.append({"output": name, "goal": float(value), "weight": 1.0, "mode": "kinematic",
+                            "load": {"wheel_travel": wt}})
+    return targets
+
+
+def test_hardpoint_coordinates_are_optimised_to_a_known_optimum_and_written(kinematic, compliant,
+                                                                             hardpoint_targets, tmp_path):
+    """Hardpoint coordinates as variables (offsets in mm from the file's value): the
+    construction's offsets are recovered, every target met, and the written hardpoint file
+    (coordinates in the file's units) reproduces the achieved toe and camber."""
+    prob = O.targets_from_dict({"target": hardpoint_targets, "variables": {"include": list(HP_TRUTH)}})
+    r = O.optimise({"kinematic": kinematic, "compliant": compliant}, prob)
+    assert r.converged, r.message
+    got = {v["name"]: v["optimised"] - v["initial"] for v in r.variables}
+    for name, d in HP_TRUTH.items():
+        assert got[name] == pytest.approx(d, abs=1e-4)
+    out = O.write_model(r, FIVE_LINK_TOML, tmp_path / "opt.toml")
+    again = kcsusp.load_model(out, mode="kinematic")
+    for t, row in zip(hardpoint_targets, r.targets):
+        e = solve(again, wheel_travel=t["load"]["wheel_travel"] * 1e-3)
+        value = np.degrees(e.toe if t["output"] == "toe_deg" else e.camber)
+        assert value == pytest.approx(row["achieved"], abs=1e-8)
+        assert value == pytest.approx(t["goal"], abs=1e-6)
+    assert "upper_front_inner = [60, 378" in out.read_text()
+
+
+def test_hardpoint_offset_bounds_hold_and_mixed_ties_are_refused(kinematic, compliant, hardpoint_targets):
+    """With the offsets bounded to +/-1 mm the tie-rod point stops on its bound (its truth
+    is +1.5 mm) and the targets it cannot reach are named; a tie of a rate with a
+    coordinate and a bad offset bound are clear errors."""
+    prob = O.targets_from_dict({"target": hardpoint_targets,
+                                "variables": {"include": list(HP_TRUTH), "bounds": {"offset": [-3.0, 1.0]}}})
+    r = O.optimise({"kinematic": kinematic, "compliant": compliant}, prob)
+    row = next(v for v in r.variables if v["name"] == "hardpoints.tierod_inner.z")
+    assert row["optimised"] - row["initial"] == pytest.approx(1.0, abs=1e-9) and row["at_bound"]
+    assert row["upper"] == pytest.approx(row["initial"] + 1.0)
+    assert not r.converged and "targets not met" in r.message
+    with pytest.raises(ModelFileError, match="offset"):
+        O.targets_from_dict({"target": hardpoint_targets, "variables": {"bounds": {"offset": [1.0, 2.0]}}})
+    prob = O.targets_from_dict({"target": hardpoint_targets, "variables": {
+        "include": ["spring.rate", "hardpoints.tierod_inner.z"],
+        "tie": [["spring.rate", "hardpoints.tierod_inner.z"]]}})
+    with pytest.raises(kcsusp.errors.InputError, match="mixes rates and hardpoint coordinates"):
+        O.optimise({"kinematic": kinematic, "compliant": compliant}, prob)
