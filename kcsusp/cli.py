@@ -62,8 +62,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_solve_flags(se)
     se.add_argument("--params", metavar="LIST", default=None,
                     help="parameter kinds: bushings (six rates each), spring (rate), orientation (ZYX angles), "
-                         "hardpoints (coordinates), wheel (radius) (default all for a hardpoint file; "
-                         "bushings,spring for a URDF)")
+                         "hardpoints (coordinates), wheel (radius), nonlinear (stop table factors and gaps, "
+                         "bushing and spring table factors) (default all for a hardpoint file; "
+                         "bushings,spring,nonlinear for a URDF)")
     se.add_argument("--outputs", metavar="PATTERNS", default=None,
                     help="comma-separated glob patterns over output names, e.g. 'toe_deg,wheel_centre_mm.*' "
                          "(default all)")
@@ -285,8 +286,8 @@ def _cmd_sensitivity(args) -> int:
     from .sensitivity import sensitivity
     from .sensitivity_report import write_report
 
-    given = args.params or ("bushings,spring,orientation,hardpoints,wheel" if str(args.model).lower().endswith(".toml")
-                            else "bushings,spring")
+    given = args.params or ("bushings,spring,orientation,hardpoints,wheel,nonlinear"
+                            if str(args.model).lower().endswith(".toml") else "bushings,spring,nonlinear")
     kinds = tuple(k.strip() for k in given.split(",") if k.strip())
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else None
     which = args.metrics

@@ -62,10 +62,11 @@ import pinocchio as pin
 from .errors import InputError
 from .solve import Equilibrium, _Problem
 from .variants import (KINDS, Parameter, _AXES, _design_spring_length, model_spec, parameters,  # noqa: F401
-                       spring_sizing, variant, with_geometry, with_rates)
+                       spring_scale_free_length_rate, spring_sizing, variant, with_geometry, with_rates)
 
 RATE_STEP = 1e-3  # relative step of the explicit partials of rates at fixed state
 GEOMETRY_STEP = 1e-5  # [m] or [rad] step of the geometric partials at fixed state
+NONLINEAR_STEP = 1e-5  # relative step of the explicit partials of stop and table parameters
 STATE_STEP = 1e-5  # [m] largest point motion (rotations x 0.3 m) of a directional derivative
 
 
@@ -213,7 +214,10 @@ def geometric_jacobian(eq, names) -> np.ndarray:
     rk = kin.restricted(sp.support_joints())
     dL[rk.idx] = sp.length_gradient(rk)
     rows["spring_length_mm"] = dL * 1e3
-    rows["spring_force_N"] = -sp.rate * dL
+    # the spring's local rate (a table spring's slope at its compression)
+    rate = sp.rate if getattr(sp, "curve", None) is None else sp.curve.value(
+        sp.free_length - sp.length(kin))[1]
+    rows["spring_force_N"] = -rate * dL
     out = np.zeros((len(names), susp.nv))
     for i, n in enumerate(names):
         head, *rest = n.split(".")
@@ -235,9 +239,15 @@ def geometric_jacobian(eq, names) -> np.ndarray:
 def _explicit_rate_term(eq, name, p) -> float:
     """``d output / d p`` at fixed state of a geometric output [output unit per SI unit]:
     only the spring force depends on the spring rate."""
-    if name != "spring_force_N" or p.kind != "spring":
+    if name != "spring_force_N" or p.kind not in ("spring", "nonlinear"):
         return 0.0
     sp = eq.suspension.spring
+    if p.kind == "nonlinear":
+        if p.target[0] != sp.name:
+            return 0.0
+        # F = s F1(L0(s) - L): dF/ds = F1 + F1' dL0/ds at s = 1
+        F, dF, _ = sp.curve.value(sp.free_length - eq._view().spring_length)
+        return F + dF * spring_scale_free_length_rate(eq.suspension, sp)
     L = eq._view().spring_length
     # F = k (L0(k) - L); with the design force held k L0 = k L_d + S, so dF/dk = L_d - L
     ref = sp.free_length if "free_length" in sp.sizing else _design_spring_length(eq.suspension, sp)
@@ -293,6 +303,18 @@ def _rate_partials(eq, params) -> np.ndarray:
             # d grad / dk = (L - L_d) dL/dv; with the free length held, (L - L0) dL/dv
             ref = sp.free_length if "free_length" in sp.sizing else _design_spring_length(susp, sp)
             out[:nv, j] = (sp.length(kin) - ref) * sp.length_gradient(kin)
+        elif p.kind == "nonlinear":
+            name, col = p.target
+            e = next(el for el in susp.elements if el.name == name)
+            # the gradient is linear in a table factor and smooth in a gap: the element's own
+            # exact columns; a table spring sized by its design force also moves its free
+            # length with the factor: grad = -s F(L0(s) - L) dL/dv
+            out[:nv, j] = e.gradient_parameter_jacobian(kin)[:, col]
+            if hasattr(e, "with_scale") and not hasattr(e, "with_scales"):
+                dL0 = spring_scale_free_length_rate(susp, e)
+                if dL0:
+                    dF = e.curve.value(e.free_length - e.length(kin))[1]
+                    out[:nv, j] += -dF * dL0 * e.length_gradient(kin)
     return out
 
 
@@ -506,8 +528,8 @@ def _state_derivatives(eq, base, plist, spec):
     H, A = _constraint_rows(eq)
     nv, m = H.shape[0], A.shape[0]
     n = len(plist)
-    rates = [j for j, p in enumerate(plist) if p.kind in ("bushings", "spring")]
-    geo = [j for j, p in enumerate(plist) if p.kind not in ("bushings", "spring")]
+    rates = [j for j, p in enumerate(plist) if p.kind in ("bushings", "spring", "nonlinear")]
+    geo = [j for j, p in enumerate(plist) if p.kind not in ("bushings", "spring", "nonlinear")]
     rhs = np.zeros((nv + m, n))
     if rates:
         rhs[:, rates] = _rate_partials(base, [plist[j] for j in rates])
@@ -545,7 +567,10 @@ def _pair(eq, plist, j, models):
     if j in models:
         return models[j]
     p = plist[j]
-    t = RATE_STEP * p.si_value
+    # a stop's force is not linear in its gap (nor a design-sized table spring's in its
+    # factor): a smaller step there; a gap of 0 steps by a fraction of its unit
+    rel = NONLINEAR_STEP if p.kind == "nonlinear" else RATE_STEP
+    t = rel * (p.si_value or p.si_per_unit)
     return variant(eq.suspension, p, p.si_value + t), variant(eq.suspension, p, p.si_value - t), t
 
 

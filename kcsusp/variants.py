@@ -22,7 +22,9 @@ from .elements import Bushing, CoilSpring
 from .errors import InputError
 
 #: parameter kinds, in table order
-KINDS = ("bushings", "spring", "orientation", "hardpoints", "wheel")
+KINDS = ("bushings", "spring", "orientation", "hardpoints", "wheel", "nonlinear")
+#: the directions of a bushing's tables, as its parameters name them
+_DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 _AXES = ("x", "y", "z")
 
 
@@ -36,7 +38,8 @@ class Parameter:
     value: float
     kind: str
     si_per_unit: float
-    #: what it acts on: (bushing name, "k_trans"|"k_rot", axis) | (hardpoint, axis) | ...
+    #: what it acts on: (bushing name, "k_trans"|"k_rot", axis) | (hardpoint, axis) | ...;
+    #: a nonlinear element's: (element name, column of its ``parameter_names()``)
     target: tuple = ()
 
     @property
@@ -47,8 +50,12 @@ class Parameter:
 def parameters(susp, *, kinds=KINDS, spec=None) -> list:
     """The parameters of ``susp`` of the given kinds (``bushings``: each bushing's six
     rates; ``spring``: the coil spring rate; ``orientation``: each bushing's ZYX angles;
-    ``hardpoints``: every hardpoint coordinate; ``wheel``: the wheel radius). The geometric
-    kinds need the model's hardpoint table (``spec``, read from ``susp.source`` by default)."""
+    ``hardpoints``: every hardpoint coordinate; ``wheel``: the wheel radius; ``nonlinear``:
+    each stop's table factor ``stops.<name>.factor`` and free gap ``stops.<name>.gap`` [mm],
+    each bushing table's ordinate factor ``bushings.<name>.scale_<dir>`` (and
+    ``scale_radial``), a table spring's ``spring.scale``; factors are 1 as the file gives
+    them). The geometric kinds need the model's hardpoint table (``spec``, read from
+    ``susp.source`` by default)."""
     unknown = [k for k in kinds if k not in KINDS]
     if unknown:
         raise InputError(f"unknown parameter kind(s) {', '.join(unknown)} (known: {', '.join(KINDS)})")
@@ -68,6 +75,8 @@ def parameters(susp, *, kinds=KINDS, spec=None) -> list:
     if "spring" in kinds and _is_linear_spring(susp.spring):
         sp = susp.spring
         out.append(Parameter("spring.rate", "N/mm", sp.rate / 1e3, "spring", 1e3, (sp.name,)))
+    if "nonlinear" in kinds:
+        out += _nonlinear_parameters(susp)
     geometric = [k for k in ("orientation", "hardpoints", "wheel") if k in kinds]
     if geometric:
         spec = spec if spec is not None else model_spec(susp)
@@ -84,6 +93,75 @@ def parameters(susp, *, kinds=KINDS, spec=None) -> list:
         if "wheel" in kinds:
             out.append(Parameter("wheel.radius", "mm", spec.wheel.radius * 1e3, "wheel", 1e-3, ()))
     return out
+
+
+def _nonlinear_parameters(susp) -> list:
+    out = []
+    for e in susp.elements:
+        if hasattr(e, "with_parameters"):  # a stop: table factor and free gap
+            out.append(Parameter(f"stops.{e.name}.factor", "-", e.factor, "nonlinear", 1.0, (e.name, 0)))
+            out.append(Parameter(f"stops.{e.name}.gap", "mm", e.gap * 1e3, "nonlinear", 1e-3, (e.name, 1)))
+        elif hasattr(e, "with_scales"):  # a table bushing: one factor per table (and radial pair)
+            for i, c in enumerate(e.curves):
+                if c is not None:
+                    out.append(Parameter(f"bushings.{e.name}.scale_{_DIRECTIONS[i]}", "-", 1.0, "nonlinear", 1.0,
+                                         (e.name, i)))
+            if e.radial is not None:
+                out.append(Parameter(f"bushings.{e.name}.scale_radial", "-", 1.0, "nonlinear", 1.0, (e.name, 6)))
+        elif hasattr(e, "with_scale"):  # a table spring
+            out.append(Parameter("spring.scale", "-", 1.0, "nonlinear", 1.0, (e.name, 0)))
+    return out
+
+
+def _scaled_spring(susp, sp, s: float):
+    """The table spring ``sp`` with its ordinates times ``s``, keeping the file's sizing
+    quantity: its free length, or (design load, preload) the force at the design length."""
+    if "free_length" in sp.sizing:
+        return sp.with_scale(s)
+    L_d = _design_spring_length(susp, sp)
+    force = sp.curve.value(sp.free_length - L_d)[0]
+    return sp.with_free_length(L_d + sp.deflection_at(force / s)).with_scale(s)
+
+
+def spring_scale_free_length_rate(susp, sp) -> float:
+    """``d L0 / d scale`` [m] of a table spring at scale 1 (0 when its free length is held):
+    ``F(x_d) + F'(x_d) dx_d/ds = 0`` with ``x_d = L0 - L_design``."""
+    if "free_length" in sp.sizing:
+        return 0.0
+    F, dF, _ = sp.curve.value(sp.free_length - _design_spring_length(susp, sp))
+    return -F / dF
+
+
+def with_nonlinear(susp, param: Parameter, value: float):
+    """A copy of ``susp`` with one nonlinear element's parameter (stop factor or gap [m],
+    table factor) set to ``value``; the Pinocchio model is shared."""
+    name, col = param.target
+    elements = list(susp.elements)
+    corners = list(susp.corners)
+    k = next((i for i, e in enumerate(elements) if e.name == name), None)
+    if k is None:
+        raise InputError(f"model '{susp.name}' has no element '{name}'")
+    e = elements[k]
+    if not (math.isfinite(value) and (value >= 0 if param.name.endswith(".gap") else value > 0)):
+        raise InputError(f"{param.name} must be finite and {'>= 0' if param.name.endswith('.gap') else '> 0'}, "
+                         f"got {value}")
+    if hasattr(e, "with_parameters"):
+        new = e.with_parameters(**({"factor": value} if col == 0 else {"gap": value}))
+    elif hasattr(e, "with_scales"):
+        scales = [1.0] * 6
+        if col < 6:
+            scales[col] = value
+        scaled = e.with_scales(scales, radial_scale=value if col == 6 else 1.0)
+        new = copy.copy(e)  # keeps everything else the bushing carries (its kinematic equivalent)
+        new.curves, new.radial = scaled.curves, scaled.radial
+    else:
+        corner = susp._single()
+        new = _scaled_spring(susp, e, value)
+        fz = corner.design_load * (value if "free_length" in e.sizing else 1.0)
+        corners = [dataclasses.replace(corner, spring=new, design_load=fz)]
+    elements[k] = new
+    cache = {key: v for key, v in susp._support_cache.items() if _geometric_cache_key(key)}
+    return dataclasses.replace(susp, elements=tuple(elements), corners=tuple(corners), _support_cache=cache)
 
 
 def model_spec(susp):
@@ -246,4 +324,6 @@ def variant(susp, param: Parameter, value_si: float, *, spec=None):
         return with_rates(susp, {name: {what: k}})
     if param.kind == "spring":
         return with_rates(susp, {"spring": value_si})
+    if param.kind == "nonlinear":
+        return with_nonlinear(susp, param, value_si)
     return with_geometry(susp, spec if spec is not None else model_spec(susp), param, value_si)
