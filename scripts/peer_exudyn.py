@@ -103,17 +103,62 @@ def contact_point(wc, a, radius):
     return wc - radius * d / np.linalg.norm(d)
 
 
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _log3(R) -> np.ndarray:
+    """Rotation vector of a rotation matrix (angles below pi)."""
+    c = float(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    angle = math.acos(c)
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-8:
+        return 0.5 * w
+    return angle / (2.0 * math.sin(angle)) * w
+
+
+def _jr_inverse(theta) -> np.ndarray:
+    """Inverse right Jacobian of SO(3) at the rotation vector ``theta``."""
+    angle = float(np.linalg.norm(theta))
+    S = _skew(theta)
+    if angle < 1e-6:
+        return np.eye(3) + 0.5 * S + S @ S / 12.0
+    return np.eye(3) + 0.5 * S + (1.0 / angle**2 - (1.0 + math.cos(angle)) / (2.0 * angle * math.sin(angle))) * S @ S
+
+
+def rotation_vector_bushing(k_trans, k_rot):
+    """A ``springForceTorqueUserFunction`` giving kcsusp's bushing law (CONVENTIONS.md):
+    force ``Kt d`` and, with ``theta = log3(R_I^T R_J)``, the energy-consistent moment
+    ``R_rel Jr^-T(theta) Kr theta`` in the frame I of marker 0 (the connector applies it with
+    the opposite sign to marker 1, as its own law). Slow (a Python call per evaluation): a
+    check of the bushing law, not for timing."""
+    from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
+
+    kt, kr = np.asarray(k_trans, float), np.asarray(k_rot, float)
+
+    def law(mbs, t, itemNumber, displacement, rotation, velocity, angularVelocity, stiffness, damping,
+            rotJ0, rotJ1, offset):
+        R_rel = RotXYZ2RotationMatrix(rotation)   # exudyn's Tait-Bryan angles of R_I^T R_J
+        theta = _log3(R_rel)
+        moment = R_rel @ _jr_inverse(theta).T @ (kr * theta)
+        return list(kt * np.asarray(displacement)) + list(moment)
+
+    return law
+
+
 class ExudynCorner:
     """The double wishbone of a kcsusp model file as an exudyn system; static solves only.
 
     ``mode``: ``"compliant"`` (bushings) or ``"kinematic"`` (revolute pivots). ``rig``: add the
     wheel-centre height constraint (``set_wheel_travel``). ``intrinsic``: exudyn's intrinsic
-    (SE(3) logarithm, mid-frame) bushing formulation instead of Tait-Bryan angles.
+    (SE(3) logarithm, mid-frame) bushing formulation instead of Tait-Bryan angles;
+    ``rotation_vector``: kcsusp's bushing law as a Python user function of the connector
+    (:func:`rotation_vector_bushing`) instead of exudyn's native law.
     ``tolerance``: the Newton solver's relative and absolute tolerance.
     """
 
     def __init__(self, path, *, mode: str = "compliant", rig: bool = False, intrinsic: bool = False,
-                 tolerance: float = 1e-10):
+                 rotation_vector: bool = False, tolerance: float = 1e-10):
         import exudyn as exu
         from exudyn.utilities import RigidBodyInertia
 
@@ -155,11 +200,13 @@ class ExudynCorner:
                 for pivot in (f"{arm}_front", f"{arm}_rear"):
                     bu = d["bushings"][pivot]
                     K = np.diag(np.concatenate([bu["k_trans"], bu["k_rot"]]))
+                    law = rotation_vector_bushing(bu["k_trans"], bu["k_rot"]) if rotation_vector else 0
                     mbs.CreateRigidBodySpringDamper(name=pivot, itemNumbers=[ground, obj],
                                                     localPosition0=hp[pivot].tolist(),
                                                     localPosition1=local(hp[pivot], origin), stiffness=K,
                                                     rotationMatrixJoint=bu["rotation"], useGlobalFrame=True,
-                                                    useIntrinsicFormulation=intrinsic, show=False)
+                                                    useIntrinsicFormulation=intrinsic,
+                                                    springForceTorqueUserFunction=law, show=False)
             else:
                 axis = hp[f"{arm}_rear"] - hp[f"{arm}_front"]
                 mbs.CreateRevoluteJoint(name=f"{arm}_pivot", itemNumbers=[ground, obj],

@@ -4,22 +4,25 @@ built in exudyn by ``scripts/peer_exudyn.py`` from the file's numbers, without k
 find the same static equilibrium: wheel centre, toe and camber, under vertical, lateral and
 braking loads and with the rig holding the wheel centre in bump and rebound, in both modes.
 
-Tolerances:
+Three variants, with their tolerances (wheel centre [mm] on any axis; toe and camber [deg]):
 
-- kinematic mode: both tools solve the same equations (rigid joints, the same spring and load),
+- ``kinematic``: both tools solve the same equations (rigid joints, the same spring and load),
   each to a 1e-10 relative residual, which puts each within ~1e-9 mm of the exact answer
   (measured: exudyn at 1e-10 is 2e-9 mm from its own 1e-13 answer; the two tools agree to
-  1e-9 mm); 1e-6 mm and 1e-7 deg leave a thousandfold margin over that, and a wrong hardpoint,
-  spring rate or load point would move the answer by millimetres.
-- compliant mode: the bushing laws differ at second order in the bushing rotations (exudyn's
-  ``RigidBodySpringDamper`` takes Tait-Bryan angles and applies ``K theta`` as the moment;
-  kcsusp the rotation vector and its energy-consistent moment); they are the same for a
-  rotation about one axis, which the pivot rotation is. Under the load cases (pivots turned
-  < 2 deg) the measured difference is <= 7e-5 mm and 6e-6 deg; along the bounce sweep (pivots
-  turned up to ~12 deg) <= 5.2e-4 mm and 1e-4 deg. The tolerances are 3x those, and
-  ``test_compliant_tolerance_sees_one_percent_of_a_rate`` proves they still see a 1 % error of
-  a bushing rate (the smallest effect of a 1 % change of any radial, axial or torsional rate
-  here is 1.2e-3 mm at the wheel centre under these loads).
+  1e-9 mm, 3e-10 deg); 1e-6 mm and 1e-7 deg leave a thousandfold margin over that, and a
+  wrong hardpoint, spring rate or load point moves the answer by millimetres.
+- ``compliant``: exudyn's 6-DoF connector with kcsusp's bushing law (translation in the
+  bushing frame I, the rotation vector ``log3(R_I^T R_J)`` and its energy-consistent moment)
+  as a Python user function: again the same equations (measured: <= 5.5e-9 mm, 1.6e-10 deg,
+  bushings and rig included), so the same 1e-6 mm and 1e-7 deg.
+- ``compliant_native``: exudyn's own connector law (Tait-Bryan angles, ``K theta`` applied as
+  the moment), which differs from kcsusp's at second order in the bushing rotations and not
+  for a rotation about one axis, which the pivot rotation is. Measured: <= 7e-5 mm and 6e-6 deg
+  under the load cases (pivots turned < 2 deg), <= 5.2e-4 mm and 1e-4 deg along the bounce
+  sweep (pivots turned up to ~12 deg); the tolerances are 3x those, and
+  ``test_native_law_tolerance_sees_one_percent_of_a_rate`` proves they still see a 1 % error
+  of a bushing rate (the smallest effect of a 1 % change of any radial, axial or torsional
+  rate here is 1.2e-3 mm at the wheel centre under these loads).
 """
 
 import math
@@ -42,10 +45,14 @@ MODEL = ROOT / "models" / "double_wishbone_chrono.toml"
 #: vertical, lateral (+Fy: toward the car's left, on a left wheel inward), braking (Fx < 0) [N]
 LOAD_CASES = {"vertical": (0.0, 0.0, 6000.0), "lateral": (0.0, 3000.0, 6000.0),
               "braking": (-3000.0, 0.0, 6000.0), "vertical_9kN": (0.0, 0.0, 9000.0)}
-TRAVELS = (-0.08, -0.04, 0.04, 0.08)   # [m] rig-held wheel-centre travel
+TRAVELS = (-0.1, -0.05, 0.05, 0.1)   # [m] rig-held wheel-centre travel
+#: variant -> (kcsusp mode, exudyn model options)
+VARIANTS = {"kinematic": ("kinematic", {}), "compliant": ("compliant", {"rotation_vector": True}),
+            "compliant_native": ("compliant", {})}
+#: (wheel centre [mm], toe and camber [deg]) under the load cases and on the rig
 TOL = {"kinematic": {"load": (1e-6, 1e-7), "rig": (1e-6, 1e-7)},
-       # (wheel centre [mm], toe and camber [deg])
-       "compliant": {"load": (2e-4, 2e-5), "rig": (1.5e-3, 3e-4)}}
+       "compliant": {"load": (1e-6, 1e-7), "rig": (1e-6, 1e-7)},
+       "compliant_native": {"load": (2e-4, 2e-5), "rig": (1.5e-3, 3e-4)}}
 
 
 def differences(eq, corner):
@@ -58,21 +65,23 @@ def differences(eq, corner):
 def models():
     cache = {}
 
-    def get(mode, rig=False):
-        key = (mode, rig)
+    def get(variant, rig=False):
+        key = (variant, rig)
         if key not in cache:
-            cache[key] = (kcsusp.load_model(MODEL, mode=mode), peer_exudyn.ExudynCorner(MODEL, mode=mode, rig=rig))
+            mode, options = VARIANTS[variant]
+            cache[key] = (kcsusp.load_model(MODEL, mode=mode),
+                          peer_exudyn.ExudynCorner(MODEL, mode=mode, rig=rig, **options))
         return cache[key]
 
     return get
 
 
-@pytest.mark.parametrize("mode", ["kinematic", "compliant"])
+@pytest.mark.parametrize("variant", list(VARIANTS))
 @pytest.mark.parametrize("case", list(LOAD_CASES))
-def test_load_case_equilibrium_matches_exudyn(models, mode, case):
+def test_load_case_equilibrium_matches_exudyn(models, variant, case):
     """The equilibrium under a contact-patch load (at the knuckle-fixed design contact point
     in both tools) has the same wheel centre, toe and camber in kcsusp and exudyn."""
-    susp, corner = models(mode)
+    susp, corner = models(variant)
     fx, fy, fz = LOAD_CASES[case]
     eq = solve(susp, load=kcsusp.WheelLoad.from_engineering(fx=fx, fy=fy, fz=fz, load_point="fixed"))
     assert eq.converged, eq.message
@@ -80,15 +89,15 @@ def test_load_case_equilibrium_matches_exudyn(models, mode, case):
     corner.set_load([fx, fy, fz])
     assert corner.solve()
     wc, toe, camber = differences(eq, corner)
-    tol_mm, tol_deg = TOL[mode]["load"]
+    tol_mm, tol_deg = TOL[variant]["load"]
     assert wc < tol_mm and toe < tol_deg and camber < tol_deg, (wc, toe, camber)
 
 
-@pytest.mark.parametrize("mode", ["kinematic", "compliant"])
-def test_rig_held_travel_matches_exudyn(models, mode):
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_rig_held_travel_matches_exudyn(models, variant):
     """With the rig holding the wheel centre in bump and rebound (no other load), both tools
     find the same pose: wheel centre, toe (bump steer) and camber."""
-    susp, corner = models(mode, rig=True)
+    susp, corner = models(variant, rig=True)
     toes = []
     for travel in TRAVELS:
         eq = solve(susp, wheel_travel=travel)
@@ -97,7 +106,7 @@ def test_rig_held_travel_matches_exudyn(models, mode):
         corner.set_wheel_travel(travel)
         assert corner.solve()
         wc, toe, camber = differences(eq, corner)
-        tol_mm, tol_deg = TOL[mode]["rig"]
+        tol_mm, tol_deg = TOL[variant]["rig"]
         assert wc < tol_mm and toe < tol_deg and camber < tol_deg, (travel, wc, toe, camber)
         assert corner.wheel_centre()[2] == pytest.approx(corner.design_wc[2] + travel, abs=1e-9)
         toes.append(eq.toe)
@@ -106,8 +115,8 @@ def test_rig_held_travel_matches_exudyn(models, mode):
     assert max(toes) - min(toes) > math.radians(1.0)
 
 
-def test_compliant_tolerance_sees_one_percent_of_a_rate(monkeypatch):
-    """The compliant tolerance is tight enough to see a 1 % error of one bushing rate: exudyn
+def test_native_law_tolerance_sees_one_percent_of_a_rate(monkeypatch):
+    """The native-law tolerance is tight enough to see a 1 % error of one bushing rate: exudyn
     with the lower front bushing's axial rate 1 % high is outside it under the braking load."""
     original = peer_exudyn.read_double_wishbone
 
@@ -125,7 +134,7 @@ def test_compliant_tolerance_sees_one_percent_of_a_rate(monkeypatch):
     corner.set_load([fx, fy, fz])
     assert corner.solve()
     wc, _, _ = differences(eq, corner)
-    assert wc > 3 * TOL["compliant"]["load"][0], wc
+    assert wc > 3 * TOL["compliant_native"]["load"][0], wc
 
 
 def test_peer_reads_the_file_in_si():
