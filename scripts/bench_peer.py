@@ -132,10 +132,40 @@ def differences(k_results, e_results):
     return wc, toe, camber
 
 
+LOAD_CASES = {"vertical 6 kN": (0.0, 0.0, 6000.0), "lateral 3 kN at 6 kN": (0.0, 3000.0, 6000.0),
+              "braking 3 kN at 6 kN": (-3000.0, 0.0, 6000.0)}
+
+
+def agreement(model: Path):
+    """Largest differences kcsusp - exudyn under the load cases and along the 41-point bounce
+    sweep, for kinematic mode and for compliant mode with exudyn's native bushing law and with
+    kcsusp's (rotation-vector) law in exudyn's connector."""
+    variants = (("kinematic", "kinematic", {}), ("compliant, exudyn's native bushing law", "compliant", {}),
+                ("compliant, kcsusp's bushing law in exudyn", "compliant", {"rotation_vector": True}))
+    print(f"\nagreement kcsusp - exudyn, largest |difference|: wheel centre [mm] (any axis), toe, camber [deg]")
+    for label, mode, options in variants:
+        susp = kcsusp.load_model(model, mode=mode)
+        corner = ExudynCorner(model, mode=mode, **options)
+        for case, (fx, fy, fz) in LOAD_CASES.items():
+            eq = solve(susp, load=kcsusp.WheelLoad.from_engineering(fx=fx, fy=fy, fz=fz, load_point="fixed"))
+            corner.reset()
+            corner.set_load([fx, fy, fz])
+            ok = corner.solve()
+            d = differences([eq], [(ok, corner.wheel_centre(), corner.toe(), corner.camber(), 0)])
+            print(f"  {label:42s} {case:22s} " + ("failed" if d is None else
+                                                  f"{d[0]:.1e} mm  {d[1]:.1e} deg  {d[2]:.1e} deg"))
+        rig = ExudynCorner(model, mode=mode, rig=True, **options)
+        d = differences(sweep_wheel_travel(susp, TRAVELS), exudyn_sweep(rig, TRAVELS))
+        print(f"  {label:42s} {'bounce -100..100 mm':22s} " + ("failed" if d is None else
+                                                             f"{d[0]:.1e} mm  {d[1]:.1e} deg  {d[2]:.1e} deg"))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rounds", type=int, default=25, help="interleaved rounds (median of these; default 25)")
     ap.add_argument("--model", type=Path, default=MODEL, help="double-wishbone hardpoint file")
+    ap.add_argument("--agreement", action="store_true",
+                    help="also print the kcsusp - exudyn differences per load case and bushing law")
     args = ap.parse_args(argv)
     if args.rounds < 1:
         ap.error("--rounds must be at least 1")
@@ -176,6 +206,8 @@ def main(argv=None):
         points = len(TRAVELS) if "sweep" in name else 1
         conv = "" if k_ok == e_ok == points else f"; converged: kcsusp {k_ok}, exudyn {e_ok} of {points}"
         print(f"{name:34s} {tk:10.2f} {te:10.2f} {tk / te:13.1f}x   {k_it}, {e_it}; {d}{conv}")
+    if args.agreement:
+        agreement(args.model)
     return 0
 
 

@@ -68,8 +68,12 @@ def read_double_wishbone(path) -> dict:
         raise ValueError(f"{path}: the exudyn peer builds the left corner only")
     hp = {k: np.asarray(v, float) * MM for k, v in raw["hardpoints"].items()}
     spring = raw["spring"]
-    if spring.get("body") != "lca" or "free_length" not in spring or "rate" not in spring:
-        raise ValueError(f"{path}: the exudyn peer needs a linear spring on the lca with rate and free_length")
+    if (spring.get("body") != "lca" or "free_length" not in spring or "rate" not in spring
+            or set(spring) - {"body", "rate", "free_length"}):
+        raise ValueError(f"{path}: the exudyn peer needs a linear spring on the lca given by rate and "
+                         "free_length only")
+    if "stiffness" in raw.get("rack", {}):
+        raise ValueError(f"{path}: the exudyn peer holds the rack rigidly: no [rack].stiffness")
     bushings = {}
     for name, b in raw.get("bushings", {}).items():
         if any(k.startswith("table") or k in ("z_axis", "x_axis", "radial_axis") for k in b):
