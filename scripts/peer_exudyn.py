@@ -290,11 +290,6 @@ class ExudynCorner:
         self.iterations = int(self.solver.it.newtonStepsCount)
         return bool(ok)
 
-    def solve_from_current(self) -> bool:
-        """One solve started from the last solution (a step along a sweep)."""
-        self.set_start(self.state())
-        return self.solve()
-
     # ------------------------------------------------------------------ outputs
     def wheel_centre(self) -> np.ndarray:
         """Wheel centre [m, global]."""

@@ -17,9 +17,9 @@ Three variants, with their tolerances (wheel centre [mm] on any axis; toe and ca
   bushings and rig included), so the same 1e-6 mm and 1e-7 deg.
 - ``compliant_native``: exudyn's own connector law (Tait-Bryan angles, ``K theta`` applied as
   the moment), which differs from kcsusp's at second order in the bushing rotations and not
-  for a rotation about one axis, which the pivot rotation is. Measured: <= 7e-5 mm and 6e-6 deg
-  under the load cases (pivots turned < 2 deg), <= 5.2e-4 mm and 1e-4 deg along the bounce
-  sweep (pivots turned up to ~12 deg); the tolerances are 3x those, and
+  for a rotation about one axis, which the pivot rotation is. Measured: <= 6.4e-5 mm and
+  2.0e-5 deg under the load cases (pivots turned up to 6.4 deg, at 9 kN), <= 5.2e-4 mm and
+  1e-4 deg on the rig (pivots turned up to 23 deg at -100 mm); the tolerances are 3x those, and
   ``test_native_law_tolerance_sees_one_percent_of_a_rate`` proves they still see a 1 % error
   of a bushing rate (the smallest effect of a 1 % change of any radial, axial or torsional
   rate here is 1.2e-3 mm at the wheel centre under these loads).
@@ -52,7 +52,7 @@ VARIANTS = {"kinematic": ("kinematic", {}), "compliant": ("compliant", {"rotatio
 #: (wheel centre [mm], toe and camber [deg]) under the load cases and on the rig
 TOL = {"kinematic": {"load": (1e-6, 1e-7), "rig": (1e-6, 1e-7)},
        "compliant": {"load": (1e-6, 1e-7), "rig": (1e-6, 1e-7)},
-       "compliant_native": {"load": (2e-4, 2e-5), "rig": (1.5e-3, 3e-4)}}
+       "compliant_native": {"load": (2e-4, 6e-5), "rig": (1.5e-3, 3e-4)}}
 
 
 def differences(eq, corner):
