@@ -42,7 +42,7 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import peer_exudyn  # noqa: E402
 
 MODEL = ROOT / "models" / "double_wishbone_chrono.toml"
-#: vertical, lateral (+Fy: toward the car's left, on a left wheel inward), braking (Fx < 0) [N]
+#: vertical, lateral (+Fy: toward the car's left, outboard on this left wheel), braking (Fx < 0) [N]
 LOAD_CASES = {"vertical": (0.0, 0.0, 6000.0), "lateral": (0.0, 3000.0, 6000.0),
               "braking": (-3000.0, 0.0, 6000.0), "vertical_9kN": (0.0, 0.0, 9000.0)}
 TRAVELS = (-0.1, -0.05, 0.05, 0.1)   # [m] rig-held wheel-centre travel
