@@ -116,6 +116,16 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
     k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
+    k.add_argument("--travel", type=float, default=None, metavar="MM",
+                   help="bounce travel each way [mm] (default 0.25 x the wheel radius)")
+    k.add_argument("--lateral", type=float, default=None, metavar="N",
+                   help="largest lateral force each way [N] (default 0.8 x the design wheel load)")
+    k.add_argument("--braking", type=float, default=None, metavar="N",
+                   help="largest braking force [N] (default 0.8 x the design wheel load)")
+    k.add_argument("--load", default=None, metavar="KEY=N,...",
+                   help="take the compliance metrics at the free equilibrium under this total load (fx, fy, fz [N] "
+                        "at the contact point, mx, my, mz [N*m], traction [N]; e.g. fz=3500) instead of the "
+                        "reference state (wheel centre held at design height, its rig force kept as a dead load)")
     k.add_argument("--force", action="store_true",
                    help="replace DIR when it holds an earlier kcsusp report (a folder holding anything else "
                         "is never replaced)")
@@ -421,7 +431,8 @@ def _cmd_kc(args) -> int:
     if unknown:
         raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
     out = Path(args.out)
-    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force)
+    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force,
+                     travel=args.travel, lateral=args.lateral, braking=args.braking, load=args.load)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")

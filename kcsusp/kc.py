@@ -43,11 +43,40 @@ def _vehicle(path: Path) -> dict:
     return load_spec(path).extra.get("vehicle", {})
 
 
-def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -> rig.KCResult:
-    """Every requested test and metric of one model file in both modes."""
+def compliance_load(load):
+    """The compliance metrics' load: None (the reference state), a
+    :class:`~kcsusp.loads.WheelLoad`, a dict of ``WheelLoad.from_engineering`` keys [N,
+    N*m], or text ``"fz=3500,fy=0"``."""
+    from .loads import WheelLoad
+
+    if load is None or isinstance(load, WheelLoad):
+        return load
+    if isinstance(load, str):
+        parts = {}
+        for item in filter(None, (x.strip() for x in load.split(","))):
+            key, eq, value = item.partition("=")
+            try:
+                parts[key.strip().lower()] = float(value)
+            except ValueError:
+                raise InputError(f"--load: '{item}' is not KEY=NUMBER (keys fx, fy, fz [N] at the contact point, "
+                                 "mx, my, mz [N*m], traction [N] at the wheel centre)") from None
+        load = parts
+    keys = ("fx", "fy", "fz", "mx", "my", "mz", "traction")
+    bad = [k for k in load if k not in keys]
+    if bad:
+        raise InputError(f"--load: unknown key(s) {', '.join(bad)} (known: {', '.join(keys)})")
+    return WheelLoad.from_engineering(**{k: float(v) for k, v in load.items()})
+
+
+def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None, ranges=None,
+              load=None) -> rig.KCResult:
+    """Every requested test and metric of one model file in both modes. ``ranges``: a
+    :class:`~kcsusp.rig.Ranges` (default scaled to the model); ``load``: the compliance
+    metrics at this load instead of the reference state (:func:`compliance_load`)."""
     path = Path(path)
     tests = tuple(tests)
     vehicle = _vehicle(path)
+    load = compliance_load(load)
     result = None
     for mode in MODES:
         corner = load_model(path, mode=mode)
@@ -66,7 +95,10 @@ def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -
             if axle is None and any(t in rig.AXLE_TESTS for t in tests):
                 result.notes.append("axle tests skipped: the axle is built from a hardpoint (.toml) file")
         parts.append(corner.describe())
-        t, m, c, notes = rig.run_suite(corner, axle=axle, tests=tests, vehicle=vehicle, progress=progress)
+        if mode == MODES[0]:
+            parts.append("test ranges: " + (ranges or rig.DEFAULT_RANGES).describe(corner))
+        t, m, c, notes = rig.run_suite(corner, axle=axle, tests=tests, vehicle=vehicle, progress=progress,
+                                       ranges=ranges, load=load)
         result.tests.update(t)
         result.metrics += m
         result.compliance.update({f"{k}_{mode}": v for k, v in c.items()})
@@ -76,7 +108,7 @@ def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -
 
 
 def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, plots: bool = True,
-           force: bool = False) -> list:
+           force: bool = False, travel=None, lateral=None, braking=None, load=None) -> list:
     """Run the K&C suite on each model file and write the report into the folder ``out_dir``.
 
     The report is written into a temporary folder beside ``out_dir`` and moved into place
@@ -84,9 +116,18 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     empty; one that holds an earlier report is replaced only with ``force``; one that
     holds anything else, or symlinks, is refused (:class:`~kcsusp.errors.InputError`).
 
+    ``travel`` [mm] (bounce travel each way), ``lateral`` [N] (largest lateral force each
+    way), ``braking`` [N] (largest braking force): test ranges, default scaled to each
+    model (:class:`~kcsusp.rig.Ranges`). ``load``: take the compliance metrics at the free
+    equilibrium under this total load (``{"fz": 3500}``, or ``"fz=3500"``) instead of the
+    reference state; each metric's note says which.
+
     Returns the :class:`~kcsusp.rig.KCResult` of each model (``.tests[name].to_dataframe()``,
     ``.metrics_dataframe()``, ``.plot(test, column)``)."""
     from .outdir import ReportFolder
+
+    ranges = rig.Ranges(travel_mm=travel, lateral_N=lateral, braking_N=braking)
+    load = compliance_load(load)
 
     if isinstance(model_paths, (str, Path)):
         model_paths = [model_paths]
@@ -100,13 +141,14 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
         total = 0
         for p in paths:
             c = load_model(p, mode="kinematic")
-            total += 2 * rig.points_in(tests, c, c if p.suffix.lower() == ".toml" else None)
+            total += 2 * rig.points_in(tests, c, c if p.suffix.lower() == ".toml" else None, vehicle=_vehicle(p),
+                                       ranges=ranges)
         bar = tqdm(total=total, desc="kcsusp kc", unit="pt", leave=False, delay=1.0)  # runs > 1 s only
     t0 = time.perf_counter()
     results = []
     try:
         for p in paths:
-            results.append(run_model(p, tests=tests, progress=bar))
+            results.append(run_model(p, tests=tests, progress=bar, ranges=ranges, load=load))
     finally:
         if bar is not None:
             bar.close()

@@ -2,7 +2,9 @@
 
 Global axes, SI. ``force`` [N] and ``moment`` [N*m] act on the knuckle at the contact
 point; ``Fz > 0`` pushes the wheel up (bump). ``traction`` [N] is a +x force at the wheel
-centre. ``load_point = "moving"`` applies the force at the contact point of the current
+centre; ``wc_force`` [N] is a dead force (fixed direction, global axes) at the wheel
+centre, as a rig that held the wheel centre applied it (the reference state's vertical
+load of a K&C force test). ``load_point = "moving"`` applies the force at the contact point of the current
 pose (it slides over the knuckle as camber and toe change, as a rig's wheel pad does);
 ``"fixed"`` at the knuckle-fixed point that was the contact point at design (a hub-marker
 load). A moving load is not conservative: its stiffness is not symmetric.
@@ -30,10 +32,13 @@ class WheelLoad:
     moment: np.ndarray = field(default_factory=lambda: np.zeros(3))
     traction: float = 0.0
     load_point: str = "moving"
+    #: dead force [N] at the wheel centre, global axes (the rig's force kept as a load)
+    wc_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self):
         object.__setattr__(self, "force", _finite_vec(self.force, "force"))
         object.__setattr__(self, "moment", _finite_vec(self.moment, "moment"))
+        object.__setattr__(self, "wc_force", _finite_vec(self.wc_force, "wc_force"))
         if not np.isfinite(self.traction):
             raise InputError(f"traction must be finite, got {self.traction!r}")
         if self.load_point not in LOAD_POINTS:
@@ -41,27 +46,37 @@ class WheelLoad:
 
     @classmethod
     def from_engineering(cls, *, fx=0.0, fy=0.0, fz=0.0, mx=0.0, my=0.0, mz=0.0, traction=0.0,
-                         load_point="moving"):
-        """From N and N*m (these are already SI)."""
+                         load_point="moving", wc_fz=0.0):
+        """From N and N*m (these are already SI); ``wc_fz`` [N]: a vertical dead force at
+        the wheel centre (+ up)."""
         return cls(np.array([fx, fy, fz], float), np.array([mx, my, mz], float), float(traction),
-                   load_point)
+                   load_point, np.array([0.0, 0.0, wc_fz], float))
 
     def scaled(self, s: float) -> "WheelLoad":
-        return WheelLoad(self.force * s, self.moment * s, self.traction * s, self.load_point)
+        return WheelLoad(self.force * s, self.moment * s, self.traction * s, self.load_point, self.wc_force * s)
 
     def blend(self, other: "WheelLoad", s: float) -> "WheelLoad":
         """``(1 - s) self + s other`` (continuation between two loads)."""
         return WheelLoad((1 - s) * self.force + s * other.force, (1 - s) * self.moment + s * other.moment,
-                         (1 - s) * self.traction + s * other.traction, other.load_point)
+                         (1 - s) * self.traction + s * other.traction, other.load_point,
+                         (1 - s) * self.wc_force + s * other.wc_force)
+
+    @property
+    def wc_total(self) -> np.ndarray:
+        """Every force at the wheel centre [N]: traction (+x) and the dead force."""
+        return self.traction * EX + self.wc_force
 
     @property
     def scale(self) -> float:
         """A force scale [N] for residual tolerances."""
-        return float(max(np.linalg.norm(self.force), abs(self.traction), np.linalg.norm(self.moment) / 0.3))
+        return float(max(np.linalg.norm(self.force), np.linalg.norm(self.wc_total), np.linalg.norm(self.moment) / 0.3))
 
     def to_dict(self) -> dict:
-        return {"force_N": self.force.tolist(), "moment_Nm": self.moment.tolist(),
-                "traction_N": self.traction, "load_point": self.load_point}
+        d = {"force_N": self.force.tolist(), "moment_Nm": self.moment.tolist(),
+             "traction_N": self.traction, "load_point": self.load_point}
+        if np.any(self.wc_force):
+            d["wc_force_N"] = self.wc_force.tolist()
+        return d
 
 
 def _finite_vec(v, what):
@@ -99,12 +114,12 @@ def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):
     kernels = _kernels()
     if kernels is not None:
         Q, dQ = kernels.wheel_load(np.ascontiguousarray(U), np.ascontiguousarray(W), wc, c, a, load.force,
-                                   load.moment, load.traction * EX, wheel.radius, load.load_point == "moving",
+                                   load.moment, load.wc_total, wheel.radius, load.load_point == "moving",
                                    np.ascontiguousarray(kin.O), hessian)
         return Q, (dQ if hessian else None)
     Jc = point_jacobian(U, W, c)
     Jwc = point_jacobian(U, W, wc)
-    ft = load.traction * EX
+    ft = load.wc_total
     Q = Jc.T @ load.force + W.T @ load.moment + Jwc.T @ ft
     if not hessian:
         return Q, None
@@ -113,7 +128,7 @@ def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):
     else:
         Vc = Jwc + contact_point_jacobian(a, wheel.radius) @ (-skew(a) @ W)
     dQ = column_derivative(U, W, c, Vc, load.force, kin.O) + angular_column_derivative(W, load.moment, kin.O)
-    if load.traction:
+    if np.any(ft):
         dQ += point_hessian(U, W, wc, ft, kin.O)
     return Q, dQ
 
@@ -123,7 +138,7 @@ def load_wrench(susp, kin, load: WheelLoad, *, wheel=None):
     wheel = wheel or susp.wheel
     c, _ = load_application_point(susp, kin, load, wheel=wheel)
     wc = kin.oMf[wheel.centre_frame].translation
-    ft = load.traction * EX
+    ft = load.wc_total
     f = load.force + ft
     m = load.moment + cross3(c, load.force) + cross3(wc, ft)
     return f, m, c

@@ -40,8 +40,8 @@ from .solve import (Equilibrium, Inputs, SolveOptions, _constraint_rows, _descri
                     _start_multipliers, _stiffness_text)
 
 #: input-vector floors for relative brackets: rack [m]; per corner Fx, Fy, Fz [N], Mx, My,
-#: Mz [N*m], traction [N], wheel travel [m]
-_FLOOR_CORNER = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0, 100.0, 1e-3])
+#: Mz [N*m], traction [N], wheel travel [m], dead force at WC Fx, Fy, Fz [N]
+_FLOOR_CORNER = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0, 100.0, 1e-3, 100.0, 100.0, 100.0])
 
 
 def start_inputs(susp, target: Inputs) -> Inputs:

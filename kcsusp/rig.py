@@ -5,13 +5,21 @@ unit in its name (mm, N, N*m, deg) and every metric states its sign convention i
 (CONVENTIONS.md). This module runs solves and linearisations; it has no physics of its
 own beyond the metric definitions of :mod:`kcsusp.metrics`.
 
+Every mode has one **reference state** (:func:`reference_state`): the rig holds each wheel
+centre at its design height, rack centred, no other load. Every metric "at design" is taken
+there; every force test (``lateral``, ``braking``, ``traction``, ``aligning`` and the axle's)
+starts there, with the rig's vertical force kept as a dead load at the wheel centre (where
+and how the rig applied it), and the compliance matrix is the linearisation there with the
+rig released and its force kept as that dead load. So all curves of one mode pass through
+one pose at zero added load.
+
 Tests (single corner): ``bounce`` (rig holds the wheel-centre height, rack fixed, other
-loads zero), ``steer`` (rack lock to lock at design height), and the static load sweeps
-``lateral`` (Fy at the contact point), ``braking`` (Fx < 0 at the contact point),
-``traction`` (Fx > 0 at the wheel centre) and ``aligning`` (Mz), each with the design
-vertical load held at the contact point and the wheel free. Axle tests: ``roll`` (opposite
-wheel travel at constant total vertical load) and ``axle_steer`` (Ackermann). A point that
-does not converge stays in its table (``converged = False`` and the reason) and the run
+loads zero), ``steer`` (rack lock to lock at design height; front axles only), the force
+sweeps above and ``load_cases`` (fixed absolute loads at the contact point, each from the
+design state). Axle tests: ``roll`` (opposite wheel travel at constant total vertical
+load), ``axle_steer`` (Ackermann; front axles only), ``axle_lateral``, ``axle_braking``.
+Test ranges scale with the model (:class:`Ranges`). A point that does not converge stays in
+its table (``converged = False`` and the reason, with the limit load of a fold) and the run
 goes on.
 """
 
@@ -24,7 +32,7 @@ import numpy as np
 
 from . import metrics as M
 from .errors import InputError, KcsuspError
-from .kinematics import skew
+from .kinematics import point_jacobian, skew
 from .linearize import Linearization
 from .loads import WheelLoad
 from .model import Suspension
@@ -34,19 +42,39 @@ from .solve import CornerResult, Equilibrium, solve
 CORNER_TESTS = ("bounce", "steer", "lateral", "braking", "traction", "aligning", "load_cases")
 AXLE_TESTS = ("roll", "axle_steer", "axle_lateral", "axle_braking")
 ALL_TESTS = CORNER_TESTS + AXLE_TESTS
+STEER_TESTS = ("steer", "axle_steer")  # front axles only
 
-BOUNCE_MM = tuple(float(t) for t in range(-80, 81, 5))
 ROLL_DEG = (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0)
-LATERAL_N = (-3000.0, -2000.0, -1000.0, 0.0, 1000.0, 2000.0, 3000.0)
-BRAKING_N = (0.0, 500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0)  # braking force (Fx = -value)
-TRACTION_N = (0.0, 500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0)
-ALIGNING_NM = (-200.0, -150.0, -100.0, -50.0, 0.0, 50.0, 100.0, 150.0, 200.0)
-GRADIENT_STEP_M = 1e-4  # +/-0.1 mm central difference where no exact tangent exists (bump caster)
+GRADIENT_STEP_M = 1e-4  # +/-0.1 mm central difference where no exact tangent exists (second derivatives)
+
+#: the default test levels, relative to the model: bounce travel +/- TRAVEL_PER_RADIUS x the
+#: wheel radius (80 mm on a 320 mm wheel); forces per N of the design wheel load: lateral
+#: +/-0.8 (a 0.8 g corner on an evenly loaded axle), braking 0..0.8, traction 0..0.5;
+#: aligning torque +/- ALIGNING_ARM_M x the design load (a 50 mm pneumatic trail)
+TRAVEL_PER_RADIUS = 0.25
+LATERAL_PER_LOAD = 0.8
+BRAKING_PER_LOAD = 0.8
+TRACTION_PER_LOAD = 0.5
+ALIGNING_ARM_M = 0.05
+BOUNCE_POINTS, FORCE_POINTS, ALIGNING_POINTS, STEER_POINTS = 33, 7, 9, 17
+
+#: a metric whose magnitude is below ZERO_RELATIVE x its unit's scale (UNIT_SCALE) is
+#: round-off and is stored and printed as exactly 0
+ZERO_RELATIVE = 1e-9
+UNIT_SCALE = {"deg": 10.0, "mm": 100.0, "deg/m": 100.0, "mm/m": 100.0, "mm/mm": 1.0, "mm/rad": 100.0,
+              "N/mm": 100.0, "mm/kN": 1.0, "deg/kN": 1.0, "deg/(100 N*m)": 1.0, "%": 100.0, "-": 1.0,
+              "N*m/deg": 1000.0, "deg/deg": 1.0, "N/kN": 100.0, "mm/deg": 10.0}
+
+#: the two-ball-joint templates: their steer axis is the line (lower, upper) through these
+#: hardpoints in both modes (CONVENTIONS: steer axis)
+BALL_JOINT_AXES = {"double_wishbone": ("lca_outer", "uca_outer"), "macpherson": ("lca_outer", "strut_top")}
 
 
 @dataclass(frozen=True)
 class Metric:
-    """One K&C metric: value in ``unit``; ``convention`` says the sign in words."""
+    """One K&C metric: value in ``unit``; ``convention`` says the sign in words; ``note``
+    says where it was taken (the load) and, for ``nan``, why there is no value. A value
+    below :data:`ZERO_RELATIVE` of its unit's scale is stored as 0 (round-off)."""
 
     name: str
     value: float
@@ -56,6 +84,14 @@ class Metric:
     mode: str
     corner: str = ""
     note: str = ""
+
+    def __post_init__(self):
+        v = float(self.value)
+        if math.isfinite(v) and abs(v) < ZERO_RELATIVE * UNIT_SCALE.get(self.unit, 1.0):
+            v = 0.0
+        object.__setattr__(self, "value", v)
+        if not math.isfinite(v) and not self.note:
+            object.__setattr__(self, "note", "not available")
 
     def to_dict(self) -> dict:
         return {"name": self.name, "value": None if not math.isfinite(self.value) else self.value,
@@ -127,21 +163,132 @@ class KCResult:
         return self.tests[test].plot(y, **kw)
 
 
+# ---------------------------------------------------------------------- ranges
+
+@dataclass(frozen=True)
+class Ranges:
+    """Test ranges and load levels; ``None`` takes the default scaled to the model (module
+    constants): ``travel_mm`` [mm] bounce travel each way, ``lateral_N`` [N] largest lateral
+    force each way, ``braking_N`` [N] largest braking force (traction and aligning torque
+    scale with the design load)."""
+
+    travel_mm: float | None = None
+    lateral_N: float | None = None
+    braking_N: float | None = None
+
+    def __post_init__(self):
+        for name in ("travel_mm", "lateral_N", "braking_N"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"test range {name.replace('_mm', ' [mm]').replace('_N', ' [N]')} must be a "
+                                 f"positive number, got {v!r}")
+
+    def travel(self, susp) -> float:
+        """Bounce travel each way [mm]: given, or TRAVEL_PER_RADIUS x the wheel radius, to 5 mm."""
+        if self.travel_mm is not None:
+            return float(self.travel_mm)
+        r_mm = susp.corners[0].wheel.radius * 1e3
+        return max(5.0, 5.0 * round(TRAVEL_PER_RADIUS * r_mm / 5.0))
+
+    def bounce_mm(self, susp) -> tuple:
+        t = self.travel(susp)
+        return tuple(float(x) for x in np.linspace(-t, t, BOUNCE_POINTS))
+
+    def lateral_values(self, susp) -> tuple:
+        f = self.lateral_N if self.lateral_N is not None else _round_load(LATERAL_PER_LOAD * design_load(susp))
+        return tuple(float(x) for x in np.linspace(-f, f, FORCE_POINTS))
+
+    def braking_values(self, susp) -> tuple:
+        f = self.braking_N if self.braking_N is not None else _round_load(BRAKING_PER_LOAD * design_load(susp))
+        return tuple(float(x) for x in np.linspace(0.0, f, FORCE_POINTS))
+
+    def traction_values(self, susp) -> tuple:
+        f = _round_load(TRACTION_PER_LOAD * design_load(susp))
+        return tuple(float(x) for x in np.linspace(0.0, f, FORCE_POINTS))
+
+    def aligning_values(self, susp) -> tuple:
+        m = 10.0 * round(ALIGNING_ARM_M * design_load(susp) / 10.0) or 10.0
+        return tuple(float(x) for x in np.linspace(-m, m, ALIGNING_POINTS))
+
+    def describe(self, susp) -> str:
+        return (f"bounce +/-{self.travel(susp):g} mm, lateral +/-{self.lateral_values(susp)[-1]:g} N, braking "
+                f"0..{self.braking_values(susp)[-1]:g} N, traction 0..{self.traction_values(susp)[-1]:g} N, "
+                f"aligning +/-{self.aligning_values(susp)[-1]:g} N*m")
+
+
+def _round_load(f: float) -> float:
+    """A load level [N] rounded to 50 N (at least 50 N)."""
+    return max(50.0, 50.0 * round(f / 50.0))
+
+
+DEFAULT_RANGES = Ranges()
+
+
 # ---------------------------------------------------------------------- one point
+
+def _limit_text(res: Equilibrium | None) -> str:
+    """The load where a fold's path ends, in words ('' when there is none)."""
+    lim = getattr(res, "limit", None) if res is not None else None
+    if not lim or "inputs" not in lim:
+        return ""
+    inp = lim["inputs"]
+    parts = []
+    for ld in inp.loads:
+        f = ld.force
+        bits = [f"{k}={v:.0f} N" for k, v in zip(("Fx", "Fy", "Fz"), f) if abs(v) > 0.5]
+        bits += [f"{k}={v:.0f} N*m" for k, v in zip(("Mx", "My", "Mz"), ld.moment) if abs(v) > 0.05]
+        if ld.traction:
+            bits.append(f"traction={ld.traction:.0f} N")
+        if np.any(ld.wc_force):
+            bits.append(f"Fz={ld.wc_force[2]:.0f} N at WC")
+        parts.append(", ".join(bits) or "no load")
+    return f"limit at {100 * lim.get('fraction', math.nan):.1f} % of the way: " + "; ".join(parts)
+
 
 def _nan_row(extra: dict, res: Equilibrium | None, message: str | None = None) -> dict:
     row = dict(extra)
     row["converged"] = False
     row["status"] = res.status if res is not None else "error"
     row["message"] = message or (res.message if res is not None else "")
+    lim = _limit_text(res)
+    if lim:
+        row["limit"] = lim
     return row
+
+
+def ball_joint_names(susp: Suspension, corner) -> tuple | None:
+    """(lower, upper) hardpoint names of the ball-joint steer axis of a two-ball-joint
+    template (double wishbone, MacPherson), or None (the axis is the screw axis)."""
+    pair = BALL_JOINT_AXES.get(susp.template)
+    if pair is None:
+        return None
+    names = tuple(f"{corner.name}.{n}" if susp.is_axle else n for n in pair)
+    return names if all(n in susp.hardpoints for n in names) else None
+
+
+def _point_velocity(lin: Linearization, name: str, dv) -> tuple:
+    """Position [m] of hardpoint ``name`` and its velocity for the tangent motion ``dv``."""
+    susp = lin.susp
+    fid = susp.hardpoints[name]
+    p = lin.kin.oMf[fid].translation.copy()
+    U, W = lin.kin.body(susp.model.frames[fid].parentJoint)
+    return p, point_jacobian(U, W, p) @ dv
+
+
+def _axis_rates(k, dk, s) -> tuple:
+    """d caster, d KPI [rad] of an axis direction ``k`` (any length) moving by ``dk``."""
+    caster_rate = (-dk[0] * k[2] + k[0] * dk[2]) / (k[0] ** 2 + k[2] ** 2)
+    kpi_rate = s * (-dk[1] * k[2] + k[1] * dk[2]) / (k[1] ** 2 + k[2] ** 2)
+    return caster_rate, kpi_rate
 
 
 def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearization | None = None,
                travel: bool = False) -> dict:
     """Outputs of one corner of an equilibrium, unit-suffixed. With ``lin`` (a
-    linearisation holding the wheel centre) also the steer axis metrics, the kinematic
-    roll centre and the local rates of wheel travel."""
+    linearisation holding the wheel centre) also the steer axis metrics (the ball-joint
+    line of a double wishbone or MacPherson, with the screw axis as ``screw_*``; the screw
+    axis of the others) and, with ``travel``, the kinematic roll centre and the exact local
+    rates of wheel travel."""
     susp = res.suspension
     view: CornerResult = res.corner(corner) if corner else res._view()
     cn = view.corner
@@ -168,20 +315,40 @@ def corner_row(res: Equilibrium, corner: str | None = None, *, lin: Linearizatio
         row["warnings"] = "; ".join(res.warnings)
     row.update(stop_columns(res, cn))
     if lin is not None:
+        bj = ball_joint_names(susp, cn)
+        screw = None
         try:
-            axis = lin.steer_axis()
-            row.update(M.steer_geometry(axis, wc, a, cn.s, cn.wheel.radius))
+            screw = lin.steer_axis()
         except (KcsuspError, ValueError) as exc:
             row["steer_axis_note"] = str(exc)
+        if bj is not None:
+            hp = res.hardpoints()
+            axis = M.SteerAxis.from_two_points(hp[bj[0]], hp[bj[1]])
+            row.update(M.steer_geometry(axis, wc, a, cn.s, cn.wheel.radius))
+            row.pop("steer_axis_pitch_mm_per_rad")
+            if screw is not None:
+                g = M.steer_geometry(screw, wc, a, cn.s, cn.wheel.radius)
+                row.update({"screw_" + k.replace("steer_axis_", ""): v for k, v in g.items()})
+                k1, k2 = axis.direction, screw.direction
+                row["screw_axis_angle_deg"] = math.degrees(math.atan2(np.linalg.norm(np.cross(k1, k2)), k1 @ k2))
+        elif screw is not None:
+            row.update(M.steer_geometry(screw, wc, a, cn.s, cn.wheel.radius))
         if travel:
             dv, dlam = lin.travel_response(cn.name, multipliers=True)
             v_cp = lin.contact_point_jacobian() @ dv
             row["roll_centre_height_mm"] = M.roll_centre_height_above_ground(cp, v_cp) * 1e3
+            row["track_change_rate_mm_per_m"] = cn.s * v_cp[1] * 1e3
             row["wheel_rate_N_per_mm"] = -dlam[lin.row(lin.rig_label(cn.name))] * 1e-3
             row["bump_steer_deg_per_m"] = math.degrees(lin.toe_gradient() @ (lin.E[3:] @ dv))
             row["camber_gain_deg_per_m"] = math.degrees(lin.camber_gradient() @ (lin.E[3:] @ dv))
             rk = lin.kin.restricted(cn.spring.support_joints())
             row["motion_ratio"] = -float(cn.spring.length_gradient(rk) @ dv[rk.idx])
+            if bj is not None:  # the ball-joint line moves with the joints: exact rates
+                pl, vl = _point_velocity(lin, bj[0], dv)
+                pu, vu = _point_velocity(lin, bj[1], dv)
+                dc, dk = _axis_rates(pu - pl, vu - vl, cn.s)
+                row["bump_caster_deg_per_m"] = math.degrees(dc)
+                row["bump_kpi_deg_per_m"] = math.degrees(dk)
             row.update(travel_columns(res, cn, lin, dv))
     return row
 
@@ -216,6 +383,41 @@ def design_load(susp: Suspension, corner=None) -> float:
     load that a ``free_length`` / ``preload`` spring implies (:attr:`Corner.design_load`)."""
     c = corner or susp.corners[0]
     return float(c.design_load)
+
+
+# ---------------------------------------------------------------------- the reference state
+
+def reference_state(susp: Suspension) -> Equilibrium:
+    """The reference state of ``susp`` in its mode (CONVENTIONS: Travel and rates): the rig
+    holds every wheel centre at its design height, rack centred, no other load. Its rig
+    force is the mode's design wheel load. Raises :class:`~kcsusp.errors.InputError` when
+    the model has no equilibrium there."""
+    wt = {c.name: 0.0 for c in susp.corners} if susp.is_axle else 0.0
+    eq = solve(susp, wheel_travel=wt)
+    if not eq.converged:
+        raise InputError(f"model '{susp.name}' ({susp.mode}) has no equilibrium at its reference state (wheel "
+                         f"centre held at design height, rack centred): {eq.message}")
+    return eq
+
+
+def reference_force(ref: Equilibrium, corner: str | None = None) -> float:
+    """The rig's vertical force [N] at the wheel centre of ``corner`` in the reference state."""
+    view = ref.corner(corner) if corner else ref._view()
+    return float(view.rig_force)
+
+
+def reference_note(ref: Equilibrium, mode: str) -> str:
+    forces = ", ".join(f"{reference_force(ref, c.name if ref.suspension.is_axle else None):.1f} N"
+                       for c in ref.suspension.corners)
+    return (f"{mode} model at the reference state: wheel centre held at design height by the rig "
+            f"(vertical rig force {forces}), rack centred, no other load")
+
+
+def dead_load(ref: Equilibrium, corner: str | None = None, **kw) -> WheelLoad:
+    """A test load on top of the reference state: ``kw`` (WheelLoad.from_engineering keys,
+    at the contact point; traction at the wheel centre) plus the reference rig force as a
+    vertical dead load at the wheel centre."""
+    return WheelLoad.from_engineering(wc_fz=reference_force(ref, corner), **kw)
 
 
 # ---------------------------------------------------------------------- sweeps
@@ -264,35 +466,53 @@ def _sweep(susp, values, make_kwargs, *, progress=None, need_lin=False, travel=F
     return rows, eqs
 
 
-def bounce(susp: Suspension, *, travels_mm=BOUNCE_MM, progress=None) -> TestResult:
-    """Parallel wheel travel: the rig holds the wheel centre at each travel [mm], rack
-    fixed, other loads zero. Columns include the local exact rates (bump steer, camber gain,
-    wheel rate, motion ratio) and the kinematic roll centre from the tangent."""
+def bounce(susp: Suspension, *, travels_mm=None, progress=None) -> TestResult:
+    """Parallel wheel travel: the rig holds the wheel centre at each travel [mm] (default
+    :meth:`Ranges.bounce_mm`), rack fixed, other loads zero. Columns include the local exact
+    rates (bump steer, camber gain, wheel rate, motion ratio, track change rate) and the
+    kinematic roll centre from the tangent."""
+    travels_mm = DEFAULT_RANGES.bounce_mm(susp) if travels_mm is None else travels_mm
     rows, eqs = _sweep(susp, [t * 1e-3 for t in travels_mm], lambda t: {"wheel_travel": t}, progress=progress,
                        need_lin=True, travel=True, extra=lambda t: {"wheel_travel_mm": t * 1e3})
     return TestResult(f"bounce_{susp.mode}", "bounce", susp.mode, susp.name, "wheel_travel_mm", rows, eqs)
 
 
-def steer(susp: Suspension, *, n=17, progress=None) -> TestResult:
-    """Rack lock to lock at design height (rig holds the wheel centre), other loads zero."""
+def steer(susp: Suspension, *, n=STEER_POINTS, vehicle=None, progress=None) -> TestResult:
+    """Rack lock to lock at design height (rig holds the wheel centre), other loads zero.
+    With ``[vehicle] rack_ratio`` [m of rack per rad of handwheel] the rows carry the
+    handwheel angle and the test sweeps it."""
     if susp.rack is None:
         raise InputError(f"model '{susp.name}' has no steering rack: no steer test")
     lim = susp.rack.travel_limit
     racks = list(np.linspace(-lim, lim, n))
+    ratio = (vehicle or {}).get("rack_ratio")
     rows, eqs = _sweep(susp, racks, lambda r: {"rack_travel": r, "wheel_travel": 0.0}, progress=progress,
-                       need_lin=True, extra=lambda r: {"rack_mm": r * 1e3})
-    return TestResult(f"steer_{susp.mode}", "steer", susp.mode, susp.name, "rack_mm", rows, eqs)
+                       need_lin=True, extra=lambda r: _steer_extra(r, ratio))
+    return TestResult(f"steer_{susp.mode}", "steer", susp.mode, susp.name, "handwheel_deg" if ratio else "rack_mm",
+                      rows, eqs)
 
 
-def _load_sweep(susp, test, values, make_load, xcol, progress):
-    fz = design_load(susp)
-    rows, eqs = _sweep(susp, list(values), lambda v: {"load": make_load(v, fz)}, progress=progress,
+def _steer_extra(rack_m, ratio):
+    out = {"rack_mm": rack_m * 1e3}
+    if ratio:
+        out["handwheel_deg"] = math.degrees(rack_m / ratio)
+    return out
+
+
+def _load_sweep(susp, test, values, make_load, xcol, progress, ref):
+    try:
+        ref = ref if ref is not None else reference_state(susp)
+    except InputError as exc:
+        rows = [_nan_row({xcol: v}, None, str(exc)) for v in values]
+        return TestResult(f"{test}_{susp.mode}", test, susp.mode, susp.name, xcol, rows, [None] * len(rows))
+    rows, eqs = _sweep(susp, list(values), lambda v: {"load": make_load(v, ref)}, progress=progress,
                        extra=lambda v: {xcol: v})
     return TestResult(f"{test}_{susp.mode}", test, susp.mode, susp.name, xcol, rows, eqs)
 
 
-#: the standard static load cases: name -> WheelLoad keywords [N, N*m] (loads
-#: at the contact point, traction at the wheel centre), each on the stated vertical load
+#: the fixed absolute load cases: name -> WheelLoad keywords [N, N*m] (loads at the contact
+#: point, traction at the wheel centre), each a total load solved from the design state; a
+#: case a softer car cannot carry ends in a fold whose limit load the row names
 LOAD_CASES = {
     "Fz2000": dict(fz=2000.0), "Fz4000": dict(fz=4000.0), "Fz6000": dict(fz=6000.0),
     "Fy+3000": dict(fy=3000.0, fz=4000.0), "Fy-3000": dict(fy=-3000.0, fz=4000.0),
@@ -303,8 +523,9 @@ LOAD_CASES = {
 
 
 def load_cases(susp: Suspension, *, cases=None, progress=None) -> TestResult:
-    """The static load cases (wheel free, rack centred), each solved from the design pose
-    (no warm start, so each case stands alone); ``case`` names the row."""
+    """The fixed absolute load cases (wheel free, rack centred), each solved from the design
+    pose (no warm start, so each case stands alone); ``case`` names the row, and a case
+    that folds names its limit load in ``limit``."""
     rows = []
     for name, kw in (cases or LOAD_CASES).items():
         extra = {"case": name}
@@ -324,29 +545,31 @@ def load_cases(susp: Suspension, *, cases=None, progress=None) -> TestResult:
     return TestResult(f"load_cases_{susp.mode}", "load_cases", susp.mode, susp.name, "case", rows)
 
 
-def lateral(susp, *, values=LATERAL_N, progress=None):
-    """Lateral force Fy [N] at the contact point, design vertical load held, wheel free."""
-    return _load_sweep(susp, "lateral", values, lambda v, fz: WheelLoad.from_engineering(fy=v, fz=fz),
-                       "lateral_force_N", progress)
+def lateral(susp, *, values=None, ref=None, progress=None):
+    """Lateral force Fy [N] at the contact point on top of the reference state (its rig
+    force kept as a dead load at WC), wheel free."""
+    values = DEFAULT_RANGES.lateral_values(susp) if values is None else values
+    return _load_sweep(susp, "lateral", values, lambda v, r: dead_load(r, fy=v), "lateral_force_N", progress, ref)
 
 
-def braking(susp, *, values=BRAKING_N, progress=None):
-    """Braking force [N] at the contact point (Fx = -value), design vertical load held."""
-    return _load_sweep(susp, "braking", values, lambda v, fz: WheelLoad.from_engineering(fx=-v, fz=fz),
-                       "braking_force_N", progress)
+def braking(susp, *, values=None, ref=None, progress=None):
+    """Braking force [N] at the contact point (Fx = -value) on top of the reference state."""
+    values = DEFAULT_RANGES.braking_values(susp) if values is None else values
+    return _load_sweep(susp, "braking", values, lambda v, r: dead_load(r, fx=-v), "braking_force_N", progress, ref)
 
 
-def traction(susp, *, values=TRACTION_N, progress=None):
-    """Traction (recession) force Fx [N] at the wheel centre, design vertical load held."""
-    return _load_sweep(susp, "traction", values, lambda v, fz: WheelLoad.from_engineering(traction=v, fz=fz),
-                       "traction_force_N", progress)
+def traction(susp, *, values=None, ref=None, progress=None):
+    """Traction (recession) force Fx [N] at the wheel centre on top of the reference state."""
+    values = DEFAULT_RANGES.traction_values(susp) if values is None else values
+    return _load_sweep(susp, "traction", values, lambda v, r: dead_load(r, traction=v), "traction_force_N",
+                       progress, ref)
 
 
-def aligning(susp, *, values=ALIGNING_NM, progress=None):
-    """Aligning torque Mz [N*m], design vertical load held."""
-    return _load_sweep(susp, "aligning", values, lambda v, fz: WheelLoad.from_engineering(mz=v, fz=fz),
-                       "aligning_torque_Nm", progress)
-
+def aligning(susp, *, values=None, ref=None, progress=None):
+    """Aligning torque Mz [N*m] on top of the reference state."""
+    values = DEFAULT_RANGES.aligning_values(susp) if values is None else values
+    return _load_sweep(susp, "aligning", values, lambda v, r: dead_load(r, mz=v), "aligning_torque_Nm", progress,
+                       ref)
 
 # ---------------------------------------------------------------------- metrics
 
@@ -356,20 +579,50 @@ def _wrench_at_cp(force, moment, cp, wc) -> np.ndarray:
     return np.concatenate([force, moment + np.cross(cp - wc, force)])
 
 
-def compliance_metrics(susp: Suspension, *, mode: str) -> tuple:
-    """Metrics from the 6x6 wheel-centre compliance matrix at the design-load equilibrium
-    (free corner, tyre excluded). Returns (metrics, C [SI], equilibrium)."""
-    fz = design_load(susp)
-    eq = solve(susp, load=WheelLoad.from_engineering(fz=fz))
-    if not eq.converged:
-        raise InputError(f"no equilibrium under the design load: {eq.message}")
-    out, C = compliance_metrics_at(eq, mode=mode)
+def _load_text(load: WheelLoad) -> str:
+    f, m = load.force, load.moment
+    bits = [f"{k}={v:g} N" for k, v in zip(("Fx", "Fy", "Fz"), f) if v]
+    bits += [f"{k}={v:g} N*m" for k, v in zip(("Mx", "My", "Mz"), m) if v]
+    if load.traction:
+        bits.append(f"traction={load.traction:g} N at WC")
+    return ", ".join(bits) or "no load"
+
+
+def compliance_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = None,
+                       load: WheelLoad | None = None) -> tuple:
+    """Metrics from the 6x6 wheel-centre compliance matrix (free corner, tyre excluded) at
+    the reference state (rig released, its force kept as a dead vertical load at WC), or,
+    with ``load``, at the free equilibrium under that total load (at the contact point).
+    Returns (metrics, C [SI], equilibrium)."""
+    if load is None:
+        eq = ref if ref is not None else reference_state(susp)
+        note = reference_note(eq, mode) + "; rig released, its force kept as a dead load at the wheel centre"
+    else:
+        eq = solve(susp, load=load)
+        if not eq.converged:
+            raise InputError(f"no equilibrium under the compliance load {_load_text(load)}: {eq.message}")
+        note = f"{mode} model at the free equilibrium under {_load_text(load)} (rack centred)"
+    out, C = compliance_metrics_at(eq, mode=mode, note=note)
     return out, C, eq
 
 
-def compliance_metrics_at(eq: Equilibrium, *, mode: str) -> tuple:
+def _rack_force_response(lin: Linearization, dv, dlam) -> float | None:
+    """Change of the force [N] the steering applies to the rack along its +travel
+    direction, for a linear response (dv, dlam); None without a rack."""
+    if "rack" in lin.labels:
+        return float(-dlam[lin.row("rack")])
+    from .elements import JointSpring
+
+    for e in lin.susp.elements:
+        if isinstance(e, JointSpring) and e.name == "rack":
+            return float(-e.rate * dv[e.idx_v])
+    return None
+
+
+def compliance_metrics_at(eq: Equilibrium, *, mode: str, note: str = "") -> tuple:
     """The compliance metrics of :func:`compliance_metrics` at any converged equilibrium
-    ``eq`` (free corner, tyre excluded). Returns (metrics, C [SI])."""
+    ``eq`` (free corner, tyre excluded; a rig row there is released with its force kept as
+    a dead load). Returns (metrics, C [SI])."""
     susp = eq.suspension
     lin = Linearization(eq)
     C = lin.compliance_matrix()
@@ -377,7 +630,7 @@ def compliance_metrics_at(eq: Equilibrium, *, mode: str) -> tuple:
     tg, cg = lin.toe_gradient(), lin.camber_gradient()
     out = []
 
-    def add(name, value, unit, conv, note=""):
+    def add(name, value, unit, conv):
         out.append(Metric(name, float(value), unit, conv, "compliance", mode, note=note))
 
     def resp(force, moment=np.zeros(3), at_cp=True):
@@ -404,97 +657,172 @@ def compliance_metrics_at(eq: Equilibrium, *, mode: str) -> tuple:
     kt = susp.corners[0].wheel.tyre_rate
     if kt:
         add("ride_rate", wheel_rate * kt / (wheel_rate + kt) * 1e-3, "N/mm", "wheel rate in series with the tyre rate, 1 / (1/k_wheel + 1/k_tyre); + resists bump")
+    if susp.rack is not None:
+        df = lin.E.T @ _wrench_at_cp(np.array([0.0, kN, 0.0]), np.zeros(3), cp, wc)
+        dv, dlam = lin.response(df=df[:, None], multipliers=True)
+        fr = _rack_force_response(lin, dv[:, 0], dlam[:, 0])
+        if fr is not None:
+            add("rack_force_per_lateral_force", fr, "N/kN", "force the steering (or toe-link mount) applies to the "
+                "rack along its +travel direction per +1 kN Fy at the contact point")
     return out, C
 
 
-def anti_metrics(susp: Suspension, C: np.ndarray, eq: Equilibrium, vehicle: dict, *, mode: str) -> list:
-    """Anti-dive / anti-lift / anti-squat [%] from the compliance matrix (CONVENTIONS.md)."""
-    if not vehicle or "wheelbase" not in vehicle or "cg_height" not in vehicle:
-        return []
+def anti_metrics(susp: Suspension, C: np.ndarray, eq: Equilibrium, vehicle: dict, *, mode: str,
+                 note: str = "") -> list:
+    """Anti-dive / anti-lift / anti-squat [%] from the compliance matrix (CONVENTIONS.md);
+    ``nan`` with the reason in the note when the ``[vehicle]`` block lacks what it needs."""
+    vehicle = vehicle or {}
     axle = vehicle.get("axle", "front")
-    L, h = vehicle["wheelbase"], vehicle["cg_height"]
-    wc, cp = eq.wheel_centre, eq.contact_point
+    names = {("front", "braking"): "anti_dive", ("rear", "braking"): "anti_lift",
+             ("front", "acceleration"): "anti_lift", ("rear", "acceleration"): "anti_squat"}
     out = []
+    missing = [k for k in ("wheelbase", "cg_height") if k not in vehicle]
+    wc, cp = eq.wheel_centre, eq.contact_point
     for manoeuvre, fraction_key in (("braking", "brake_fraction"), ("acceleration", "drive_fraction")):
+        name = names[(axle, manoeuvre)]
+        conv = f"-100 dz_f / dz_w under {manoeuvre} ({axle} axle); 100 % = no pitch deflection"
         fraction = vehicle.get(fraction_key)
-        if fraction is None or fraction == 0.0:
+        why = None
+        if not vehicle:
+            why = "no [vehicle] block (wheelbase, cg_height, brake/drive fraction)"
+        elif missing:
+            why = f"[vehicle] has no {' or '.join(missing)}"
+        elif fraction is None:
+            why = f"[vehicle] has no {fraction_key}"
+        elif fraction == 0.0:
+            why = f"[vehicle] {fraction_key} = 0: no {manoeuvre} force on this axle"
+        if why is not None:
+            out.append(Metric(name, math.nan, "%", conv, "compliance", mode, note=why))
             continue
+        L, h = vehicle["wheelbase"], vehicle["cg_height"]
         dfz = M.per_wheel_weight_transfer(h, L, axle, manoeuvre)
         dz_w = (C @ _wrench_at_cp(np.array([0.0, 0.0, dfz]), np.zeros(3), cp, wc))[2]
         fx, where = M.per_wheel_longitudinal_force(fraction, manoeuvre, drive=vehicle.get("drive", "chassis"))
         at = cp if where == "contact_point" else wc
         dz_f = (C @ _wrench_at_cp(np.array([fx, 0.0, 0.0]), np.zeros(3), at, wc))[2]
-        name = {("front", "braking"): "anti_dive", ("rear", "braking"): "anti_lift",
-                ("front", "acceleration"): "anti_lift", ("rear", "acceleration"): "anti_squat"}[(axle, manoeuvre)]
-        out.append(Metric(name, M.anti_pitch_percent(dz_f, dz_w), "%",
-                          f"-100 dz_f / dz_w under {manoeuvre} ({axle} axle, fraction {fraction:g}, "
-                          f"force at the {where.replace('_', ' ')}); 100 % = no pitch deflection",
-                          "compliance", mode))
+        try:
+            value = M.anti_pitch_percent(dz_f, dz_w)
+            why = note
+        except ValueError as exc:
+            value, why = math.nan, str(exc)
+        out.append(Metric(name, value, "%", f"-100 dz_f / dz_w under {manoeuvre} ({axle} axle, fraction "
+                          f"{fraction:g}, force at the {where.replace('_', ' ')}); 100 % = no pitch deflection",
+                          "compliance", mode, note=why))
     return out
 
 
-def bounce_metrics(susp: Suspension, test: TestResult, *, mode: str) -> list:
-    """Metrics at design (0 mm) of a bounce test: exact rates from the tangent there."""
+_STEER_AXIS_METRICS = (
+    ("caster_deg", "caster", "deg", "+ when the axis top leans rearward"),
+    ("kpi_deg", "kpi", "deg", "+ when the axis top leans inboard"),
+    ("scrub_radius_mm", "scrub_radius", "mm", "+ when the axis meets the ground inboard of CP (Lotus: kingpin offset at ground)"),
+    ("mechanical_trail_mm", "mechanical_trail", "mm", "+ when the axis meets the ground ahead of CP (Lotus: castor offset at ground)"),
+    ("normal_trail_mm", "normal_trail", "mm", "+ when the side-view distance CP to axis is ahead, as mechanical trail (Lotus: mechanical trail)"),
+    ("kingpin_offset_wc_mm", "kingpin_offset_wc", "mm", "+ when the axis is inboard of WC at WC height (Lotus: kingpin offset at wheel centre)"),
+)
+
+
+def _screw_difference(susp: Suspension, ref: Equilibrium, h: float = GRADIENT_STEP_M) -> tuple:
+    """Rows at -h and +h of wheel travel [m] (rig-held, each with its linearisation): for
+    the rates that are second derivatives of the path (roll centre migration, the screw
+    axis's caster). Raises InputError when a point does not converge."""
+    rows = []
+    for t in (-h, h):
+        res = solve(susp, wheel_travel=t, warm_start=ref)
+        if not res.converged:
+            raise InputError(f"no equilibrium at {t * 1e3:+.1f} mm of wheel travel: {res.message}")
+        rows.append(corner_row(res, lin=Linearization(res, hold_wheel_centre=True), travel=True))
+    return rows
+
+
+def reference_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = None) -> list:
+    """Every metric "at design" of a corner, at its reference state: exact rates from the
+    tangent (bump steer, camber gain, motion ratio, wheel rate along the bounce test, track
+    change rate, kinematic roll centre), the steer axis (the ball-joint line of a double
+    wishbone or MacPherson, whose caster and KPI rates are exact too, with the compliant
+    screw axis as ``screw_*``; the screw axis elsewhere) and the second derivatives of the
+    path (roll centre migration, a screw axis's bump caster) by a +/-0.1 mm central
+    difference of the exact first derivatives."""
+    ref = ref if ref is not None else reference_state(susp)
+    lin = Linearization(ref, hold_wheel_centre=True)
+    r0 = corner_row(ref, lin=lin, travel=True)
+    cn = susp.corners[0]
+    bj = ball_joint_names(susp, cn)
+    note = reference_note(ref, mode)
     out = []
-    rows = test.rows
-    i0 = int(np.argmin([abs(r["wheel_travel_mm"]) for r in rows]))
-    r0 = rows[i0]
-    if not r0["converged"]:
-        return out
-    note = f"{mode} model, bounce test (rig holds the WC height, other loads zero), rig force {r0['rig_force_N']:.0f} N"
 
-    def add(name, key, unit, conv, scale=1.0, value=None):
-        v = r0.get(key, math.nan) * scale if value is None else value
-        out.append(Metric(name, float(v), unit, conv, "bounce", mode, note=note))
+    def add(name, value, unit, conv, extra=""):
+        why = note + (f"; {extra}" if extra else "")
+        if not math.isfinite(value) and "steer_axis_note" in r0 and ("caster" in name or "kpi" in name or "trail" in name
+                                                                     or "scrub" in name or "kingpin" in name or "pitch" in name):
+            why = r0["steer_axis_note"]
+        out.append(Metric(name, float(value), unit, conv, "bounce", mode, note=why))
 
-    add("bump_steer", "bump_steer_deg_per_m", "deg/m", "d toe / d z_wc at design; + toe-in in bump")
-    add("camber_gain", "camber_gain_deg_per_m", "deg/m", "d camber / d z_wc at design; + top outboard in bump")
-    add("spring_motion_ratio", "motion_ratio", "-", "d (spring compression) / d z_wc at design")
-    add("bounce_wheel_rate", "wheel_rate_N_per_mm", "N/mm", "d (rig force) / d z_wc along the bounce test at design")
-    add("roll_centre_height", "roll_centre_height_mm", "mm", "kinematic roll centre above ground: CP_z + v_y CP_y / v_z - CP_z; + above ground")
-    for key, name, unit, conv in (("caster_deg", "caster", "deg", "axis top leans rearward"),
-                                  ("kpi_deg", "kpi", "deg", "axis top leans inboard"),
-                                  ("scrub_radius_mm", "scrub_radius", "mm", "axis meets the ground inboard of CP (Lotus: kingpin offset at ground)"),
-                                  ("mechanical_trail_mm", "mechanical_trail", "mm", "axis meets the ground ahead of CP (Lotus: castor offset at ground)"),
-                                  ("normal_trail_mm", "normal_trail", "mm", "side-view distance CP to axis, as mechanical trail (Lotus: mechanical trail)"),
-                                  ("kingpin_offset_wc_mm", "kingpin_offset_wc", "mm", "axis inboard of WC at WC height (Lotus: kingpin offset at wheel centre)"),
-                                  ("steer_axis_pitch_mm_per_rad", "steer_axis_pitch", "mm/rad", "translation along the steer axis per radian of steer (instantaneous screw)")):
-        add(name, key, unit, "+ when " + conv if not conv.startswith("translation") else conv)
-    # gradients along the sweep, from the table (finite differences of the tangent values)
-    z = test.column("wheel_travel_mm")
-    tc = test.column("track_change_mm")
-    rc = test.column("roll_centre_height_mm")
-    if i0 > 0 and i0 < len(rows) - 1 and np.all(np.isfinite([tc[i0 - 1], tc[i0 + 1]])):
-        dz = (z[i0 + 1] - z[i0 - 1])
-        add("track_change_rate", None, "mm/m", "d (s CP_y) / d z_wc at design (central difference of the sweep); + track grows in bump",
-            value=(tc[i0 + 1] - tc[i0 - 1]) / dz * 1e3)
-        add("roll_centre_migration", None, "mm/mm", "d (roll centre height) / d z_wc at design (central difference of the sweep)",
-            value=(rc[i0 + 1] - rc[i0 - 1]) / dz)
+    g = r0.get
+    add("bump_steer", g("bump_steer_deg_per_m"), "deg/m", "d toe / d z_wc; + toe-in in bump", "exact, from the tangent")
+    add("camber_gain", g("camber_gain_deg_per_m"), "deg/m", "d camber / d z_wc; + top outboard in bump", "exact, from the tangent")
+    add("spring_motion_ratio", g("motion_ratio"), "-", "d (spring compression) / d z_wc", "exact, from the tangent")
+    add("bounce_wheel_rate", g("wheel_rate_N_per_mm"), "N/mm", "d (rig force) / d z_wc along the bounce test; + resists bump",
+        "exact, from the tangent")
+    add("track_change_rate", g("track_change_rate_mm_per_m"), "mm/m", "d (s CP_y) / d z_wc; + track grows in bump",
+        "exact, from the tangent")
+    add("roll_centre_height", g("roll_centre_height_mm"), "mm", "kinematic roll centre above ground, v_y CP_y / v_z; + above ground",
+        "exact, from the tangent")
+    which = ("ball-joint line (" + " to ".join(bj) + ")") if bj else "instantaneous screw axis for a rack input, spring lengths held"
+    for key, name, unit, conv in _STEER_AXIS_METRICS:
+        add(name, g(key, math.nan), unit, conv, f"steer axis: {which}")
+    if bj is None:
+        add("steer_axis_pitch", g("steer_axis_pitch_mm_per_rad", math.nan), "mm/rad",
+            "translation along the steer axis per radian of steer (instantaneous screw); + right-handed",
+            f"steer axis: {which}")
+    else:
+        for key, name, unit, conv in _STEER_AXIS_METRICS:
+            add("screw_" + name, g("screw_" + key, math.nan), unit, conv,
+                "instantaneous screw axis of the knuckle for a rack input, spring lengths held")
+        add("screw_pitch", g("screw_pitch_mm_per_rad", math.nan), "mm/rad",
+            "translation along the screw axis per radian of steer; + right-handed",
+            "instantaneous screw axis of the knuckle for a rack input, spring lengths held")
+        add("screw_axis_angle", g("screw_axis_angle_deg", math.nan), "deg",
+            "angle between the screw axis and the ball-joint line (>= 0)", "")
+        add("bump_caster", g("bump_caster_deg_per_m"), "deg/m", "d caster / d z_wc; + axis top leans further rearward in bump",
+            "ball-joint line, exact from the joints' velocities")
+        add("bump_kpi", g("bump_kpi_deg_per_m"), "deg/m", "d KPI / d z_wc; + axis top leans further inboard in bump",
+            "ball-joint line, exact from the joints' velocities")
+    try:
+        lo, hi = _screw_difference(susp, ref)
+        h2 = 2 * GRADIENT_STEP_M
+        add("roll_centre_migration", (hi["roll_centre_height_mm"] - lo["roll_centre_height_mm"]) / (h2 * 1e3), "mm/mm",
+            "d (roll centre height) / d z_wc; + roll centre rises relative to the ground in bump",
+            "central difference at +/-0.1 mm of the exact roll-centre height (a second derivative of the path)")
+        if bj is None:
+            c_lo, c_hi = lo.get("caster_deg", math.nan), hi.get("caster_deg", math.nan)
+            add("bump_caster", (c_hi - c_lo) / h2, "deg/m", "d caster / d z_wc; + axis top leans further rearward in bump",
+                "central difference at +/-0.1 mm of the linearised screw axis (a second derivative of the path)")
+    except InputError as exc:
+        out.append(Metric("roll_centre_migration", math.nan, "mm/mm", "d (roll centre height) / d z_wc", "bounce", mode,
+                          note=str(exc)))
+        if bj is None:
+            out.append(Metric("bump_caster", math.nan, "deg/m", "d caster / d z_wc", "bounce", mode, note=str(exc)))
     return out
+
+
+def bounce_metrics(susp: Suspension, test: TestResult | None = None, *, mode: str,
+                   ref: Equilibrium | None = None) -> list:
+    """The metrics at design: :func:`reference_metrics` (the bounce test's design row is
+    the reference state; ``test`` is not needed and kept for callers that pass it)."""
+    return reference_metrics(susp, mode=mode, ref=ref)
 
 
 def bump_caster(susp: Suspension, *, mode: str) -> Metric:
-    """d caster / d z_wc at design [deg/m] by a central difference of the linearised steer
-    axis at +/-0.1 mm (the steer axis is itself a first derivative)."""
-    vals = []
-    for t in (-GRADIENT_STEP_M, GRADIENT_STEP_M):
-        res = solve(susp, wheel_travel=t)
-        if not res.converged:
-            return Metric("bump_caster", math.nan, "deg/m", "d caster / d z_wc; + axis top leans further rearward in bump",
-                          "bounce", mode, note=res.message)
-        try:
-            ax = Linearization(res).steer_axis()
-        except KcsuspError as exc:
-            return Metric("bump_caster", math.nan, "deg/m", "d caster / d z_wc; + axis top leans further rearward "
-                          "in bump", "bounce", mode, note=str(exc))
-        vals.append(math.degrees(M.caster(ax.direction)))
-    return Metric("bump_caster", (vals[1] - vals[0]) / (2 * GRADIENT_STEP_M), "deg/m",
-                  "d caster / d z_wc at design; + axis top leans further rearward in bump", "bounce", mode,
-                  note="central difference of the linearised steer axis at +/-0.1 mm")
+    """d caster / d z_wc at design [deg/m] (see :func:`reference_metrics`)."""
+    for m in reference_metrics(susp, mode=mode):
+        if m.name == "bump_caster":
+            return m
+    return Metric("bump_caster", math.nan, "deg/m", "d caster / d z_wc", "bounce", mode, note="no steer axis")
 
 
 def sweep_slope(test: TestResult, y: str, *, x0: float = 0.0) -> float:
-    """Central-difference slope d y / d x of a sweep at its point nearest ``x0``."""
+    """Central-difference slope d y / d x of a sweep at its point nearest ``x0`` (a check;
+    the report's rates come from the tangent)."""
     x = np.array([r[test.x] for r in test.rows], float)
     yv = test.column(y)
     i = int(np.argmin(np.abs(x - x0)))
@@ -506,20 +834,55 @@ def sweep_slope(test: TestResult, y: str, *, x0: float = 0.0) -> float:
 
 # ---------------------------------------------------------------------- axle tests
 
-def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
+def _track(axle: Suspension) -> float:
+    return float(_design_cp(axle, axle.corner("left"))[1] - _design_cp(axle, axle.corner("right"))[1])
+
+
+def axle_roll_centre(res: Equilibrium) -> tuple:
+    """Kinematic roll centre of an axle at a rig-held equilibrium [m]: the front-view
+    intersection of the lines through each contact point normal to its velocity for
+    parallel wheel travel there (both rigs moving together, so an anti-roll bar takes no
+    part, as in the corner's bounce test). Returns (height above the ground line through
+    both contact points, + above; lateral position from the midpoint of the contact points
+    along that line, + left). Equal to the corner's ``v_y CP_y / v_z`` on a symmetric axle
+    at design."""
+    lin = Linearization(res, hold_wheel_centre=True, corner="left")
+    lin_r = Linearization(res, hold_wheel_centre=True, corner="right")
+    dc = np.zeros((lin.J.shape[0], 1))
+    dc[lin.row("rig.left")] = dc[lin.row("rig.right")] = 1.0
+    dv = lin.response(dc=dc)[:, 0]
+    A, b, cps = [], [], []
+    for side, lc in (("left", lin), ("right", lin_r)):
+        cp = res.corner(side).contact_point
+        v = lc.contact_point_jacobian() @ dv
+        A.append(v[1:3])
+        b.append(v[1:3] @ cp[1:3])
+        cps.append(cp[1:3])
+    p = np.linalg.solve(np.array(A), np.array(b))
+    g = cps[0] - cps[1]
+    g = g / np.linalg.norm(g)
+    n = np.array([-g[1], g[0]])
+    if n[1] < 0:
+        n = -n
+    mid = 0.5 * (cps[0] + cps[1])
+    return float((p - mid) @ n), float((p - mid) @ g)
+
+
+def roll(axle: Suspension, *, angles_deg=ROLL_DEG, ref: Equilibrium | None = None, progress=None) -> TestResult:
     """Opposite wheel travel at constant total vertical load: for each body-roll angle phi
     the rig holds ``z_left = h + (t/2) tan(phi)``, ``z_right = h - (t/2) tan(phi)`` (t the
     design track), with the heave ``h`` found so that the two rig forces add up to their
-    value at phi = 0. Positive phi lifts the left wheel relative to the body (bump on the
-    left, rebound on the right)."""
+    value at the reference state. Positive phi lifts the left wheel relative to the body
+    (bump on the left, rebound on the right): the roll of a right-hand turn. Rows carry
+    the axle's kinematic roll centre (:func:`axle_roll_centre`)."""
     if not axle.is_axle:
         raise InputError("the roll test needs an axle (kcsusp.axle.load_axle)")
-    cl, cr = axle.corner("left"), axle.corner("right")
-    t = float(_design_cp(axle, cl)[1] - _design_cp(axle, cr)[1])
-    base = solve(axle, wheel_travel={"left": 0.0, "right": 0.0})
-    if not base.converged:
+    t = _track(axle)
+    try:
+        base = ref if ref is not None else reference_state(axle)
+    except InputError as exc:
         return TestResult(f"roll_{axle.mode}", "roll", axle.mode, axle.name, "roll_deg",
-                          [_nan_row({"roll_deg": a}, base) for a in angles_deg])
+                          [_nan_row({"roll_deg": a}, None, str(exc)) for a in angles_deg])
     total0 = base.corner("left").rig_force + base.corner("right").rig_force
     order, i0 = _outward(angles_deg)
     out = [None] * len(angles_deg)
@@ -554,6 +917,13 @@ def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
                                          "track_change_mm"))
             row["roll_moment_Nm"] = 0.5 * t * (row["left_rig_force_N"] - row["right_rig_force_N"])
             row["total_vertical_load_N"] = row["left_rig_force_N"] + row["right_rig_force_N"]
+            row["left_camber_ground_deg"] = row["left_camber_deg"] + angles_deg[i]
+            row["right_camber_ground_deg"] = row["right_camber_deg"] - angles_deg[i]
+            try:
+                hrc, yrc = axle_roll_centre(res)
+                row["roll_centre_height_mm"], row["roll_centre_y_mm"] = hrc * 1e3, yrc * 1e3
+            except (np.linalg.LinAlgError, KcsuspError):
+                row["roll_centre_height_mm"] = row["roll_centre_y_mm"] = math.nan
             out[i] = row
             eqs[i] = res
             warm["up" if i >= i0 else "down"] = res
@@ -562,56 +932,116 @@ def roll(axle: Suspension, *, angles_deg=ROLL_DEG, progress=None) -> TestResult:
     return TestResult(f"roll_{axle.mode}", "roll", axle.mode, axle.name, "roll_deg", out, eqs)
 
 
-def roll_metrics(axle: Suspension, test: TestResult, *, mode: str) -> list:
+def _steer_word(value: float, axle_name: str) -> str:
+    """Understeer / oversteer for an axle steer rate with + = the axle steers out of the turn."""
+    if value == 0.0 or not math.isfinite(value):
+        return "neutral"
+    out_of_turn = value > 0
+    return "understeer" if out_of_turn == (axle_name == "front") else "oversteer"
+
+
+def _axle_name(vehicle) -> tuple:
+    axle = (vehicle or {}).get("axle")
+    return (axle, "") if axle else ("front", " (front axle assumed: no [vehicle] axle)")
+
+
+def roll_metrics(axle: Suspension, test: TestResult | None = None, *, mode: str, ref: Equilibrium | None = None,
+                 vehicle=None) -> list:
+    """Roll metrics at the axle's reference state, exact from its linearisation (both rigs
+    held, the heave that keeps the total vertical load): roll stiffness, each wheel's roll
+    steer and roll camber (to the body and to the ground), the axle's roll steer with its
+    understeer / oversteer sense, and the force-based roll centre. Positive roll is that of
+    a right-hand turn (left wheel in bump relative to the body)."""
     out = []
-    note = "roll test: opposite wheel travel at constant total vertical load; chassis fixed"
-    for name, col, unit, conv in (
-            ("roll_stiffness", "roll_moment_Nm", "N*m/deg", "d (roll moment) / d (roll angle), roll moment = t/2 (F_left - F_right); + resists roll"),
-            ("roll_steer_left", "left_toe_deg", "deg/deg", "left toe change per degree of roll (left wheel up); + toe-in"),
-            ("roll_steer_right", "right_toe_deg", "deg/deg", "right toe change per degree of roll (left wheel up); + toe-in"),
-            ("roll_camber_left", "left_camber_deg", "deg/deg", "left camber (to the body) per degree of roll (left wheel up); + top outboard"),
-            ("roll_camber_right", "right_camber_deg", "deg/deg", "right camber (to the body) per degree of roll (left wheel up); + top outboard")):
-        out.append(Metric(name, sweep_slope(test, col), unit, conv, "roll", mode, note=note + "; central difference at 0 deg"))
+    try:
+        ref = ref if ref is not None else reference_state(axle)
+    except InputError as exc:
+        return [Metric("roll_stiffness", math.nan, "N*m/deg", "", "roll", mode, note=str(exc))]
+    note = reference_note(ref, mode) + "; exact, from the linearisation (heave at constant total vertical load)"
+    t = _track(axle)
+    lins = {s: Linearization(ref, hold_wheel_centre=True, corner=s) for s in ("left", "right")}
+    lin = lins["left"]
+    lins["right"]._lu = lin._factor()
+    dvs, kr = [], np.zeros((2, 2))
+    for j, side in enumerate(("left", "right")):
+        dv, dlam = lin.travel_response(side, multipliers=True)
+        dvs.append(dv)
+        kr[:, j] = [-dlam[lin.row("rig.left")], -dlam[lin.row("rig.right")]]
+    x = np.array([0.5 * t, -0.5 * t])  # per rad of roll
+    hv = -kr.sum(axis=0) @ x / kr.sum()  # heave keeping the total rig force
+    x = x + hv
+    dv = dvs[0] * x[0] + dvs[1] * x[1]
+    dF = kr @ x
+    per_deg = math.pi / 180.0
+    axle_name, assumed = _axle_name(vehicle)
+    rates = {}
+    for side in ("left", "right"):
+        lc = lins[side]
+        rot = lc.E[3:] @ dv
+        rates[side] = (math.degrees(lc.toe_gradient() @ rot) * per_deg, math.degrees(lc.camber_gradient() @ rot) * per_deg)
+
+    def add(name, value, unit, conv, corner="", extra=""):
+        out.append(Metric(name, value, unit, conv, "roll", mode, corner=corner, note=note + extra))
+
+    add("roll_stiffness", 0.5 * t * (dF[0] - dF[1]) * per_deg, "N*m/deg",
+        "d (roll moment) / d (roll angle), roll moment = t/2 (F_left - F_right); + resists roll")
+    for side, s_ground in (("left", 1.0), ("right", -1.0)):
+        toe_r, cam_r = rates[side]
+        add(f"roll_steer_{side}", toe_r, "deg/deg", f"{side} toe change per degree of roll (left wheel up); + toe-in", side)
+        add(f"roll_camber_{side}", cam_r, "deg/deg", f"{side} camber to the body per degree of roll (left wheel up); "
+            "+ top outboard", side)
+        add(f"roll_camber_ground_{side}", cam_r + s_ground, "deg/deg", f"{side} camber to the ground per degree of "
+            "body roll (left wheel up relative to the body, i.e. the body rolls toward the left); + top outboard", side)
+    axle_steer_rate = 0.5 * (-rates["left"][0] + rates["right"][0])  # steer about +z: left = -toe, right = +toe
+    add("roll_steer", axle_steer_rate, "deg/deg", "axle steer angle (mean wheel rotation about +z) per degree of "
+        "roll in the turn it comes from; + steers out of the turn (understeer on a front axle, oversteer on a rear one)",
+        extra=f"; {_steer_word(axle_steer_rate, axle_name)} on this {axle_name} axle{assumed}")
     # force-based roll centre from the jacking of a lateral force at both contact points
     try:
-        res = solve(axle, wheel_travel={"left": 0.0, "right": 0.0})
-        lin = Linearization(res, hold_wheel_centre=True)
         df = np.zeros((axle.nv, 1))
         ys = []
         for side in ("left", "right"):
-            lin_c = Linearization(res, hold_wheel_centre=True, corner=side)
-            cp = res.corner(side).contact_point
-            Jcp = lin_c.E[:3] - skew(cp - lin_c.wc) @ lin_c.E[3:]  # material CP velocity
+            lc = lins[side]
+            cp = ref.corner(side).contact_point
+            Jcp = lc.E[:3] - skew(cp - lc.wc) @ lc.E[3:]  # material CP velocity
             df[:, 0] += Jcp.T @ np.array([0.0, 1.0, 0.0])  # +1 N of Fy at this contact point
             ys.append(cp[1])
         _, dlam = lin.response(df=df, multipliers=True)
         dfz = [-dlam[lin.row(f"rig.{s}"), 0] for s in ("left", "right")]
         h = -(ys[0] * dfz[0] + ys[1] * dfz[1]) / 2.0
-        out.append(Metric("force_roll_centre_height", h * 1e3, "mm",
-                          "height above ground where a lateral force on the axle produces the suspension's "
-                          "jacking moment: -sum(y_i dFz_i) / (2 dFy) for equal lateral forces at both contact points "
-                          "with the rig holding both wheel centres; + above ground", "roll", mode))
+        add("force_roll_centre_height", h * 1e3, "mm", "height above ground where a lateral force on the axle produces "
+            "the suspension's jacking moment: -sum(y_i dFz_i) / (2 dFy) for equal lateral forces at both contact points "
+            "with the rig holding both wheel centres; + above ground")
     except (KcsuspError, ValueError) as exc:
         out.append(Metric("force_roll_centre_height", math.nan, "mm", "", "roll", mode, note=str(exc)))
     return out
 
 
-def axle_steer(axle: Suspension, vehicle: dict, *, n=17, progress=None) -> TestResult:
-    """Rack lock to lock on the axle at design height; each wheel's steer angle
-    (rotation about +z: left wheel = -toe, right wheel = +toe) and the Ackermann
-    percentage ``100 (d_in - d_out) / (d_in - d_out,Ackermann)`` with the wheelbase of the
-    vehicle block and the design track."""
+def _ackermann_outer(d_in_deg: float, L: float, t: float) -> float:
+    """Ackermann outer angle [deg] for the inner angle [deg]: cot(d_out) = cot(d_in) + t / L."""
+    if d_in_deg == 0.0:
+        return 0.0
+    return math.degrees(math.atan(L / (L / math.tan(math.radians(d_in_deg)) + t)))
+
+
+def axle_steer(axle: Suspension, vehicle: dict, *, n=STEER_POINTS, progress=None) -> TestResult:
+    """Rack lock to lock on the axle at design height (both rigs), by handwheel angle with
+    ``[vehicle] rack_ratio``; each wheel's steer angle (rotation about +z: left wheel =
+    -toe, right wheel = +toe), the inner and outer angles of the turn, the Ackermann outer
+    angle for the inner one (``cot d_out = cot d_in + t / L``, wheelbase of the vehicle
+    block, design track) and the Ackermann error ``d_out - d_out,Ackermann`` at each angle."""
     lim = axle.rack.travel_limit
     racks = list(np.linspace(-lim, lim, n))
     L = (vehicle or {}).get("wheelbase")
-    t = float(_design_cp(axle, axle.corner("left"))[1] - _design_cp(axle, axle.corner("right"))[1])
+    ratio = (vehicle or {}).get("rack_ratio")
+    t = _track(axle)
     order, i0 = _outward(racks)
     rows = [None] * n
     warm = {}
     for i in order:
         start = warm.get("up" if i >= i0 else "down", warm.get("centre"))
         res = solve(axle, rack_travel=racks[i], wheel_travel={"left": 0.0, "right": 0.0}, warm_start=start)
-        extra = {"rack_mm": racks[i] * 1e3}
+        extra = _steer_extra(racks[i], ratio)
         if not res.converged:
             rows[i] = _nan_row(extra, res)
         else:
@@ -620,40 +1050,72 @@ def axle_steer(axle: Suspension, vehicle: dict, *, n=17, progress=None) -> TestR
             dl = -math.degrees(res.corner("left").toe)
             dr = math.degrees(res.corner("right").toe)
             row["left_steer_deg"], row["right_steer_deg"] = dl, dr
-            row["ackermann_percent"] = math.nan
-            if L and abs(dl) > 1.0 and abs(dr) > 1.0 and dl * dr > 0:
-                d_in, d_out = (dl, dr) if dl > 0 else (-dr, -dl)  # left turn: inner = left
-                d_in_r = math.radians(d_in)
-                d_out_ack = math.degrees(math.atan(L / (L / math.tan(d_in_r) + t)))
-                row["ackermann_percent"] = 100.0 * (d_in - d_out) / (d_in - d_out_ack)
+            left_turn = dl + dr >= 0.0
+            d_in, d_out = (dl, dr) if left_turn else (-dr, -dl)
+            row["turn"] = "left" if dl + dr > 0 else ("right" if dl + dr < 0 else "straight")
+            row["inner_steer_deg"], row["outer_steer_deg"] = d_in, d_out
+            if L:
+                ideal = _ackermann_outer(d_in, L, t)
+                row["ackermann_outer_steer_deg"] = ideal
+                row["ackermann_error_deg"] = d_out - ideal
             rows[i] = row
             warm["up" if i >= i0 else "down"] = res
             if i == i0:
                 warm["centre"] = res
         if progress is not None:
             progress.update(1)
-    return TestResult(f"axle_steer_{axle.mode}", "axle_steer", axle.mode, axle.name, "rack_mm", rows)
+    return TestResult(f"axle_steer_{axle.mode}", "axle_steer", axle.mode, axle.name,
+                      "handwheel_deg" if ratio else "rack_mm", rows)
 
 
-def axle_load_sweep(axle: Suspension, kind: str, *, values=None, progress=None) -> TestResult:
-    """Parallel and opposed static load tests on the axle, design vertical loads held, both
-    wheels free. ``kind="lateral"``: Fy at both contact points, parallel (same direction) or
-    opposed (left +F, right -F: both outward for F > 0). ``kind="braking"``: braking force at
-    both contact points (Fx = -F), parallel, or opposed (left braking, right driving)."""
+def ackermann_metrics(test: TestResult, vehicle: dict, *, mode: str) -> list:
+    """Ackermann at each end of the rack (the larger inner angle): the percentage
+    ``100 (d_in - d_out) / (d_in - d_out,Ackermann)`` (meaningful only at large angles) and
+    the error ``d_out - d_out,Ackermann`` [deg]."""
+    L = (vehicle or {}).get("wheelbase")
+    conv_e = "outer wheel angle minus the Ackermann outer angle for the same inner angle; + outer wheel steers more (toward parallel steer)"
+    conv_p = "100 (d_in - d_out) / (d_in - d_out,Ackermann); 100 % = Ackermann, 0 % = parallel steer"
+    good = [r for r in test.rows if r["converged"]]
+    if not L or not good:
+        why = "no [vehicle] wheelbase" if not L else "no converged point of the axle steer test"
+        return [Metric("ackermann_error_at_lock", math.nan, "deg", conv_e, "axle_steer", mode, note=why),
+                Metric("ackermann_at_lock", math.nan, "%", conv_p, "axle_steer", mode, note=why)]
+    r = max(good, key=lambda row: row["inner_steer_deg"])
+    d_in, d_out, ideal = r["inner_steer_deg"], r["outer_steer_deg"], r["ackermann_outer_steer_deg"]
+    where = (f"at rack {r['rack_mm']:+.1f} mm ({r['turn']} turn, inner wheel {d_in:.2f} deg, outer {d_out:.2f} deg, "
+             f"Ackermann outer {ideal:.2f} deg)")
+    pct = 100.0 * (d_in - d_out) / (d_in - ideal) if d_in - ideal != 0.0 else math.nan
+    return [Metric("ackermann_error_at_lock", d_out - ideal, "deg", conv_e, "axle_steer", mode, note=where),
+            Metric("ackermann_at_lock", pct, "%", conv_p, "axle_steer", mode,
+                   note=where if math.isfinite(pct) else "no steer at lock")]
+
+
+def axle_load_sweep(axle: Suspension, kind: str, *, values=None, ref: Equilibrium | None = None,
+                    progress=None) -> TestResult:
+    """Parallel and opposed static load tests on the axle on top of its reference state
+    (each rig force kept as a dead load at its wheel centre), both wheels free.
+    ``kind="lateral"``: Fy at both contact points, parallel (same direction) or opposed
+    (left +F, right -F: both outward for F > 0). ``kind="braking"``: braking force at both
+    contact points (Fx = -F), parallel, or opposed (left braking, right driving)."""
     if kind not in ("lateral", "braking"):
         raise InputError(f"axle load sweep kind must be 'lateral' or 'braking', got {kind!r}")
-    values = list(values if values is not None else (LATERAL_N if kind == "lateral" else BRAKING_N))
-    fz = {c.name: design_load(axle, c) for c in axle.corners}
+    if values is None:
+        values = DEFAULT_RANGES.lateral_values(axle) if kind == "lateral" else DEFAULT_RANGES.braking_values(axle)
+    values = list(values)
+    try:
+        ref = ref if ref is not None else reference_state(axle)
+    except InputError as exc:
+        rows = [_nan_row({f"{kind}_force_N": v, "arrangement": a}, None, str(exc))
+                for a in ("parallel", "opposed") for v in values]
+        return TestResult(f"axle_{kind}_{axle.mode}", f"axle_{kind}", axle.mode, axle.name, f"{kind}_force_N", rows)
     rows = []
     for arrangement in ("parallel", "opposed"):
         def loads(v):
             out = {}
             for c in axle.corners:
                 sign = 1.0 if (arrangement == "parallel" or c.name == "left") else -1.0
-                if kind == "lateral":
-                    out[c.name] = WheelLoad.from_engineering(fy=sign * v, fz=fz[c.name])
-                else:
-                    out[c.name] = WheelLoad.from_engineering(fx=-sign * v, fz=fz[c.name])
+                kw = dict(fy=sign * v) if kind == "lateral" else dict(fx=-sign * v)
+                out[c.name] = dead_load(ref, c.name, **kw)
             return out
 
         order, i0 = _outward(values)
@@ -676,17 +1138,18 @@ def axle_load_sweep(axle: Suspension, kind: str, *, values=None, progress=None) 
     return TestResult(f"axle_{kind}_{axle.mode}", f"axle_{kind}", axle.mode, axle.name, f"{kind}_force_N", rows)
 
 
-def axle_compliance_metrics(axle: Suspension, *, mode: str) -> tuple:
-    """12x12 axle compliance at the design loads and the parallel / opposed lateral and
-    braking compliances and steers of the left wheel from it."""
-    loads = {c.name: WheelLoad.from_engineering(fz=design_load(axle, c)) for c in axle.corners}
-    eq = solve(axle, load=loads)
-    if not eq.converged:
-        raise InputError(f"no axle equilibrium under the design loads: {eq.message}")
-    lin = Linearization(eq, corner="left")
+def axle_compliance_metrics(axle: Suspension, *, mode: str, ref: Equilibrium | None = None, vehicle=None) -> tuple:
+    """12x12 axle compliance at the axle's reference state (both rigs released, their
+    forces kept as dead loads at the wheel centres) and from it the parallel / opposed
+    lateral and braking compliances and steers of the left wheel, the axle's lateral force
+    steer (understeer / oversteer) and the rack force per lateral force."""
+    ref = ref if ref is not None else reference_state(axle)
+    note = reference_note(ref, mode) + "; rigs released, their forces kept as dead loads at the wheel centres"
+    lin = Linearization(ref, corner="left")
+    lin_r = Linearization(ref, corner="right")
     C = lin.compliance_matrix()
-    tg = lin.toe_gradient()
-    wl, wr = eq.corner("left"), eq.corner("right")
+    tg, tg_r = lin.toe_gradient(), lin_r.toe_gradient()
+    wl, wr = ref.corner("left"), ref.corner("right")
     out = []
     for name, fl, fr, conv in (
             ("parallel_lateral_compliance", [0, 1e3, 0], [0, 1e3, 0], "both contact points +1 kN Fy"),
@@ -699,65 +1162,104 @@ def axle_compliance_metrics(axle: Suspension, *, mode: str) -> tuple:
         comp = x[1] if "lateral" in name else x[0]
         out.append(Metric(name, comp * 1e3, "mm/kN", f"left WC {'lateral' if 'lateral' in name else 'longitudinal'} "
                           f"displacement, {conv}; + toward +{'y' if 'lateral' in name else 'x'}", "axle_compliance",
-                          mode, corner="left"))
+                          mode, corner="left", note=note))
         out.append(Metric(name.replace("compliance", "steer"), math.degrees(tg @ x[3:6]), "deg/kN",
-                          f"left toe change, {conv}; + toe-in", "axle_compliance", mode, corner="left"))
+                          f"left toe change, {conv}; + toe-in", "axle_compliance", mode, corner="left", note=note))
+        if name == "parallel_lateral_compliance":
+            # +Fy on both wheels: a left-hand turn's cornering force; steer out of the turn is about -z
+            d_axle = 0.5 * (-math.degrees(tg @ x[3:6]) + math.degrees(tg_r @ x[9:12]))
+            axle_name, assumed = _axle_name(vehicle)
+            out.append(Metric("axle_lateral_force_steer", -d_axle, "deg/kN", "axle steer angle (mean wheel rotation "
+                              "about +z) per +1 kN of cornering force at each contact point; + steers out of the turn "
+                              "(understeer on a front axle, oversteer on a rear one)", "axle_compliance", mode,
+                              note=f"{note}; {_steer_word(-d_axle, axle_name)} on this {axle_name} axle{assumed}"))
+            if axle.rack is not None:
+                dv, dlam = lin.response(df=(np.vstack([lin.E, lin_r.E]).T @ w)[:, None], multipliers=True)
+                frk = _rack_force_response(lin, dv[:, 0], dlam[:, 0])
+                if frk is not None:
+                    out.append(Metric("axle_rack_force_per_lateral_force", frk, "N/kN", "force the steering (or "
+                                      "toe-link mount) applies to the rack along its +travel direction per +1 kN Fy at "
+                                      "each contact point", "axle_compliance", mode, note=note))
     return out, C
 
 
 # ---------------------------------------------------------------------- the whole suite
 
+def is_rear(vehicle) -> bool:
+    return (vehicle or {}).get("axle") == "rear"
+
+
 def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_TESTS, vehicle=None,
-              progress=None) -> tuple:
-    """Every requested test and metric of one model in one mode. Returns (tests dict,
-    metrics list, compliance dict, notes)."""
+              progress=None, ranges: Ranges | None = None, load: WheelLoad | None = None) -> tuple:
+    """Every requested test and metric of one model in one mode, from the mode's reference
+    state. ``ranges``: the test ranges (default scaled to the model); ``load``: take the
+    compliance metrics at the free equilibrium under this total load instead. Returns
+    (tests dict, metrics list, compliance dict, notes)."""
     mode = corner.mode
+    ranges = ranges or DEFAULT_RANGES
     out_tests, out_metrics, comp, notes = {}, [], {}, []
     unknown = [t for t in tests if t not in ALL_TESTS]
     if unknown:
         raise InputError(f"unknown test(s) {unknown} (known: {', '.join(ALL_TESTS)})")
-    runners = {"bounce": bounce, "steer": steer, "lateral": lateral, "braking": braking, "traction": traction,
-               "aligning": aligning, "load_cases": load_cases}
+    rear = is_rear(vehicle)
+    try:
+        ref = reference_state(corner)
+    except InputError as exc:
+        notes.append(f"{mode}: {exc}; no tests from it")
+        return out_tests, out_metrics, comp, notes
+    runners = {
+        "bounce": lambda: bounce(corner, travels_mm=ranges.bounce_mm(corner), progress=progress),
+        "steer": lambda: steer(corner, vehicle=vehicle, progress=progress),
+        "lateral": lambda: lateral(corner, values=ranges.lateral_values(corner), ref=ref, progress=progress),
+        "braking": lambda: braking(corner, values=ranges.braking_values(corner), ref=ref, progress=progress),
+        "traction": lambda: traction(corner, values=ranges.traction_values(corner), ref=ref, progress=progress),
+        "aligning": lambda: aligning(corner, values=ranges.aligning_values(corner), ref=ref, progress=progress),
+        "load_cases": lambda: load_cases(corner, progress=progress)}
     for name in tests:
         if name in runners:
-            if name == "steer" and corner.rack is None:
-                notes.append(f"steer test skipped: model '{corner.name}' has no steering rack")
+            if name == "steer" and (corner.rack is None or rear):
+                notes.append(f"steer test skipped: model '{corner.name}' "
+                             + ("is a rear axle ([vehicle] axle = \"rear\": its rack is a toe link)" if rear
+                                else "has no steering rack"))
                 continue
-            tr = runners[name](corner, progress=progress)
+            tr = runners[name]()
             out_tests[tr.name] = tr
-            if name == "steer" and (vehicle or {}).get("rack_ratio"):
-                # handwheel angle from the rack ratio [m of rack per rad of handwheel]
-                for row in tr.rows:
-                    row["handwheel_deg"] = math.degrees(row["rack_mm"] * 1e-3 / vehicle["rack_ratio"])
-            if name == "bounce":
-                out_metrics += bounce_metrics(corner, tr, mode=mode)
-                out_metrics.append(bump_caster(corner, mode=mode))
+            for row in tr.rows:
+                if not row["converged"] and row.get("limit"):
+                    what = row.get("case") or f"{tr.x} = {row.get(tr.x)}"
+                    notes.append(f"{mode} {name} {what} folds (the softer car cannot carry it): {row['limit']}")
+    if "bounce" in tests:
+        out_metrics += reference_metrics(corner, mode=mode, ref=ref)
     try:
-        ms, C, eq = compliance_metrics(corner, mode=mode)
+        ms, C, eq = compliance_metrics(corner, mode=mode, ref=ref, load=load)
         out_metrics += ms
         comp["corner"] = C
-        out_metrics += anti_metrics(corner, C, eq, vehicle or {}, mode=mode)
+        out_metrics += anti_metrics(corner, C, eq, vehicle or {}, mode=mode, note=ms[0].note if ms else "")
     except KcsuspError as exc:
         notes.append(f"{mode}: compliance matrix not available: {exc}")
     if axle is not None:
+        try:
+            aref = reference_state(axle)
+        except InputError as exc:
+            notes.append(f"{mode}: axle: {exc}; no axle tests")
+            return out_tests, out_metrics, comp, notes
         if "roll" in tests:
-            tr = roll(axle, progress=progress)
+            tr = roll(axle, ref=aref, progress=progress)
             out_tests[tr.name] = tr
-            out_metrics += roll_metrics(axle, tr, mode=mode)
+            out_metrics += roll_metrics(axle, tr, mode=mode, ref=aref, vehicle=vehicle)
         for kind in ("lateral", "braking"):
             if f"axle_{kind}" in tests:
-                tr = axle_load_sweep(axle, kind, progress=progress)
+                vals = ranges.lateral_values(axle) if kind == "lateral" else ranges.braking_values(axle)
+                tr = axle_load_sweep(axle, kind, values=vals, ref=aref, progress=progress)
                 out_tests[tr.name] = tr
-        if "axle_steer" in tests and axle.rack is not None:
+        if "axle_steer" in tests and axle.rack is not None and not rear:
             tr = axle_steer(axle, vehicle, progress=progress)
             out_tests[tr.name] = tr
-            ack = [r["ackermann_percent"] for r in tr.rows if r["converged"] and math.isfinite(r.get("ackermann_percent", math.nan))]
-            if ack:
-                out_metrics.append(Metric("ackermann_at_lock", float(tr.rows[-1].get("ackermann_percent", math.nan)),
-                                          "%", "100 (d_in - d_out) / (d_in - d_out,Ackermann) at full rack travel "
-                                          "(left turn); 100 % = Ackermann, 0 % = parallel steer", "axle_steer", mode))
+            out_metrics += ackermann_metrics(tr, vehicle, mode=mode)
+        elif "axle_steer" in tests and rear and mode == "kinematic":
+            notes.append("axle steer (Ackermann) test skipped: a rear axle ([vehicle] axle = \"rear\")")
         try:
-            ms, C12 = axle_compliance_metrics(axle, mode=mode)
+            ms, C12 = axle_compliance_metrics(axle, mode=mode, ref=aref, vehicle=vehicle)
             out_metrics += ms
             comp["axle"] = C12
         except KcsuspError as exc:
@@ -765,18 +1267,20 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
     return out_tests, out_metrics, comp, notes
 
 
-def points_in(tests, corner: Suspension, axle: Suspension | None) -> int:
+def points_in(tests, corner: Suspension, axle: Suspension | None, *, vehicle=None, ranges: Ranges | None = None) -> int:
     """How many equilibria ``run_suite`` will solve in its sweeps (for a progress bar)."""
+    ranges = ranges or DEFAULT_RANGES
+    rear = is_rear(vehicle)
     n = 0
-    sizes = {"bounce": len(BOUNCE_MM), "steer": 17, "lateral": len(LATERAL_N), "braking": len(BRAKING_N),
-             "traction": len(TRACTION_N), "aligning": len(ALIGNING_NM), "load_cases": len(LOAD_CASES)}
+    sizes = {"bounce": BOUNCE_POINTS, "steer": STEER_POINTS, "lateral": FORCE_POINTS, "braking": FORCE_POINTS,
+             "traction": FORCE_POINTS, "aligning": ALIGNING_POINTS, "load_cases": len(LOAD_CASES)}
     for t in tests:
-        if t in sizes and not (t == "steer" and corner.rack is None):
+        if t in sizes and not (t == "steer" and (corner.rack is None or rear)):
             n += sizes[t]
         elif axle is not None and t == "roll":
             n += len(ROLL_DEG)
-        elif axle is not None and t == "axle_steer" and axle.rack is not None:
-            n += 17
+        elif axle is not None and t == "axle_steer" and axle.rack is not None and not rear:
+            n += STEER_POINTS
         elif axle is not None and t in ("axle_lateral", "axle_braking"):
-            n += 2 * (len(LATERAL_N) if t == "axle_lateral" else len(BRAKING_N))
+            n += 2 * FORCE_POINTS
     return n

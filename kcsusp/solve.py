@@ -987,7 +987,7 @@ def design_inputs(susp: Suspension) -> Inputs:
 def _input_vector(inputs: Inputs) -> np.ndarray:
     parts = [inputs.rack_travel]
     for load, wt in zip(inputs.loads, inputs.wheel_travels):
-        parts += list(load.force) + list(load.moment) + [load.traction, 0.0 if wt is None else wt]
+        parts += list(load.force) + list(load.moment) + [load.traction, 0.0 if wt is None else wt] + list(load.wc_force)
     return np.array(parts)
 
 
@@ -1032,6 +1032,9 @@ def _describe_inputs(inp: Inputs) -> str:
             parts.append(f"M=({m[0]:.0f}, {m[1]:.0f}, {m[2]:.0f}) N*m")
         if load.traction:
             parts.append(f"traction={load.traction:.0f} N")
+        if np.any(load.wc_force):
+            parts.append(f"Fz={load.wc_force[2]:.0f} N at WC" if not np.any(load.wc_force[:2]) else
+                         "F at WC=({:.0f}, {:.0f}, {:.0f}) N".format(*load.wc_force))
         if wt is not None:
             parts.append(f"wheel travel={wt * 1e3:.2f} mm")
     if inp.rack_travel:
