@@ -1207,6 +1207,9 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
     except InputError as exc:
         notes.append(f"{mode}: {exc}; no tests from it")
         return out_tests, out_metrics, comp, notes
+    notes.append(f"{mode} reference state: wheel centre held at design height, rig force "
+                 f"{reference_force(ref):.1f} N (design load {design_load(corner):.1f} N); the force tests start "
+                 "there with the rig force kept as a dead load at the wheel centre")
     runners = {
         "bounce": lambda: bounce(corner, travels_mm=ranges.bounce_mm(corner), progress=progress),
         "steer": lambda: steer(corner, vehicle=vehicle, progress=progress),

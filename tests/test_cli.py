@@ -201,18 +201,21 @@ def kc_report(tmp_path_factory):
 
 
 def test_kc_writes_every_file(kc_report):
-    """``kc`` (default model) writes the tables, their Parquet copies, both plots and the summary."""
+    """``kc`` (default model) writes the tables, their Parquet copies, both plots and the summary;
+    the default five-link is a rear axle ([vehicle] axle = "rear"): no steer or Ackermann
+    table, and the summary says why."""
     code, out = kc_report
     assert code == 0
     names = ["summary.txt", "report.html", "metrics.csv", "metrics.json", "bounce_toe_camber_caster.png",
              "lateral_toe_camber.png", "bounce_wheel_rate.png", "bounce_roll_centre_steer_axis.png"]
-    for test in ("bounce", "load_cases", "steer", "lateral", "braking", "traction", "aligning", "roll",
-                 "axle_steer"):
+    for test in ("bounce", "load_cases", "lateral", "braking", "traction", "aligning", "roll"):
         for mode in ("kinematic", "compliant"):
             names += [f"tables/{test}_{mode}.csv", f"tables/{test}_{mode}.parquet"]
     for name in names:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    assert not list((out / "tables").glob("*steer*"))
     summary = (out / "summary.txt").read_text()
+    assert "steer test skipped" in summary and "rear axle" in summary
     for word in ("bump_steer", "camber_gain", "wheel_rate", "failed points", "deg/m", "N/mm"):
         assert word in summary
 
@@ -235,7 +238,7 @@ def test_kc_bounce_design_point(kc_report):
 def test_kc_columns_carry_units(kc_report):
     """Every numeric column of both tables has a unit suffix; the Parquet copies equal the CSVs."""
     _, out = kc_report
-    units = ("_mm", "_deg", "_N", "_Nm", "_N_per_mm", "_deg_per_m", "_mm_per_rad", "_percent")
+    units = ("_mm", "_deg", "_N", "_Nm", "_N_per_mm", "_deg_per_m", "_mm_per_rad", "_percent", "_mm_per_m")
     for name in ("bounce_compliant", "load_cases_kinematic", "lateral_compliant", "roll_compliant"):
         csv = pd.read_csv(out / "tables" / f"{name}.csv")
         pq = pd.read_parquet(out / "tables" / f"{name}.parquet")

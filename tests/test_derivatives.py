@@ -308,7 +308,7 @@ def _points(state, v):
 def _Q_from_twists(state, v, load):
     wc, cp, fixed = _points(state, v)
     c = cp if load.load_point == "moving" else fixed
-    ft = np.array([load.traction, 0.0, 0.0])
+    ft = np.array([load.traction, 0.0, 0.0]) + load.wc_force
     return np.array([load.force @ (du + np.cross(dw, c)) + load.moment @ dw + ft @ (du + np.cross(dw, wc))
                      for du, dw in _twists(state, v)])
 
@@ -316,6 +316,7 @@ def _Q_from_twists(state, v, load):
 LOADS = {
     "all-components": dict(fx=1200.0, fy=-2500.0, fz=4000.0, mx=100.0, my=-60.0, mz=150.0, traction=1800.0),
     "vertical": dict(fz=4000.0),
+    "dead-at-WC": dict(fy=-1500.0, traction=600.0, wc_fz=3800.0),  # a rig force kept as a dead load
 }
 
 
@@ -347,12 +348,12 @@ def test_fixed_point_force_is_the_gradient_of_its_work(state):
     gradient and dQ/dv the (symmetric) Hessian of W(v) = F . c(v) + T WC_x(v)."""
     kin0 = state.kin()
     load = kcsusp.WheelLoad.from_engineering(fx=1200.0, fy=-2500.0, fz=4000.0, traction=1800.0,
-                                             load_point="fixed")
+                                             load_point="fixed", wc_fz=-700.0)
     Q, dQ = generalized_force(state.susp, kin0, load)
 
     def work(v):
         wc, _, fixed = _points(state, v)
-        return load.force @ fixed + load.traction * wc[0]
+        return load.force @ fixed + load.traction * wc[0] + load.wc_force @ wc
 
     err_q = relative_error(Q, fd_gradient(work, state.nv))
     err_dq = relative_error(dQ, fd_hessian(work, state.nv))

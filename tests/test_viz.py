@@ -226,7 +226,10 @@ def test_lateral_and_roll_viewer_tests(compliant):
     cmds = scene_commands(lat.html())
     controls = [c for c in cmds if c["type"] == "set_control"]
     assert lat.frames == 7 and controls[0]["name"] == "lateral force [N]"
-    assert (controls[0]["min"], controls[0]["max"]) == (-3000.0, 3000.0)
+    from kcsusp import rig
+
+    levels = rig.Ranges().lateral_values(compliant)  # scaled to the design load: +/-0.8 x 4000 N
+    assert (controls[0]["min"], controls[0]["max"]) == (levels[0], levels[-1]) == (-3200.0, 3200.0)
     axle = load_axle(FIVE_LINK_TOML, mode="compliant")
     roll = viz.build_view(axle, test="roll", forces=False)
     cmds = scene_commands(roll.html())
