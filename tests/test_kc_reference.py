@@ -301,13 +301,7 @@ def test_axle_lateral_force_steer_and_rack_force_against_the_sweep(axle):
     rack = []
     for fy in (-10.0, 10.0):
         loads = {c.name: rig.dead_load(ref, c.name, fy=fy) for c in ax.corners}
-        e = solve(ax, load=loads, warm_start=ref)
-        prob = e._problem()
-        k = 0
-        for c, n in zip(prob.constraints, prob.sizes):
-            if c.name == "rack":
-                rack.append(-e.multipliers[k])
-            k += n
+        rack.append(_rack_force(solve(ax, load=loads, warm_start=ref)))
     assert ms["axle_rack_force_per_lateral_force"].value == pytest.approx((rack[1] - rack[0]) / 20.0 * 1e3, rel=1e-4)
 
 
@@ -380,23 +374,49 @@ def test_a_fixed_load_case_that_folds_is_named_with_its_limit_load(monkeypatch):
 
 
 def test_cli_ranges_and_load(tmp_path):
-    """kcsusp kc --travel/--lateral/--braking set the tables' extents; --load moves the
-    compliance metrics' state, and the notes in metrics.csv say so."""
+    """kcsusp kc --lateral/--braking set the tables' extents (--travel is passed the same
+    way, checked on Ranges above); --load moves the compliance metrics' state, and the
+    notes in metrics.csv say so."""
     import pandas as pd
 
     from kcsusp.cli import main
 
     out = tmp_path / "r"
-    rc = main(["kc", str(FIVE), "--tests", "bounce,lateral,braking", "--out", str(out), "--quiet", "--no-plots",
+    rc = main(["kc", str(FIVE), "--tests", "lateral,braking", "--out", str(out), "--quiet", "--no-plots",
                "--travel", "20", "--lateral", "1200", "--braking", "700", "--load", "fz=3500"])
     assert rc == 0
-    b = pd.read_csv(out / "tables" / "bounce_compliant.csv")
-    assert b["wheel_travel_mm"].min() == -20.0 and b["wheel_travel_mm"].max() == 20.0
     lat = pd.read_csv(out / "tables" / "lateral_compliant.csv")
     assert lat["lateral_force_N"].abs().max() == 1200.0
     assert pd.read_csv(out / "tables" / "braking_kinematic.csv")["braking_force_N"].max() == 700.0
     m = pd.read_csv(out / "metrics.csv")
     comp = m[m["test"] == "compliance"]
     assert len(comp) and comp["note"].str.contains("Fz=3500 N").all()
-    bounce = m[m["test"] == "bounce"]
-    assert bounce["note"].str.contains("reference state").all()
+    assert "bounce +/-20 mm, lateral +/-1200 N, braking 0..700 N" in (out / "summary.txt").read_text()
+
+
+def _rack_force(eq) -> float:
+    """The force [N] the steering applies to the rack along +travel at an equilibrium: the
+    rack driver's multiplier, or the compliant steering spring's force."""
+    from kcsusp.elements import JointSpring
+
+    prob = eq._problem()
+    k = 0
+    for c, n in zip(prob.constraints, prob.sizes):
+        if c.name == "rack":
+            return float(-eq.multipliers[k])
+        k += n
+    for e in prob.elements:
+        if isinstance(e, JointSpring) and e.name == "rack":
+            return float(-e.rate * (eq.q[e.idx_q] - e.reference))
+    raise AssertionError("no rack")
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_rack_force_per_lateral_force_against_the_sweep(five, refs, mode):
+    """rack_force_per_lateral_force (from the linearisation at the reference state) equals
+    the slope of the rack force over +/-10 N of the lateral sweep (1e-4 relative)."""
+    susp, ref = five[mode], refs[mode]
+    ms = {m.name: m.value for m in rig.compliance_metrics(susp, mode=mode, ref=ref)[0]}
+    t = rig.lateral(susp, values=(-10.0, 0.0, 10.0), ref=ref)
+    f = [_rack_force(e) for e in t.equilibria]
+    assert ms["rack_force_per_lateral_force"] == pytest.approx((f[2] - f[0]) / 20.0 * 1e3, rel=1e-4)
