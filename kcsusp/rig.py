@@ -734,14 +734,16 @@ def _screw_difference(susp: Suspension, ref: Equilibrium, h: float = GRADIENT_ST
     return rows
 
 
-def reference_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = None) -> list:
+def reference_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = None,
+                      second_derivatives: bool = True) -> list:
     """Every metric "at design" of a corner, at its reference state: exact rates from the
     tangent (bump steer, camber gain, motion ratio, wheel rate along the bounce test, track
     change rate, kinematic roll centre), the steer axis (the ball-joint line of a double
     wishbone or MacPherson, whose caster and KPI rates are exact too, with the compliant
     screw axis as ``screw_*``; the screw axis elsewhere) and the second derivatives of the
     path (roll centre migration, a screw axis's bump caster) by a +/-0.1 mm central
-    difference of the exact first derivatives."""
+    difference of the exact first derivatives (left out with ``second_derivatives=False``:
+    they solve two more equilibria near ``ref``)."""
     ref = ref if ref is not None else reference_state(susp)
     lin = Linearization(ref, hold_wheel_centre=True)
     r0 = corner_row(ref, lin=lin, travel=True)
@@ -787,6 +789,8 @@ def reference_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = 
             "ball-joint line, exact from the joints' velocities")
         add("bump_kpi", g("bump_kpi_deg_per_m"), "deg/m", "d KPI / d z_wc; + axis top leans further inboard in bump",
             "ball-joint line, exact from the joints' velocities")
+    if not second_derivatives:
+        return out
     try:
         lo, hi = _screw_difference(susp, ref)
         h2 = 2 * GRADIENT_STEP_M

@@ -449,13 +449,10 @@ def _metric_values(probe, which: str = "compliance", names=None) -> tuple:
     if which == "compliance":
         ms, _ = rig.compliance_metrics_at(probe, mode=probe.suspension.mode)
     else:
-        from .linearize import Linearization
-
-        row = rig.corner_row(probe, lin=Linearization(probe, hold_wheel_centre=True), travel=True)
-        row["wheel_travel_mm"] = probe.inputs.wheel_travel * 1e3
-        test = rig.TestResult(name="bounce", test="bounce", mode=probe.suspension.mode,
-                              model=probe.suspension.name, x="wheel_travel_mm", rows=[row])
-        ms = rig.bounce_metrics(probe.suspension, test, mode=probe.suspension.mode)
+        # the metrics of this point of the bounce test, from its own state and tangent (the
+        # second derivatives of the path, which solve neighbours, are not differentiated)
+        ms = rig.reference_metrics(probe.suspension, mode=probe.suspension.mode, ref=probe,
+                                   second_derivatives=False)
     if names is not None:
         by = {m.name: m for m in ms}
         values = np.array([by[n].value if n in by else math.nan for n in names])
@@ -479,7 +476,8 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     names (None: every output; ``[]``: none). ``metrics=True`` adds the compliance metrics
     of ``metrics.csv`` (lateral force steer, wheel rate, ...) evaluated at ``eq``;
     ``metrics="bounce"`` the bounce test's metrics (bump steer, camber gain, motion ratio,
-    wheel rate, roll centre height, steer axis) at ``eq``, which must be a point of the
+    wheel rate, track change rate, roll centre height, steer axis; not roll centre migration,
+    a second derivative of the path) at ``eq``, which must be a point of the
     bounce test (solved with ``wheel_travel``: the rig holds the wheel centre; 0 is the
     reference state). Both are rates of the linearised equilibrium, whose derivatives need the derivative of the tangent along
     ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved

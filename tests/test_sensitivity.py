@@ -339,9 +339,10 @@ def test_bounce_metric_derivatives_match_resolved_metrics(mode, compliant):
     names = [n for n, _ in sens.outputs]
     assert {"bump_steer", "camber_gain", "spring_motion_ratio", "bounce_wheel_rate", "roll_centre_height",
             "caster", "kpi"} <= set(names)
-    # the values are those of the K&C suite's bounce test at design
-    from kcsusp.rig import bounce, bounce_metrics
-    suite = {m.name: m.value for m in bounce_metrics(susp, bounce(susp, travels_mm=[-1.0, 0.0, 1.0]), mode=mode)}
+    # the values are those of the K&C suite at design (its reference state)
+    from kcsusp.rig import reference_metrics
+    suite = {m.name: m.value for m in reference_metrics(susp, mode=mode)}
+    assert "roll_centre_migration" in suite and "roll_centre_migration" not in names
     for n, v in zip(names, sens.values):
         assert v == pytest.approx(suite[n], rel=1e-9, abs=1e-9), n
 
