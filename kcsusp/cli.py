@@ -1,5 +1,5 @@
 """The ``kcsusp`` command line: ``solve``, ``sensitivity``, ``optimize``, ``build``, ``kc``,
-``models``, ``new``, ``hardpoints``, ``view`` and ``clearance``.
+``models``, ``new``, ``hardpoints``, ``view``, ``clearance`` and ``app``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -206,6 +206,20 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--side", choices=("left", "right"), default=None,
                    help="build this side from a hardpoint file (default: the file's side)")
     c.set_defaults(func=_cmd_clearance)
+
+    a = sub.add_parser("app", help="the interactive K&C workbench in the browser (needs kcsusp[app])",
+                       description="Serve the K&C workbench on a local web page: the model tables with units "
+                                   "(edits checked by the loader, undo, save), solve with status and reactions "
+                                   "and the 3D view, the K&C tests with interactive plots and metrics, "
+                                   "sensitivities and the rate optimisation. Needs the optional extra: "
+                                   "pip install 'kcsusp[app]'. Ctrl-C stops it.")
+    a.add_argument("model", metavar="MODEL", nargs="*", default=None,
+                   help="hardpoint files (.toml) to open (default: the shipped five_link.toml)")
+    a.add_argument("--port", type=int, default=8765, metavar="N", help="port (default 8765)")
+    a.add_argument("--host", default="127.0.0.1", metavar="ADDR",
+                   help="address to listen on (default 127.0.0.1: this machine only)")
+    a.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    a.set_defaults(func=_cmd_app)
     return p
 
 
@@ -549,6 +563,13 @@ def _cmd_clearance(args) -> int:
         out = Path(args.csv)
         result.table.to_csv(out, index=False)
         print(f"{PROG}: wrote {out}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_app(args) -> int:
+    from .app import serve
+
+    serve(args.model or (), host=args.host, port=args.port, open_browser=not args.no_browser)
     return EXIT_OK
 
 
