@@ -62,9 +62,17 @@ def _fmt(v, digits=6) -> str:
     return "—" if not math.isfinite(x) else f"{x:.{digits}g}"
 
 
+#: added to every scene page: the workbench's slider seeks the sweep animation by message (the
+#: scene runs in a sandboxed frame, its own process, so its render loop never holds up the page)
+_SEEK_LISTENER = ("<script>window.addEventListener('message', (e) => { const d = e.data; "
+                  "if (d && typeof d.kcsusp_seek === 'number' && viewer.animator) { const a = viewer.animator; "
+                  "a.pause(); a.seek(d.kcsusp_seek); a.display_progress(d.kcsusp_seek); } });</script>")
+
+
 def _store_scene(text: str) -> str:
     key = f"s{next(_scene_ids)}"
-    SCENES[key] = text
+    at = text.rfind("</body>")
+    SCENES[key] = text[:at] + _SEEK_LISTENER + text[at:] if at >= 0 else text + _SEEK_LISTENER
     while len(SCENES) > MAX_SCENES:
         SCENES.pop(next(iter(SCENES)))
     return key
@@ -147,7 +155,7 @@ class Page:
 
     def build_model_tab(self):
         with ui.row().classes("w-full no-wrap items-start gap-2"):
-            with ui.column().classes("w-1/3 gap-1"):
+            with ui.column().classes("w-1/3 gap-1").style("max-height: calc(100vh - 130px); overflow-y: auto"):
                 self.editor = ui.column().classes("w-full gap-1")
                 with ui.expansion("model file (as it would be saved)").classes("w-full"):
                     self.file_view = ui.code("", language="toml").props("data-testid=model-text").classes("w-full text-xs")
@@ -170,7 +178,7 @@ class Page:
                 self.status = ui.label("").props("data-testid=solve-status").classes("text-lg font-bold px-2 rounded")
                 self.status_msg = ui.label("").props("data-testid=solve-message").classes("text-sm")
                 self.scene_note = ui.label("").classes("text-sm text-red-700")
-                self.scene = ui.element("iframe").props("data-testid=scene").classes("w-full border") \
+                self.scene = ui.element("iframe").props("data-testid=scene sandbox=allow-scripts").classes("w-full border") \
                     .style("height: 430px")
             with ui.column().classes("w-1/3 gap-1"):
                 with ui.grid(columns=2).classes("w-full gap-0 text-sm") as self.outputs_grid:
@@ -462,7 +470,7 @@ class Page:
         from ..rig import ALL_TESTS
 
         with ui.row().classes("items-center gap-2"):
-            self.kc_tests = ui.select(list(ALL_TESTS), value=["bounce", "lateral", "braking"], multiple=True,
+            self.kc_tests = ui.select(list(ALL_TESTS), value=["bounce", "lateral"], multiple=True,
                                       label="tests").props("dense use-chips data-testid=kc-tests").classes("w-96")
             ui.button("run K&C on every open model", on_click=self._run_kc).props("data-testid=kc-run")
             ui.button("stop", on_click=lambda: self.kc_job and self.kc_job.stop()).props("flat data-testid=kc-stop")
@@ -481,7 +489,7 @@ class Page:
                 ui.label("bounce sweep in 3D (compliant, first open model): wheel travel [mm]")
                 self.kc_slider = ui.slider(min=-80, max=80, step=5, value=0, on_change=self._kc_scrub) \
                     .props("label-always data-testid=kc-slider")
-                self.kc_scene = ui.element("iframe").props("id=kc-scene data-testid=kc-scene") \
+                self.kc_scene = ui.element("iframe").props("id=kc-scene data-testid=kc-scene sandbox=allow-scripts") \
                     .classes("w-full border").style("height: 380px")
         ui.label("metrics (both modes) with the targets of the optimisation tab").classes("font-bold")
         self.kc_metrics = _table([("name", "metric"), ("mode", "mode"), ("unit", "unit"), ("values", "values"),
@@ -620,10 +628,8 @@ class Page:
         if not frames:
             return
         i = min(range(len(frames)), key=lambda k: abs(frames[k] - float(e.value)))
-        ui.run_javascript(
-            "const f = document.getElementById('kc-scene'); const v = f && f.contentWindow && f.contentWindow.viewer;"
-            f"if (v && v.animator) {{ const a = v.animator; a.pause(); a.seek({i / FPS!r}); "
-            f"a.display_progress({i / FPS!r}); }}")
+        ui.run_javascript("const f = document.getElementById('kc-scene'); "
+                          f"if (f && f.contentWindow) f.contentWindow.postMessage({{kcsusp_seek: {i / FPS!r}}}, '*');")
 
     # ------------------------------------------------------------------ sensitivity tab
 
@@ -859,4 +865,5 @@ def run(sessions, *, host: str, port: int, open_browser: bool):
     print(f"kcsusp: workbench at {url} ({', '.join(_html.escape(s.name) for s in sessions)}); Ctrl-C stops it",
           file=sys.stderr)
     ui.run(root, host=host, port=port, reload=False, show=open_browser, title="kcsusp workbench",
-           show_welcome_message=False, uvicorn_logging_level="warning", favicon="🛞")
+           show_welcome_message=False, uvicorn_logging_level="warning", favicon="🛞",
+           reconnect_timeout=60.0)  # a busy machine must not cost the page its state

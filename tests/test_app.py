@@ -1,0 +1,267 @@
+"""The workbench (``kcsusp app``) in a real browser: the server started as the CLI starts it,
+headless Chromium (the system's /usr/bin/chromium, never a downloaded browser) driven by
+Playwright. Skipped only when /usr/bin/chromium is absent (or the ``app`` extra and
+Playwright are not installed).
+
+What is checked against independent numbers: the toe change that a bushing-rate edit makes
+under a lateral load equals the change ``kcsusp solve`` gives for the edited file, and the
+saved file solves to the toe the page shows; the bounce plot's toe at +50 mm equals a solve
+of the rig holding the wheel centre there; the optimisation reaches a goal that a known rate
+produces, with that rate. A bad entry shows the loader's own message and changes nothing.
+The time from a rate edit to the redrawn metrics table is measured in the browser and
+printed (a figure, not a pass/fail: the machine is shared)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import socket
+import statistics
+import subprocess
+import sys
+import time
+import tomllib
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from conftest import FIVE_LINK_TOML, ROOT
+
+CHROMIUM = Path("/usr/bin/chromium")
+pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium is not installed")
+pytest.importorskip("nicegui")
+pytest.importorskip("plotly")
+sync_api = pytest.importorskip("playwright.sync_api")
+
+RATE = "f-bushings.lower_rear_inner.k_trans.1"  # lateral rate of the lower rear link's inner bushing [N/mm]
+FY = 2000.0  # [N] lateral load at the contact point, on the design load
+TOE_DIGITS = 6  # the page shows toe to 1e-6 deg
+
+
+def _sel(testid: str) -> str:
+    return f'[data-testid="{testid}"]'
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _cli_toe(capsys, path: Path, *, fy: float, fz: float = 4000.0) -> float:
+    """Toe [deg] that ``kcsusp solve PATH --fy FY --fz FZ --json`` prints."""
+    from kcsusp.cli import main
+
+    capsys.readouterr()
+    assert main(["solve", str(path), "--fy", str(fy), "--fz", str(fz), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)["toe_deg"]
+
+
+def _with_rate(tmp: Path, name: str, ky: float) -> Path:
+    text = FIVE_LINK_TOML.read_text()
+    old = "k_trans = [3200.0, 420.0, 250.0]"
+    assert old in text
+    p = tmp / name
+    p.write_text(text.replace(old, f"k_trans = [3200.0, {ky!r}, 250.0]"))
+    return p
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    port = _free_port()
+    cwd = tmp_path_factory.mktemp("app")
+    # the server is a user's process, not a test: NiceGUI would take pytest's variable for its own test mode
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
+    proc = subprocess.Popen([sys.executable, "-m", "kcsusp.cli", "app", str(FIVE_LINK_TOML), "--no-browser",
+                             "--port", str(port)], cwd=cwd, env={**env, "PYTHONPATH": str(ROOT)},
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.monotonic() + 120
+    while True:
+        try:  # a missing scene answers 404 at once: the server is up (the page itself solves first)
+            urllib.request.urlopen(url + "kcsusp/scene/none", timeout=5)
+        except urllib.error.HTTPError:
+            break
+        except OSError:
+            if proc.poll() is not None or time.monotonic() > deadline:
+                proc.kill()
+                pytest.fail(f"the app did not start: {proc.stdout.read().decode(errors='replace')[-2000:]}")
+            time.sleep(0.3)
+    yield url, cwd
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+@pytest.fixture(scope="module")
+def page(server):
+    url, _ = server
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=["--no-sandbox", "--disable-gpu"])
+        pg = browser.new_page(viewport={"width": 1600, "height": 1000})
+        pg.set_default_timeout(60_000)
+        pg.set_default_navigation_timeout(120_000)
+        pg.goto(url)
+        # the 3D view's address arrives over the page's websocket: once it is there, edits reach the server
+        pg.wait_for_function(f"!!document.querySelector('{_sel('scene')}').getAttribute('src')", timeout=120_000)
+        yield pg
+        browser.close()
+
+
+def _text(pg, testid) -> str:
+    return pg.inner_text(_sel(testid)).strip()
+
+
+def _toe(pg) -> float:
+    return float(_text(pg, "out-toe"))
+
+
+def _enter(pg, testid, value):
+    loc = pg.locator(_sel(testid))
+    loc.fill(str(value))
+    loc.press("Enter")
+
+
+def _wait_toe_change(pg, old: str):
+    pg.wait_for_function(f"document.querySelector('{_sel('out-toe')}').innerText.trim() !== {json.dumps(old)}")
+
+
+def test_bad_entry_shows_the_loaders_message_and_changes_nothing(page):
+    """'abc' and a negative rate are refused in place with the message the loader gives for
+    the same tables; the model file and the solve stay as they were."""
+    from kcsusp.errors import ModelFileError
+    from kcsusp.spec import read_toml, spec_from_dict
+
+    before_text = _text(page, "model-text")
+    before_toe = _text(page, "out-toe")
+    for bad in ("abc", "-5"):
+        _enter(page, RATE, bad)
+        raw = read_toml(FIVE_LINK_TOML)
+        raw["bushings"]["lower_rear_inner"]["k_trans"][1] = bad if bad == "abc" else float(bad)
+        with pytest.raises(ModelFileError) as exc:
+            spec_from_dict(raw, source=str(FIVE_LINK_TOML))
+        expected = " ".join(str(exc.value).split())
+        page.wait_for_function(f"document.body.innerText.includes({json.dumps(expected)})")
+        assert _text(page, "model-text") == before_text
+        assert _text(page, "out-toe") == before_toe
+    _enter(page, RATE, "420")  # back to the file's value: accepted, nothing to redo
+    page.wait_for_function(f"!document.body.innerText.includes({json.dumps(expected)})")
+    assert _text(page, "model-text") == before_text
+
+
+def test_rate_edit_changes_toe_as_kcsusp_solve_does(page, server, tmp_path, capsys):
+    """Under Fy = 2 kN on the design load, doubling the lower rear inner bushing's lateral
+    rate changes toe by what ``kcsusp solve`` gives for the original and the edited file
+    (each page value is rounded to 1e-6 deg, so the difference agrees within 1.5e-6 deg); the
+    page's saved file solves to the page's toe. Prints the edit -> redrawn metrics time."""
+    _, cwd = server
+    old = _text(page, "out-toe")
+    _enter(page, "in-fy", FY)
+    _wait_toe_change(page, old)
+    toe0 = _toe(page)
+    latencies = []
+    for ky in (840.0, 630.0, 840.0):
+        old = _text(page, "out-toe")
+        page.evaluate("""([sel, rate]) => {
+            window.__t0 = null; window.__lat = null;
+            const table = document.querySelector(sel);
+            const obs = new MutationObserver(() => {
+                if (window.__t0 !== null && window.__lat === null) { window.__lat = performance.now() - window.__t0; obs.disconnect(); }
+            });
+            obs.observe(table, {subtree: true, childList: true, characterData: true});
+            document.querySelector(rate).addEventListener('keydown', e => {
+                if (e.key === 'Enter') window.__t0 = performance.now(); }, {capture: true, once: true});
+        }""", [_sel("metrics-table"), _sel(RATE)])
+        _enter(page, RATE, ky)
+        page.wait_for_function("window.__lat !== null")
+        latencies.append(page.evaluate("window.__lat"))
+        _wait_toe_change(page, old)
+    toe1 = _toe(page)
+    with capsys.disabled():
+        print(f"\nworkbench: rate edit -> redrawn metrics table in the browser: "
+              f"{', '.join(f'{x:.0f}' for x in latencies)} ms (median {statistics.median(latencies):.0f} ms; "
+              "wall time on a shared 2-core machine)")
+    ref0 = _cli_toe(capsys, FIVE_LINK_TOML, fy=FY)
+    ref1 = _cli_toe(capsys, _with_rate(tmp_path, "edited.toml", 840.0), fy=FY)
+    assert abs(ref1 - ref0) > 1e-3  # the edit matters: the comparison can fail
+    assert toe1 - toe0 == pytest.approx(ref1 - ref0, abs=1.5e-6)
+    _enter(page, "save-path", "saved.toml")
+    page.click(_sel("save"))
+    saved = cwd / "saved.toml"
+    deadline = time.monotonic() + 30
+    while not saved.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert tomllib.loads(saved.read_text())["bushings"]["lower_rear_inner"]["k_trans"][1] == 840.0
+    assert _cli_toe(capsys, saved, fy=FY) == pytest.approx(toe1, abs=1e-6)
+
+
+def test_undo_restores_the_rate(page):
+    """Undo takes back the last accepted edit: the rate field and the toe of before."""
+    toe_840 = _text(page, "out-toe")
+    _enter(page, RATE, "900")
+    _wait_toe_change(page, toe_840)
+    page.click(_sel("undo"))
+    page.wait_for_function(f"document.querySelector('{_sel('out-toe')}').innerText.trim() === {json.dumps(toe_840)}")
+    assert page.input_value(_sel(RATE)) == "840"
+
+
+def test_bounce_test_plot(page, server):
+    """The bounce test runs from the page; its plot is the toe of the compliant sweep over
+    -80..+80 mm, and its value at +50 mm is the toe of a solve with the rig holding the wheel
+    centre there (the saved, edited model), within the solver tolerance."""
+    from kcsusp.model import load_model
+    from kcsusp.solve import solve
+
+    _, cwd = server
+    page.click(_sel("tab-kc"))
+    page.click(_sel("kc-run"))
+    page.wait_for_function(f"document.querySelector('{_sel('kc-status')}').innerText.startsWith('done')",
+                           timeout=120_000)
+    page.wait_for_function(f"(() => {{ const g = document.querySelector('{_sel('kc-plot')}');"
+                           " return g && g.data && g.data.length > 0; }})()")
+    data = page.evaluate(f"document.querySelector('{_sel('kc-plot')}').data.map(t => ({{x: t.x, y: t.y, name: t.name}}))")
+    assert [t["name"] for t in data] == ["five_link_example"]
+    x, y = data[0]["x"], data[0]["y"]
+    assert x[0] == -80.0 and x[-1] == 80.0 and len(x) == 33
+    eq = solve(load_model(cwd / "saved.toml"), wheel_travel=0.05)
+    assert eq.converged
+    assert y[x.index(50.0)] == pytest.approx(eq.toe * 180.0 / 3.141592653589793, abs=1e-6)
+    assert "bump_steer" in _text(page, "kc-metrics")
+
+
+def test_small_optimisation_reaches_a_known_goal(page, tmp_path, capsys):
+    """Target: the toe under Fy = 2 kN that a lateral rate of 1260 N/mm gives (from
+    ``kcsusp solve``), one variable (that rate, from 840 N/mm). The page shows the achieved
+    toe within the target's tolerance (1e-3 x weight = 1e-4 deg) and the rate near 1260 N/mm;
+    apply writes it into the table."""
+    goal = _cli_toe(capsys, _with_rate(tmp_path, "goal.toml", 1260.0), fy=FY)
+    page.click(_sel("tab-opt"))
+    targets = (f'[[target]]\noutput = "toe_deg"\nload = {{ fz = 4000.0, fy = {FY} }}\ngoal = {goal!r}\n'
+               'weight = 0.1\n\n[variables]\ninclude = ["bushings.lower_rear_inner.k_trans.y"]\n'
+               'bounds = { relative = [0.2, 5.0] }\n')
+    page.fill(_sel("targets-text"), targets)
+    page.click(_sel("opt-run"))
+    page.wait_for_function(f"/CONVERGED/.test(document.querySelector('{_sel('opt-status')}').innerText)",
+                           timeout=120_000)
+    assert _text(page, "opt-status").startswith("CONVERGED")
+    rows = page.locator(f"{_sel('opt-targets')} tbody tr").all_inner_texts()
+    cells = re.split(r"\s+", rows[0].strip())
+    assert cells[0] == "toe_deg" and cells[-1] == "yes"
+    achieved = float(cells[5])
+    assert achieved == pytest.approx(goal, abs=1e-4)
+    var = re.split(r"\s+", page.locator(f"{_sel('opt-variables')} tbody tr").all_inner_texts()[0].strip())
+    assert float(var[3]) == pytest.approx(1260.0, rel=0.02)
+    n_points = page.evaluate(f"document.querySelector('{_sel('opt-plot')}').data[0].x.length")
+    assert n_points >= 2
+    page.click(_sel("opt-apply"))
+    page.click(_sel("tab-model"))
+    page.wait_for_function(f"Math.abs(parseFloat(document.querySelector('{_sel(RATE)}').value) - 1260) < 26")
+    page.wait_for_function(f"Math.abs(parseFloat(document.querySelector('{_sel('out-toe')}').innerText) - {goal!r})"
+                           " < 2e-4")
+    shot = os.environ.get("KCSUSP_APP_SCREENSHOT")
+    page.screenshot(path=shot or str(tmp_path / "app.png"))

@@ -1,0 +1,112 @@
+"""The workbench's model session without a browser: the model-file writer, checked edits,
+the no-rebuild rate path against loading the written file, bushings on/off, undo."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from kcsusp.app.session import ModelSession, model_text
+from kcsusp.errors import ModelFileError
+from kcsusp.loads import WheelLoad
+from kcsusp.model import load_model
+from kcsusp.shipped import shipped_models
+from kcsusp.solve import solve
+from kcsusp.spec import read_toml, spec_from_dict
+
+from conftest import FIVE_LINK_TOML
+
+
+@pytest.mark.parametrize("name", sorted(shipped_models()))
+def test_written_model_file_reads_back_to_the_same_spec(name):
+    """Every shipped model's tables, written by the workbench, load to the same spec
+    (hardpoints, rates, orientations, spring, wheel, rack, extra blocks) as the file."""
+    path = shipped_models()[name]
+    raw = read_toml(path)
+    a = spec_from_dict(raw, source=str(path))
+    b = spec_from_dict(tomllib.loads(model_text(raw)), source="written")
+    assert a.template == b.template and a.name == b.name and a.side == b.side
+    assert a.hardpoints.keys() == b.hardpoints.keys()
+    for k in a.hardpoints:
+        np.testing.assert_array_equal(a.hardpoints[k], b.hardpoints[k])
+    assert a.bushings.keys() == b.bushings.keys()
+    for k, ba in a.bushings.items():
+        bb = b.bushings[k]
+        np.testing.assert_array_equal(ba.k_trans, bb.k_trans)
+        np.testing.assert_array_equal(ba.k_rot, bb.k_rot)
+        np.testing.assert_allclose(ba.rotation, bb.rotation, atol=1e-15)
+    assert a.spring == b.spring and a.wheel == b.wheel and a.rack == b.rack
+    assert a.extra.keys() == b.extra.keys()
+
+
+@pytest.fixture
+def session():
+    return ModelSession.open(FIVE_LINK_TOML)
+
+
+def test_refused_edit_gives_the_loaders_message_and_keeps_the_model(session):
+    """A non-number and a negative rate are refused with the loader's own message for the
+    same tables; tables, revision and equilibrium stay as they were."""
+    before = session.text()
+    toe = session.solve().toe
+    raw = read_toml(FIVE_LINK_TOML)
+    raw["bushings"]["lower_rear_inner"]["k_trans"][1] = "abc"
+    with pytest.raises(ModelFileError) as exc:
+        spec_from_dict(raw, source=str(FIVE_LINK_TOML))
+    msg = session.edit(("bushings", "lower_rear_inner", "k_trans", 1), "abc")
+    assert msg == " ".join(str(exc.value).split())
+    assert "must be a number" in session.edit(("spring", "rate"), "x")
+    assert "must be positive" in session.edit(("bushings", "lower_rear_inner", "k_trans", 1), "-5")
+    assert "outside" in session.edit(("wheel", "radius"), "20")
+    assert session.text() == before and session.revision == 0 and not session.can_undo()
+    assert session.solve().toe == toe
+
+
+def test_rate_edit_equals_loading_the_written_file(session, tmp_path):
+    """The no-rebuild rate path (element swap) gives the equilibrium of the written file,
+    loaded and built from scratch: toe and wheel centre under Fy = 2 kN agree to the solver's
+    tolerance (1e-9 rad, 1e-9 m), and the edit changes toe by more than 1e-3 deg."""
+    session.inputs["fy"] = 2000.0
+    toe0 = session.solve().toe
+    assert session.edit(("bushings", "lower_rear_inner", "k_trans", 1), "840") is None
+    assert session.edit(("spring", "rate"), "95") is None
+    eq = session.solve()
+    ref = solve(load_model(session.save(tmp_path / "edited.toml")),
+                load=WheelLoad.from_engineering(fz=session.inputs["fz"], fy=2000.0))
+    assert abs(math.degrees(eq.toe - toe0)) > 1e-3
+    assert eq.toe == pytest.approx(ref.toe, abs=1e-9)
+    np.testing.assert_allclose(eq.wheel_centre, ref.wheel_centre, atol=1e-9)
+
+
+def test_bushing_off_is_the_rigid_joint_and_undo_restores(session, tmp_path):
+    """Switching a bushing off solves as the file without that bushing; undo brings back
+    the bushing and the equilibrium of before."""
+    session.inputs["fy"] = 2000.0
+    toe0 = session.solve().toe
+    assert session.set_bushing("lower_rear_inner", False) is None
+    off = session.solve()
+    raw = read_toml(FIVE_LINK_TOML)
+    del raw["bushings"]["lower_rear_inner"]
+    path = tmp_path / "off.toml"
+    path.write_text(model_text(raw))
+    ref = solve(load_model(path), load=WheelLoad.from_engineering(fz=session.inputs["fz"], fy=2000.0))
+    assert off.converged and off.toe == pytest.approx(ref.toe, abs=1e-9)
+    assert abs(off.toe - toe0) > 1e-5
+    assert "# [bushings.lower_rear_inner]" in session.text()
+    assert session.undo()
+    assert "lower_rear_inner" in session.raw["bushings"]
+    assert session.solve().toe == pytest.approx(toe0, abs=1e-12)
+
+
+def test_apply_rates_writes_file_units(session):
+    """Rates in SI (as the optimiser returns them) land in the tables in N/mm and N*mm/rad."""
+    k = session.raw["bushings"]["upper_front_inner"]
+    rates = {"upper_front_inner": {"k_trans": [2.0e6, 2.2e6, 3.0e5], "k_rot": [6.0, 5.5, 5.5]}, "spring": 1.0e5}
+    assert session.apply_rates(rates) is None
+    k = session.raw["bushings"]["upper_front_inner"]
+    assert k["k_trans"] == pytest.approx([2000.0, 2200.0, 300.0])
+    assert k["k_rot"] == pytest.approx([6000.0, 5500.0, 5500.0])
+    assert session.raw["spring"]["rate"] == pytest.approx(100.0)
