@@ -32,9 +32,13 @@ from conftest import FIVE_LINK_TOML, ROOT
 
 CHROMIUM = Path("/usr/bin/chromium")
 pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium is not installed")
-pytest.importorskip("nicegui")
-pytest.importorskip("plotly")
-sync_api = pytest.importorskip("playwright.sync_api")
+try:  # the 'app' extra: without it the tests fail (with Chromium there), they never skip silently
+    import nicegui  # noqa: F401
+    import plotly  # noqa: F401
+    from playwright import sync_api
+    MISSING = None
+except ImportError as exc:
+    MISSING = f"{exc}: pip install -e '.[test,app]'"
 
 RATE = "f-bushings.lower_rear_inner.k_trans.1"  # lateral rate of the lower rear link's inner bushing [N/mm]
 FY = 2000.0  # [N] lateral load at the contact point, on the design load
@@ -71,6 +75,8 @@ def _with_rate(tmp: Path, name: str, ky: float) -> Path:
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
+    if MISSING:
+        pytest.fail(f"the workbench's extra is not installed ({MISSING})")
     port = _free_port()
     cwd = tmp_path_factory.mktemp("app")
     # the server is a user's process, not a test: NiceGUI would take pytest's variable for its own test mode
@@ -222,8 +228,8 @@ def test_bounce_test_plot(page, server):
     page.click(_sel("kc-run"))
     page.wait_for_function(f"document.querySelector('{_sel('kc-status')}').innerText.startsWith('done')",
                            timeout=120_000)
-    page.wait_for_function(f"(() => {{ const g = document.querySelector('{_sel('kc-plot')}');"
-                           " return g && g.data && g.data.length > 0; }})()")
+    page.wait_for_function("(() => { const g = document.querySelector('%s');"
+                           " return !!(g && g.data && g.data.length > 0); })()" % _sel("kc-plot"))
     data = page.evaluate(f"document.querySelector('{_sel('kc-plot')}').data.map(t => ({{x: t.x, y: t.y, name: t.name}}))")
     assert [t["name"] for t in data] == ["five_link_example"]
     x, y = data[0]["x"], data[0]["y"]
@@ -260,8 +266,12 @@ def test_small_optimisation_reaches_a_known_goal(page, tmp_path, capsys):
     assert n_points >= 2
     page.click(_sel("opt-apply"))
     page.click(_sel("tab-model"))
-    page.wait_for_function(f"Math.abs(parseFloat(document.querySelector('{_sel(RATE)}').value) - 1260) < 26")
-    page.wait_for_function(f"Math.abs(parseFloat(document.querySelector('{_sel('out-toe')}').innerText) - {goal!r})"
-                           " < 2e-4")
-    shot = os.environ.get("KCSUSP_APP_SCREENSHOT")
-    page.screenshot(path=shot or str(tmp_path / "app.png"))
+    # the editor is rebuilt with the applied rates: the field is briefly absent
+    page.wait_for_function("(() => { const e = document.querySelector('%s'); "
+                           "return !!e && Math.abs(parseFloat(e.value) - 1260) < 26; })()" % _sel(RATE))
+    page.wait_for_function("(() => { const e = document.querySelector('%s'); "
+                           "return !!e && Math.abs(parseFloat(e.innerText) - %r) < 2e-4; })()" % (_sel("out-toe"), goal))
+    shot = os.environ.get("KCSUSP_APP_SCREENSHOT")  # docs/app.png is taken here
+    if shot:
+        page.wait_for_timeout(8000)  # the 3D frame reloads on the tab switch and draws
+        page.screenshot(path=shot)

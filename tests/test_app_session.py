@@ -110,3 +110,35 @@ def test_apply_rates_writes_file_units(session):
     assert k["k_trans"] == pytest.approx([2000.0, 2200.0, 300.0])
     assert k["k_rot"] == pytest.approx([6000.0, 5500.0, 5500.0])
     assert session.raw["spring"]["rate"] == pytest.approx(100.0)
+
+
+def test_sensitivity_job_matches_a_central_difference_of_edits(session):
+    """The Sensitivity tab's job: d toe / d k_y of the lower rear inner bushing under Fy = 2 kN
+    [deg per N/mm] equals the central difference of two edited models (+/-0.5 % of the rate);
+    the difference's truncation error is below 1e-4 relative for this smooth response."""
+    from kcsusp.app import jobs
+
+    session.inputs["fy"] = 2000.0
+    sens = jobs.run_sensitivity(session, kinds=["bushings"], outputs=["toe_deg"], metrics=False, job=jobs.Job())
+    d = sens.derivative("toe_deg", "bushings.lower_rear_inner.k_trans.y")
+    toes = []
+    for k in (420.0 * 1.005, 420.0 * 0.995):
+        assert session.edit(("bushings", "lower_rear_inner", "k_trans", 1), repr(k)) is None
+        toes.append(math.degrees(session.solve().toe))
+    fd = (toes[0] - toes[1]) / (420.0 * 0.01)
+    assert abs(d) > 1e-7
+    assert d == pytest.approx(fd, rel=1e-4)
+
+
+def test_targets_are_evaluated_as_the_solver_gives_them(session):
+    """Check targets: each target of the shipped five-link's targets file is read at its own
+    load (5 kN vertical): toe and the wheel centre's z equal a direct solve."""
+    from kcsusp.app import jobs
+    from kcsusp.shipped import models_dir
+
+    problem = jobs.parse_targets((models_dir() / "targets" / "five_link_targets.toml").read_text())
+    rows = {r["output"]: r for r in jobs.evaluate_targets(session, problem)}
+    eq = solve(session.suspension("compliant"), load=WheelLoad.from_engineering(fz=5000.0))
+    assert rows["toe_deg"]["value"] == pytest.approx(math.degrees(eq.toe), abs=1e-12)
+    assert rows["wheel_centre_mm.z"]["value"] == pytest.approx(eq.wheel_centre[2] * 1e3, abs=1e-9)
+    assert rows["toe_deg"]["unit"] == "deg" and not rows["toe_deg"]["met"]

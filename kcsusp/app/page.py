@@ -102,6 +102,7 @@ class Page:
         self.active = 0
         self.fields = {}
         self.scene_pending = 0
+        self.scene_key = None
         self.eq = None
         self.kc_job = self.sens_job = self.opt_job = None
         self.opt_result = None
@@ -131,7 +132,7 @@ class Page:
             self.undo_button = ui.button("undo", on_click=self._undo).props("dense color=amber data-testid=undo")
             self.save_path = ui.input(placeholder="save as .toml").props("dense dark data-testid=save-path")
             ui.button("save", on_click=self._save).props("dense color=green data-testid=save")
-        with ui.tabs().classes("w-full") as tabs:
+        with ui.tabs(on_change=self._on_tab).classes("w-full") as tabs:
             t_model = ui.tab("Model & solve").props("data-testid=tab-model")
             t_kc = ui.tab("K&C").props("data-testid=tab-kc")
             t_sens = ui.tab("Sensitivity").props("data-testid=tab-sens")
@@ -148,6 +149,12 @@ class Page:
         ui.timer(0.25, self._poll)
         self.refresh_all()
 
+    def _on_tab(self, e):
+        # a frame loaded while its tab was hidden has laid out its camera at zero size: reload it
+        name = getattr(e.value, "_props", {}).get("name", e.value)
+        if name == "Model & solve" and self.scene_key:
+            self.scene.props(f"src=/kcsusp/scene/{self.scene_key}?shown={next(_scene_ids)}")
+
     def _model_options(self):
         return {i: f"{s.name} ({s.path.name if s.path else 'unsaved'})" for i, s in enumerate(self.bench.sessions)}
 
@@ -158,7 +165,8 @@ class Page:
             with ui.column().classes("w-1/3 gap-1").style("max-height: calc(100vh - 130px); overflow-y: auto"):
                 self.editor = ui.column().classes("w-full gap-1")
                 with ui.expansion("model file (as it would be saved)").classes("w-full"):
-                    self.file_view = ui.code("", language="toml").props("data-testid=model-text").classes("w-full text-xs")
+                    self.file_view = ui.label("").props("data-testid=model-text") \
+                        .classes("w-full text-xs font-mono whitespace-pre overflow-x-auto")
             with ui.column().classes("w-1/3 gap-1"):
                 ui.label("Solve: loads at the contact point (total), traction at the wheel centre").classes("font-bold")
                 with ui.grid(columns=3).classes("w-full gap-1"):
@@ -358,7 +366,7 @@ class Page:
         if rebuild_editor:
             self.build_editor()
         self.undo_button.set_enabled(self.session.can_undo())
-        self.file_view.content = self.session.text()
+        self.file_view.text = self.session.text()
         self.update_solve()
 
     # ------------------------------------------------------------------ solve
@@ -439,6 +447,7 @@ class Page:
         ticket = self.scene_pending
         eq = self.eq
         if eq is None:
+            self.scene_key = None
             self.scene.props(remove="src").style("display: none")
             self.scene_note.text = "no equilibrium: the 3D view shows none"
             return
@@ -458,7 +467,8 @@ class Page:
                 self.scene_note.text = f"3D view: {_err(exc)}"
                 return
             if ticket == self.scene_pending:
-                self.scene.props(f"src=/kcsusp/scene/{_store_scene(text)}").style("display: block")
+                self.scene_key = _store_scene(text)
+                self.scene.props(f"src=/kcsusp/scene/{self.scene_key}").style("display: block")
 
         from nicegui import background_tasks
 
