@@ -161,16 +161,17 @@ def test_bad_entry_shows_the_loaders_message_and_changes_nothing(page):
 
 
 def test_rate_edit_changes_toe_as_kcsusp_solve_does(page, server, tmp_path, capsys):
+    url_cwd = server
     """Under Fy = 2 kN on the design load, doubling the lower rear inner bushing's lateral
     rate changes toe by what ``kcsusp solve`` gives for the original and the edited file
     (each page value is rounded to 1e-6 deg, so the difference agrees within 1.5e-6 deg); the
     page's saved file solves to the page's toe. Prints the edit -> redrawn metrics time."""
-    _, cwd = server
+    _, cwd = url_cwd
     old = _text(page, "out-toe")
     _enter(page, "in-fy", FY)
     _wait_toe_change(page, old)
     toe0 = _toe(page)
-    latencies = []
+    latencies, server = [], []
     for ky in (840.0, 630.0, 840.0):
         old = _text(page, "out-toe")
         page.evaluate("""([sel, rate]) => {
@@ -187,11 +188,12 @@ def test_rate_edit_changes_toe_as_kcsusp_solve_does(page, server, tmp_path, caps
         page.wait_for_function("window.__lat !== null")
         latencies.append(page.evaluate("window.__lat"))
         _wait_toe_change(page, old)
+        server.append(_text(page, "edit-time"))
     toe1 = _toe(page)
     with capsys.disabled():
         print(f"\nworkbench: rate edit -> redrawn metrics table in the browser: "
               f"{', '.join(f'{x:.0f}' for x in latencies)} ms (median {statistics.median(latencies):.0f} ms; "
-              "wall time on a shared 2-core machine)")
+              "wall time on a shared 2-core machine); the page's own figure: " + "; ".join(server))
     ref0 = _cli_toe(capsys, FIVE_LINK_TOML, fy=FY)
     ref1 = _cli_toe(capsys, _with_rate(tmp_path, "edited.toml", 840.0), fy=FY)
     assert abs(ref1 - ref0) > 1e-3  # the edit matters: the comparison can fail

@@ -17,7 +17,7 @@ from kcsusp.shipped import shipped_models
 from kcsusp.solve import solve
 from kcsusp.spec import read_toml, spec_from_dict
 
-from conftest import FIVE_LINK_TOML
+from conftest import FIVE_LINK_TOML, FIVE_LINK_URDF
 
 
 @pytest.mark.parametrize("name", sorted(shipped_models()))
@@ -142,3 +142,16 @@ def test_targets_are_evaluated_as_the_solver_gives_them(session):
     assert rows["toe_deg"]["value"] == pytest.approx(math.degrees(eq.toe), abs=1e-12)
     assert rows["wheel_centre_mm.z"]["value"] == pytest.approx(eq.wheel_centre[2] * 1e3, abs=1e-9)
     assert rows["toe_deg"]["unit"] == "deg" and not rows["toe_deg"]["met"]
+
+
+def test_cli_app_refuses_bad_models_before_serving(tmp_path, capsys):
+    """``kcsusp app`` checks its models before it starts a server: a missing file, a URDF
+    and a bad port are bad input (exit 1, one line naming the culprit)."""
+    from kcsusp.cli import main
+
+    assert main(["app", str(tmp_path / "nothere.toml"), "--no-browser"]) == 1
+    assert "nothere.toml" in capsys.readouterr().err
+    assert main(["app", str(FIVE_LINK_URDF), "--no-browser"]) == 1
+    assert "hardpoint files (.toml)" in capsys.readouterr().err
+    assert main(["app", str(FIVE_LINK_TOML), "--port", "0", "--no-browser"]) == 1
+    assert "--port" in capsys.readouterr().err

@@ -24,18 +24,18 @@ DEFAULT_PORT = 8765
 def serve(models=(), *, host: str = "127.0.0.1", port: int = DEFAULT_PORT, open_browser: bool = True):
     """Open ``models`` (hardpoint files; default the shipped five-link) and serve the
     workbench until Ctrl-C. Bad model files are refused before the server starts."""
+    if not (0 < int(port) < 65536):
+        raise InputError(f"--port must be 1..65535, got {port}")
+    from ..shipped import model_path
+    from .session import ModelSession
+
+    paths = [Path(m) for m in models] or [model_path()]
+    sessions = [ModelSession.open(p) for p in paths]
     try:
         import nicegui  # noqa: F401
         import plotly  # noqa: F401
     except ImportError as exc:
         raise InputError(f"the workbench needs the 'app' extra ({exc}): pip install 'kcsusp[app]'") from None
-    from .session import ModelSession
-    from ..shipped import model_path
-
-    paths = [Path(m) for m in models] or [model_path()]
-    sessions = [ModelSession.open(p) for p in paths]
-    if not (0 < int(port) < 65536):
-        raise InputError(f"--port must be 1..65535, got {port}")
     from .page import run
 
     run(sessions, host=host, port=int(port), open_browser=open_browser)

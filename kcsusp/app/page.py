@@ -103,6 +103,7 @@ class Page:
         self.fields = {}
         self.scene_pending = 0
         self.scene_key = None
+        self.model_tab_shown = True
         self.eq = None
         self.kc_job = self.sens_job = self.opt_job = None
         self.opt_result = None
@@ -150,10 +151,14 @@ class Page:
         self.refresh_all()
 
     def _on_tab(self, e):
-        # a frame loaded while its tab was hidden has laid out its camera at zero size: reload it
+        # a scene frame is loaded only while its tab shows (hidden, it would lay out its camera at
+        # zero size): a scene built meanwhile is loaded when the tab is shown again
         name = getattr(e.value, "_props", {}).get("name", e.value)
-        if name == "Model & solve" and self.scene_key:
-            self.scene.props(f"src=/kcsusp/scene/{self.scene_key}?shown={next(_scene_ids)}")
+        self.model_tab_shown = name == "Model & solve"
+        if self.model_tab_shown and self.scene_key:
+            key = self.scene_key
+            ui.timer(0.4, lambda: self.scene_key == key and self.scene.props(
+                f"src=/kcsusp/scene/{key}?shown={next(_scene_ids)}"), once=True)
 
     def _model_options(self):
         return {i: f"{s.name} ({s.path.name if s.path else 'unsaved'})" for i, s in enumerate(self.bench.sessions)}
@@ -185,6 +190,7 @@ class Page:
                                                   on_change=self._on_point).props("dense data-testid=load-point")
                 self.status = ui.label("").props("data-testid=solve-status").classes("text-lg font-bold px-2 rounded")
                 self.status_msg = ui.label("").props("data-testid=solve-message").classes("text-sm")
+                self.edit_time = ui.label("").props("data-testid=edit-time").classes("text-xs text-gray-600")
                 self.scene_note = ui.label("").classes("text-sm text-red-700")
                 self.scene = ui.element("iframe").props("data-testid=scene sandbox=allow-scripts").classes("w-full border") \
                     .style("height: 430px")
@@ -273,12 +279,17 @@ class Page:
         if str(inp.value).strip() == current:
             inp.error = None
             return
+        import time
+
+        t0, c0 = time.perf_counter(), time.thread_time()
         err = s.edit(path, inp.value)
         if err:
             inp.error = err  # refused in place; the model keeps its value
             return
         inp.error = None
         self.after_change(rebuild_editor=False)
+        self.edit_time.text = (f"last edit handled in {(time.perf_counter() - t0) * 1e3:.0f} ms on the server "
+                               f"({(time.thread_time() - c0) * 1e3:.0f} ms CPU)")
 
     def _on_bushing(self, name, on):
         err = self.session.set_bushing(name, on)
@@ -468,7 +479,9 @@ class Page:
                 return
             if ticket == self.scene_pending:
                 self.scene_key = _store_scene(text)
-                self.scene.props(f"src=/kcsusp/scene/{self.scene_key}").style("display: block")
+                self.scene.style("display: block")
+                if self.model_tab_shown:
+                    self.scene.props(f"src=/kcsusp/scene/{self.scene_key}")
 
         from nicegui import background_tasks
 
