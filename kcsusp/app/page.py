@@ -15,7 +15,6 @@ the model file's units, solve inputs and results in N, N*m, mm, deg (CONVENTIONS
 
 from __future__ import annotations
 
-import html as _html
 import itertools
 import math
 import sys
@@ -885,7 +884,7 @@ def run(sessions, *, host: str, port: int, open_browser: bool):
         Page(BENCH)
 
     url = f"http://{host}:{port}/"
-    print(f"kcsusp: workbench at {url} ({', '.join(_html.escape(s.name) for s in sessions)}); Ctrl-C stops it",
+    print(f"kcsusp: workbench at {url} ({', '.join(s.name for s in sessions)}); Ctrl-C stops it",
           file=sys.stderr)
     ui.run(root, host=host, port=port, reload=False, show=open_browser, title="kcsusp workbench",
            show_welcome_message=False, uvicorn_logging_level="warning", favicon="🛞",
