@@ -265,8 +265,8 @@ def _design_pose_instability(susp, prob, q0, lam0, opts) -> Equilibrium | None:
                       f"with a negative stiffness of {stiff} ({n_neg} unstable motion{'s' if n_neg > 1 else ''}); "
                       "the design pose is returned", 0, float("nan"),
                       float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
-                      float(np.max(np.abs(phi), initial=0.0)), stability.stiffness_margin(red), red.rank_margin,
-                      tangent=(H, J), reached_fraction=0.0, free_motions=red.free_motions,
+                      float(np.max(np.abs(phi), initial=0.0)), None, None,
+                      tangent=(H, J), reached_fraction=0.0, free_motions=red.free_motions, _reduced=red,
                       limit={"kind": "unstable", "fraction": 0.0, "bracket": (0.0, 0.0), "inputs": prob.inputs,
                              "mode": text})
     return res
@@ -511,20 +511,37 @@ def _polish(path, point: _Point, opts):
     return res, it.iterations
 
 
-def _indicators(susp, point: _Point, tv):
+class _Indicators:
     """(s, 1 / |tangent|, stiffness along the tangent, softest reduced stiffness, rank
-    margin) at a point, in scaled coordinates. At a turning point of the path the tangent
-    grows without bound (``1 / |tangent| -> 0``); at a dead centre the rank margin goes to
-    zero as well."""
+    margin) at a point, in scaled coordinates, read by index. At a turning point of the path
+    the tangent grows without bound (``1 / |tangent| -> 0``); at a dead centre the rank
+    margin goes to zero as well. The last two come from the point's reduced tangent when
+    first read (only a stalled path reads them)."""
+
+    __slots__ = ("_head", "_red")
+
+    def __init__(self, head, red):
+        self._head, self._red = head, red
+
+    def __getitem__(self, k):
+        if k < 3:
+            return self._head[k]
+        red = self._red
+        if red is None:
+            return math.nan
+        if k == 3:
+            return float(red.eigenvalues[0]) if len(red.eigenvalues) else math.nan
+        return red.rank_margin
+
+
+def _indicators(susp, point: _Point, tv):
+    """The :class:`_Indicators` of a point along its path tangent ``tv``."""
     y = tv / susp.coordinate_scale
     ny = float(np.linalg.norm(y))
-    red = point.diag.get("reduced")
     H = point.diag["H"]
     Hs = H * susp.coordinate_scale[:, None] * susp.coordinate_scale[None, :]
     kappa = float(y @ (0.5 * (Hs + Hs.T)) @ y) / (ny * ny) if ny > 0 else math.nan
-    lam_min = float(red.eigenvalues[0]) if red is not None and len(red.eigenvalues) else math.nan
-    rank = red.rank_margin if red is not None else math.nan
-    return (point.s, 1.0 / ny if ny > 0 else math.inf, kappa, lam_min, rank)
+    return _Indicators((point.s, 1.0 / ny if ny > 0 else math.inf, kappa), point.diag.get("reduced"))
 
 
 def _ratio(history, col):

@@ -316,8 +316,9 @@ class Equilibrium:
     residual: float  # scaled merit at the end (dimensionless)
     force_residual: float  # [N] (moments / 0.3 m)
     constraint_residual: float  # [m]
-    stiffness_margin: float  # smallest eigenvalue of the scaled reduced tangent [N/m]
-    rank_margin: float  # smallest / largest singular value of the scaled constraint Jacobian
+    #: read as ``stiffness_margin`` / ``rank_margin``; None: computed from ``_reduced`` when first read
+    _stiffness_margin: float | None
+    _rank_margin: float | None
     active_bounds: tuple = ()
     bound_multipliers: tuple = ()
     #: (H, J): exact tangent [nv, nv] and constraint Jacobian [m, nv] at the converged point,
@@ -339,6 +340,27 @@ class Equilibrium:
     #: a path continues from here without solving again
     _diag: dict | None = field(default=None, repr=False, compare=False)
     _memo: dict = field(default_factory=dict, repr=False, compare=False)
+    #: the reduced tangent of the converged point (:class:`kcsusp.stability.Reduced`), whose
+    #: margins are computed only when read
+    _reduced: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def stiffness_margin(self) -> float:
+        """Smallest eigenvalue of the scaled reduced tangent [N/m] (``nan`` when no motion is free)."""
+        v = self._stiffness_margin
+        if v is None:
+            v = stability.stiffness_margin(self._reduced) if self._reduced is not None else float("nan")
+            object.__setattr__(self, "_stiffness_margin", v)
+        return v
+
+    @property
+    def rank_margin(self) -> float:
+        """Smallest / largest (at least 1) singular value of the scaled constraint Jacobian."""
+        v = self._rank_margin
+        if v is None:
+            v = self._reduced.rank_margin if self._reduced is not None else float("nan")
+            object.__setattr__(self, "_rank_margin", v)
+        return v
 
     # ------------------------------------------------------------------ geometry
     def kinematics(self):
@@ -888,38 +910,39 @@ def _constraint_rows(prob: _Problem, diag) -> np.ndarray:
 
 
 def _stability(prob: _Problem, diag, opts: SolveOptions):
-    """(stiffness margin [N/m], rank margin, status, reduced tangent) of a converged point.
-    The margin is ``nan`` when no motion is free."""
+    """(status, reduced tangent) of a converged point: ``lock-up`` when the rank margin is
+    below the lock-up tolerance, ``unstable`` when the reduced stiffness is negative
+    (:class:`kcsusp.stability.Reduced`: decided from the KKT inertia, the margins computed
+    only when read), else ``ok``."""
     red = stability.reduced_tangent(diag["H"], _constraint_rows(prob, diag), prob.susp.coordinate_scale)
     diag["reduced"] = red
-    margin = stability.stiffness_margin(red)
-    if red.rank_margin < opts.lockup_tolerance:
-        return margin, red.rank_margin, "lock-up", red
-    if stability.is_unstable(red, opts.stability_tolerance):
-        return margin, red.rank_margin, "unstable", red
-    return margin, red.rank_margin, "ok", red
+    if red.locked(opts.lockup_tolerance):
+        return "lock-up", red
+    if red.unstable(opts.stability_tolerance):
+        return "unstable", red
+    return "ok", red
 
 
 def _finish(prob, inputs, it, ok, msg, diag, opts, *, reached=1.0, last=None) -> Equilibrium:
     """The Equilibrium of a Newton result, its status from the stability check."""
     susp = prob.susp
     if ok:
-        margin, rank_margin, status, red = _stability(prob, diag, opts)
+        status, red = _stability(prob, diag, opts)
         r, phi = diag["r"], diag["phi"]
         converged = status == "ok"
         if status == "unstable":
             kin = susp.kinematics(it.q)
             msg = (f"equilibrium found but unstable: {_mode_text(susp, kin, red, 0)}")
         elif status == "lock-up":
-            msg = (f"mechanism locked up: the constraint rows lost rank (rank margin {rank_margin:.3g}); "
+            msg = (f"mechanism locked up: the constraint rows lost rank (rank margin {red.rank_margin:.3g}); "
                    f"{_lockup_text(prob, red)}")
         active = tuple(b for b, _ in diag["active"])
         mu = tuple(float(x) for x in diag["mu"])
         return Equilibrium(susp, inputs, it.q, it.lam, converged, status, msg, it.iterations,
                            diag["merit"], float(np.max(np.abs(r / susp.coordinate_scale), initial=0.0)),
-                           float(np.max(np.abs(phi), initial=0.0)), margin, rank_margin, active, mu,
+                           float(np.max(np.abs(phi), initial=0.0)), None, None, active, mu,
                            (diag["H"], diag["J"]), last, reached, free_motions=red.free_motions,
-                           _diag=diag)
+                           _diag=diag, _reduced=red)
     return Equilibrium(susp, inputs, it.q, it.lam, False, "no-convergence", msg, it.iterations, float("nan"),
                        float("nan"), float("nan"), float("nan"), float("nan"), (), (), None, last, reached)
 

@@ -23,62 +23,170 @@ from __future__ import annotations
 import math
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dsytrf as _sytrf
 
 from .kinematics import cross3, point_jacobian, skew
 
 
 class Reduced:
-    """The reduced tangent at a point: its eigenvalues [N/m, scaled] and, on demand, the
-    modes (scaled tangent directions), with the rank margin of the constraint rows."""
+    """The reduced tangent at a point, computed as far as a question needs it.
 
-    __slots__ = ("eigenvalues", "rank_margin", "left_null", "_Z", "_Hr", "_modes")
+    The verdicts come first and cheaply: :meth:`locked` from the eigenvalues of the scaled
+    rows' Gram matrix ``A A^T`` [m, m], :meth:`unstable` from the inertia of the scaled
+    symmetric KKT matrix ``[Hs A^T; A 0]`` (one symmetric-indefinite LDL^T factorisation,
+    LAPACK ``dsytrf``): with ``A`` of full rank ``m`` it has exactly ``m`` negative
+    eigenvalues plus one for each negative eigenvalue of ``Z^T Hs Z`` (Sylvester's law of
+    inertia on the null-space basis). Only when a verdict is close (a negative pivot
+    beyond the ``m``, or a Gram estimate of the rank margin below ``RANK_SAFE``) is it
+    decided by the exact definitions below, which are also what the numbers are:
+    ``eigenvalues`` [N/m, scaled] of ``Z^T Hs Z`` (QR null space ``Z``, ascending),
+    ``rank_margin`` (the smallest singular value of the scaled rows over max(largest, 1)),
+    ``left_null`` (the row combination of that singular value) and ``modes`` (scaled
+    tangent directions, one per eigenvalue), each computed when first read."""
 
-    def __init__(self, eigenvalues, rank_margin, left_null, Z, Hr):
-        self.eigenvalues = eigenvalues  # ascending
-        self.rank_margin = rank_margin  # smallest singular value of the scaled rows / max(largest, 1)
-        self.left_null = left_null  # row combination of the smallest singular value
-        self._Z, self._Hr, self._modes = Z, Hr, None
+    __slots__ = ("nv", "m", "_A", "_Hs", "_ev", "_rank", "_left", "_Z", "_Hr", "_modes", "_negatives",
+                 "_rank_estimate")
+
+    def __init__(self, H, rows, scale):
+        self.nv = H.shape[0]
+        self.m = rows.shape[0]
+        self._A = rows * scale[None, :]
+        Hs = H * scale[:, None] * scale[None, :]
+        self._Hs = 0.5 * (Hs + Hs.T)
+        self._ev = self._rank = self._left = self._Z = self._Hr = self._modes = None
+        self._negatives = self._rank_estimate = None
 
     @property
     def free_motions(self) -> int:
-        return int(self._Z.shape[1])
+        """How many motions the rows leave free (``nv - m``, at least 0)."""
+        return max(self.nv - self.m, 0)
+
+    # ---------------------------------------------------------------- exact (on demand)
+    def _null_space(self):
+        if self._Z is None:
+            A, m = self._A, self.m
+            if m == 0:
+                self._Z = np.eye(self.nv)
+                self._rank, self._left = 1.0, np.zeros(0)
+            else:
+                # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
+                Q, R = sla.qr(A.T, mode="full", check_finite=False)
+                _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
+                # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes
+                # at a dead centre counts, as a ratio of singular values would not
+                self._rank = float(sv[-1] / max(sv[0], 1.0))
+                self._left = vt[-1]  # A = R^T Q^T, R = U S V^T: A's left singular vectors are V's columns
+                self._Z = Q[:, m:]
+        return self._Z
+
+    @property
+    def rank_margin(self) -> float:
+        """Smallest singular value of the scaled rows / max(largest, 1)."""
+        self._null_space()
+        return self._rank
+
+    @property
+    def left_null(self) -> np.ndarray:
+        """The row combination of the smallest singular value [m]."""
+        self._null_space()
+        return self._left
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of the symmetric reduced tangent [N/m, scaled], ascending."""
+        if self._ev is None:
+            Z = self._null_space()
+            if Z.shape[1] == 0:
+                self._Hr, self._ev = np.zeros((0, 0)), np.zeros(0)
+            else:
+                self._Hr = Z.T @ self._Hs @ Z
+                self._ev = np.linalg.eigvalsh(self._Hr)
+        return self._ev
 
     @property
     def modes(self) -> np.ndarray:
         """[nv, k] scaled tangent directions, one per eigenvalue (computed when asked)."""
         if self._modes is None:
-            if self._Z.shape[1] == 0:
-                self._modes = np.zeros((self._Z.shape[0], 0))
+            self.eigenvalues
+            Z = self._Z
+            if Z.shape[1] == 0:
+                self._modes = np.zeros((Z.shape[0], 0))
             else:
                 _, vec = np.linalg.eigh(self._Hr)
-                self._modes = self._Z @ vec
+                self._modes = Z @ vec
         return self._modes
+
+    # ---------------------------------------------------------------- verdicts
+    def rank_estimate(self) -> float:
+        """The rank margin from the eigenvalues of ``A A^T`` (round-off about 1e-7 of the
+        largest singular value, so it decides only far from the lock-up tolerance)."""
+        if self._rank_estimate is None:
+            if self.m == 0:
+                self._rank_estimate = 1.0
+            else:
+                ev = np.linalg.eigvalsh(self._A @ self._A.T)
+                top = math.sqrt(max(float(ev[-1]), 0.0))
+                self._rank_estimate = math.sqrt(max(float(ev[0]), 0.0)) / max(top, 1.0)
+        return self._rank_estimate
+
+    def locked(self, tolerance: float) -> bool:
+        """``rank_margin < tolerance``, decided by the Gram estimate when it is far above."""
+        if self._rank is None and tolerance <= 1e-3 * RANK_SAFE and self.rank_estimate() > RANK_SAFE:
+            return False
+        return self.rank_margin < tolerance
+
+    def negative_pivots(self) -> int:
+        """Negative eigenvalues of the scaled symmetric KKT matrix (its LDL^T inertia)."""
+        if self._negatives is None:
+            nv, m = self.nv, self.m
+            K = np.zeros((nv + m, nv + m))
+            K[:nv, :nv] = self._Hs
+            K[nv:, :nv] = self._A
+            K[:nv, nv:] = self._A.T
+            self._negatives = kkt_negative_pivots(K)
+        return self._negatives
+
+    def unstable(self, tolerance: float) -> bool:
+        """A negative reduced stiffness beyond ``tolerance`` relative to the largest
+        (:func:`is_unstable`); decided by the KKT inertia when it has exactly ``m``
+        negative pivots and the rows are clearly of full rank."""
+        if self.free_motions == 0:
+            return False
+        if (self._ev is None and self.m <= self.nv and self.rank_estimate() > RANK_SAFE
+                and self.negative_pivots() == self.m):
+            return False
+        ev = self.eigenvalues
+        return bool(len(ev) and ev[0] < -tolerance * max(abs(ev[-1]), 1.0))
+
+
+#: a Gram-estimated rank margin above this decides "full rank" without the SVD (its
+#: round-off is below 1e-7, so the verdict is the exact one's for tolerances up to 1e-5)
+RANK_SAFE = 1e-2
+
+
+def kkt_negative_pivots(K) -> int:
+    """The number of negative eigenvalues of a symmetric matrix ``K`` from its
+    Bunch-Kaufman LDL^T factorisation (LAPACK ``dsytrf``: 1x1 and 2x2 diagonal blocks)."""
+    ldu, ipiv, info = _sytrf(K, lower=1)
+    if info < 0:
+        raise ValueError(f"dsytrf: argument {-info} is invalid")
+    d = np.diagonal(ldu)
+    two = ipiv < 0
+    if not two.any():
+        return int(np.count_nonzero(d < 0.0))
+    neg = int(np.count_nonzero(d[~two] < 0.0))
+    k = np.flatnonzero(two)[0::2]  # 2x2 blocks occupy two consecutive negative entries
+    a, b, c = d[k], ldu[k + 1, k], d[k + 1]
+    det = a * c - b * b
+    # a 2x2 block: one negative eigenvalue when det < 0, two when det > 0 and trace < 0
+    neg += int(np.count_nonzero(det < 0.0)) + 2 * int(np.count_nonzero((det > 0.0) & (a + c < 0.0)))
+    return neg
 
 
 def reduced_tangent(H, rows, scale) -> Reduced:
-    """Eigenvalues of the symmetric part of the scaled tangent on the null space of the
-    scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
-    nv = H.shape[0]
-    A = rows * scale[None, :]
-    Hs = H * scale[:, None] * scale[None, :]
-    Hs = 0.5 * (Hs + Hs.T)
-    m = A.shape[0]
-    if m == 0:
-        Z = np.eye(nv)
-        rank_margin, left = 1.0, np.zeros(0)
-    else:
-        # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
-        Q, R = sla.qr(A.T, mode="full", check_finite=False)
-        _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
-        # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes at
-        # a dead centre counts, as a ratio of singular values would not
-        rank_margin = float(sv[-1] / max(sv[0], 1.0))
-        left = vt[-1]  # A = R^T Q^T and R = U S V^T: A's left singular vectors are V's columns
-        Z = Q[:, m:]
-    if Z.shape[1] == 0:
-        return Reduced(np.zeros(0), rank_margin, left, Z, np.zeros((0, 0)))
-    Hr = Z.T @ Hs @ Z
-    return Reduced(np.linalg.eigvalsh(Hr), rank_margin, left, Z, Hr)
+    """The reduced tangent of ``H`` [nv, nv] on the null space of the scaled constraint rows
+    ``rows`` [m, nv] (``scale`` [nv]); its quantities are computed as they are read."""
+    return Reduced(H, rows, scale)
 
 
 def stiffness_margin(red: Reduced) -> float:
@@ -88,8 +196,8 @@ def stiffness_margin(red: Reduced) -> float:
 
 
 def is_unstable(red: Reduced, tolerance: float) -> bool:
-    ev = red.eigenvalues
-    return bool(len(ev) and ev[0] < -tolerance * max(abs(ev[-1]), 1.0))
+    """A negative reduced stiffness below ``-tolerance * max(|largest|, 1)``."""
+    return red.unstable(tolerance)
 
 
 # ---------------------------------------------------------------------- naming motions
