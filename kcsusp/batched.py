@@ -45,7 +45,7 @@ def _sum_At_B(A, B):
 
 def _columns(kin, joints):
     """Stacked WORLD twist columns ``U, W`` [k, 3, nv] of the bodies on ``joints``."""
-    J = np.stack([kin._J[j] if j else np.zeros((6, kin.nv)) for j in joints])
+    J = kin._J[np.asarray(joints, dtype=np.intp)]  # row 0, the chassis, is zero
     return np.ascontiguousarray(J[:, :3]), np.ascontiguousarray(J[:, 3:])
 
 

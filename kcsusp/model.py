@@ -152,6 +152,31 @@ class Suspension:
             data = self._support_cache["__data__"] = self.model.createData()
         return data
 
+    def frame_locals(self):
+        """(parent joint [nframes], rotation [nframes, 3, 3], translation [nframes, 3]) of
+        every frame's placement on its parent joint (cached)."""
+        out = self._support_cache.get("__frame_locals__")
+        if out is None:
+            frames = self.model.frames
+            parent = np.array([f.parentJoint for f in frames], dtype=np.intp)
+            M = np.array([f.placement.homogeneous for f in frames])
+            out = self._support_cache["__frame_locals__"] = (parent, M[:, :3, :3].copy(), M[:, :3, 3].copy())
+        return out
+
+    def support_mask(self) -> np.ndarray:
+        """[njoints, 1, nv]: 1 where a tangent coordinate belongs to a joint's ancestors
+        (itself included), 0 elsewhere; row 0 (the chassis) is zero (cached)."""
+        mask = self._support_cache.get("__support_mask__")
+        if mask is None:
+            model = self.model
+            mask = np.zeros((model.njoints, 1, model.nv))
+            for j in range(1, model.njoints):
+                for a in model.supports[j]:
+                    if a != 0:
+                        mask[j, 0, model.idx_vs[a]:model.idx_vs[a] + model.nvs[a]] = 1.0
+            self._support_cache["__support_mask__"] = mask
+        return mask
+
     def support_flat(self, idx) -> np.ndarray:
         key = idx.tobytes()
         out = self._support_cache.get(key)
@@ -200,7 +225,7 @@ class Suspension:
 class Kinematics:
     """Forward kinematics and WORLD joint Jacobians of one configuration."""
 
-    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero", "_susp", "_slices", "_views")
+    __slots__ = ("q", "data", "oMf", "oMi", "O", "nv", "_J", "_zero", "_susp", "_slices", "_views", "_placements")
 
     def __init__(self, susp: Suspension, q, data=None):
         model = susp.model
@@ -213,13 +238,38 @@ class Kinematics:
         self.oMi = data.oMi
         self.O = susp.order
         self.nv = model.nv
-        # reshape: eigenpy returns a 6x1 Jacobian (one coordinate) as a flat vector
-        self._J = [None] + [pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD).reshape(6, model.nv)
-                            for j in range(1, model.njoints)]
+        # [njoints, 6, nv] WORLD joint Jacobians: data.J's columns of each joint's ancestors
+        # (what pin.getJointJacobian(..., WORLD) copies out one joint at a time); row 0, the
+        # chassis, is zero. A copy: the snapshot does not change when ``data`` is reused.
+        self._J = np.ascontiguousarray(data.J).reshape(1, 6, model.nv) * susp.support_mask()
         self._zero = np.zeros((3, model.nv))
         self._susp = susp
         self._slices = {}
         self._views = {}
+        self._placements = None
+
+    def placements(self):
+        """World placements of every joint as stacked arrays ``(R [njoints, 3, 3], t
+        [njoints, 3])`` (copies, read once per configuration)."""
+        if self._placements is None:
+            M = np.array([m.homogeneous for m in self.oMi])
+            self._placements = (M[:, :3, :3], M[:, :3, 3])
+        return self._placements
+
+    def frame_points(self, frames) -> np.ndarray:
+        """[k, 3] world positions of the frames ``frames`` (an index array), from the joint
+        placements and each frame's fixed placement on its joint (equal to ``oMf[f].translation``
+        to round-off)."""
+        R, t = self.placements()
+        parent, _, local_t = self._susp.frame_locals()
+        j = parent[frames]
+        return t[j] + np.einsum("kij,kj->ki", R[j], local_t[frames])
+
+    def frame_rotations(self, frames) -> np.ndarray:
+        """[k, 3, 3] world rotations of the frames ``frames`` (as :meth:`frame_points`)."""
+        R, _ = self.placements()
+        parent, local_R, _ = self._susp.frame_locals()
+        return R[parent[frames]] @ local_R[frames]
 
     def restricted(self, joints) -> "RestrictedKinematics":
         """A view on the tangent coordinates that move ``joints`` (their ancestors) only."""

@@ -116,9 +116,11 @@ class _Path:
 
 def _pose(susp, kin):
     """Hardpoint positions [n, 3] and body rotations [njoints - 1, 3, 3] of a configuration (copies)."""
-    pts = np.array([kin.oMf[f].translation for f in susp.hardpoints.values()])
-    rots = np.array([kin.oMi[j].rotation for j in range(1, susp.model.njoints)])
-    return pts, rots
+    oMf = kin.oMf
+    # the positions read from Pinocchio's frames (the step limits take them from here: the
+    # step sizes, and so the route, are those of the frames to the last bit)
+    pts = np.array([oMf[f].translation for f in susp.hardpoints.values()])
+    return pts, kin.placements()[0][1:].copy()
 
 
 def _pose_of(eq, kin):
@@ -132,32 +134,36 @@ def _pose_of(eq, kin):
 
 def _motion(pose_a, pose_b):
     """(largest hardpoint displacement [m], largest body rotation [rad]) between two poses."""
-    d = float(np.max(np.linalg.norm(pose_a[0] - pose_b[0], axis=1), initial=0.0))
-    c = (np.einsum("kij,kij->k", pose_a[1], pose_b[1]) - 1.0) * 0.5  # cos of each relative rotation
-    ang = float(np.arccos(np.clip(np.min(c, initial=1.0), -1.0, 1.0)))
-    return d, ang
+    dp = pose_a[0] - pose_b[0]
+    d = math.sqrt(float(np.max(np.einsum("ij,ij->i", dp, dp), initial=0.0)))
+    c = (float(np.min(np.einsum("kij,kij->k", pose_a[1], pose_b[1]), initial=3.0)) - 1.0) * 0.5  # cos, smallest
+    return d, math.acos(min(1.0, max(-1.0, c)))
 
 
 def _hardpoint_joints(susp):
-    """(joint index per hardpoint frame, hardpoint frame ids) of the hardpoints on moving bodies."""
+    """(joint index - 1 per hardpoint frame, hardpoint frame ids, their rows in a pose) of
+    the hardpoints on moving bodies."""
     cache = susp._support_cache
     if "hardpoint_joints" not in cache:
-        frames = [f for f in susp.hardpoints.values() if susp.model.frames[f].parentJoint != 0]
-        cache["hardpoint_joints"] = (np.array([susp.model.frames[f].parentJoint - 1 for f in frames], int), frames)
+        every = list(susp.hardpoints.values())
+        rows = [k for k, f in enumerate(every) if susp.model.frames[f].parentJoint != 0]
+        frames = [every[k] for k in rows]
+        cache["hardpoint_joints"] = (np.array([susp.model.frames[f].parentJoint - 1 for f in frames], int), frames,
+                                     np.array(rows, dtype=np.intp))
     return cache["hardpoint_joints"]
 
 
-def _rate_limits(susp, kin, tv):
+def _rate_limits(susp, kin, tv, pose=None):
     """(largest hardpoint speed [m per unit s], largest body angular speed [rad per unit s])
-    along a tangent ``tv``."""
-    J = np.array(kin._J[1:])  # [njoints - 1, 6, nv], WORLD
-    tw = J @ tv  # [njoints - 1, 6]: velocity of the origin point, angular velocity
+    along a tangent ``tv``; ``pose``: the configuration's :func:`_pose`, when at hand (its
+    hardpoint positions are read from it)."""
+    tw = kin._J[1:] @ tv  # [njoints - 1, 6]: WORLD velocity of the origin point, angular velocity
     u, w = tw[:, :3], tw[:, 3:]
     wmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w), initial=0.0)))
-    idx, frames = _hardpoint_joints(susp)
+    idx, frames, rows = _hardpoint_joints(susp)
     if not frames:
         return 0.0, wmax
-    p = np.array([kin.oMf[f].translation for f in frames])
+    p = pose[0][rows] if pose is not None else np.array([kin.oMf[f].translation for f in frames])
     wi = w[idx]
     v = u[idx] + np.column_stack([wi[:, 1] * p[:, 2] - wi[:, 2] * p[:, 1], wi[:, 2] * p[:, 0] - wi[:, 0] * p[:, 2],
                                   wi[:, 0] * p[:, 1] - wi[:, 1] * p[:, 0]])  # u + w x p
@@ -358,7 +364,7 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
             return _stall_result(path, points, s, ds, reasons, opts, total_iters, steps, origin=origin)
         if not history or history[-1][0] != s:
             history.append(_indicators(susp, cur, tv))
-        vmax, wmax = _rate_limits(susp, kin, tv)
+        vmax, wmax = _rate_limits(susp, kin, tv, cur.pose)
         ds_cfg = min(step_m / vmax if vmax > 0 else math.inf, step_rad / wmax if wmax > 0 else math.inf)
         while True:
             attempts += 1

@@ -11,6 +11,11 @@ global axes). They know elements and constraints only through the suspension's d
 - **Rank margin**: smallest singular value of the scaled constraint Jacobian over the
   largest (or over 1, when the largest is smaller); below the lock-up tolerance the
   constraints no longer determine the motion (a dead centre).
+- **Verdicts first** (:class:`Reduced`): whether a point is locked up or unstable is
+  decided from a Cholesky lower bound on the rank margin and the inertia of the scaled KKT
+  matrix (an LDL^T factorisation: ``m`` negative pivots exactly when the reduced stiffness
+  has none); the eigen-decomposition, the SVD and the modes are computed only when a
+  number is read or a verdict is close, and then give the same verdict as the definitions.
 - **Assembly sign**: the sign of ``det A`` of the square matrix of the kinematic
   mechanism with every corner's wheel-centre height and the rack held (in compliant mode
   also each bushing's directions that are rigid in kinematic mode). ``det A`` is a
@@ -23,7 +28,7 @@ from __future__ import annotations
 import math
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg.lapack import dsytrf as _sytrf
+from scipy.linalg.lapack import dgetrf as _getrf, dpotrf as _potrf, dsytrf as _sytrf, dtrtri as _trtri
 
 from .kinematics import cross3, point_jacobian, skew
 
@@ -117,21 +122,29 @@ class Reduced:
         return self._modes
 
     # ---------------------------------------------------------------- verdicts
-    def rank_estimate(self) -> float:
-        """The rank margin from the eigenvalues of ``A A^T`` (round-off about 1e-7 of the
-        largest singular value, so it decides only far from the lock-up tolerance)."""
+    def rank_bound(self) -> float:
+        """A lower bound on the rank margin from the Cholesky factor ``L`` of ``A A^T``:
+        ``sigma_min >= 1 / ||L^-1||_F`` and ``sigma_max <= ||A||_F`` (loose by at most a
+        factor ``m``; 0 when the Gram matrix is not numerically positive definite)."""
         if self._rank_estimate is None:
             if self.m == 0:
                 self._rank_estimate = 1.0
             else:
-                ev = np.linalg.eigvalsh(self._A @ self._A.T)
-                top = math.sqrt(max(float(ev[-1]), 0.0))
-                self._rank_estimate = math.sqrt(max(float(ev[0]), 0.0)) / max(top, 1.0)
+                G = self._A @ self._A.T
+                c, info = _potrf(G, lower=1)
+                bound = 0.0
+                if info == 0:
+                    inv, info = _trtri(c, lower=1)
+                    if info == 0:
+                        low = inv[_lower_triangle(self.m)]
+                        top = math.sqrt(max(float(np.trace(G)), 0.0))
+                        bound = 1.0 / math.sqrt(float(low @ low)) / max(top, 1.0)
+                self._rank_estimate = bound if math.isfinite(bound) else 0.0
         return self._rank_estimate
 
     def locked(self, tolerance: float) -> bool:
-        """``rank_margin < tolerance``, decided by the Gram estimate when it is far above."""
-        if self._rank is None and tolerance <= 1e-3 * RANK_SAFE and self.rank_estimate() > RANK_SAFE:
+        """``rank_margin < tolerance``, decided by the Cholesky bound when it is far above."""
+        if self._rank is None and tolerance <= 1e-2 * RANK_SAFE and self.rank_bound() > RANK_SAFE:
             return False
         return self.rank_margin < tolerance
 
@@ -152,16 +165,28 @@ class Reduced:
         negative pivots and the rows are clearly of full rank."""
         if self.free_motions == 0:
             return False
-        if (self._ev is None and self.m <= self.nv and self.rank_estimate() > RANK_SAFE
+        if (self._ev is None and self.m <= self.nv and self.rank_bound() > RANK_SAFE
                 and self.negative_pivots() == self.m):
             return False
         ev = self.eigenvalues
         return bool(len(ev) and ev[0] < -tolerance * max(abs(ev[-1]), 1.0))
 
 
-#: a Gram-estimated rank margin above this decides "full rank" without the SVD (its
-#: round-off is below 1e-7, so the verdict is the exact one's for tolerances up to 1e-5)
-RANK_SAFE = 1e-2
+#: a lower bound on the rank margin above this decides "full rank" without the SVD, for a
+#: lock-up tolerance up to 1e-2 of it (the bound's round-off is below 1e-7 of the largest
+#: singular value); typical margins are 5e-3..5e-2
+RANK_SAFE = 1e-4
+
+
+_TRIL = {}
+
+
+def _lower_triangle(m):
+    """``numpy.tril_indices(m)`` (cached: it costs more than the factorisation it reads)."""
+    idx = _TRIL.get(m)
+    if idx is None:
+        idx = _TRIL[m] = np.tril_indices(m)
+    return idx
 
 
 def kkt_negative_pivots(K) -> int:
@@ -170,17 +195,18 @@ def kkt_negative_pivots(K) -> int:
     ldu, ipiv, info = _sytrf(K, lower=1)
     if info < 0:
         raise ValueError(f"dsytrf: argument {-info} is invalid")
-    d = np.diagonal(ldu)
-    two = ipiv < 0
-    if not two.any():
-        return int(np.count_nonzero(d < 0.0))
-    neg = int(np.count_nonzero(d[~two] < 0.0))
-    k = np.flatnonzero(two)[0::2]  # 2x2 blocks occupy two consecutive negative entries
-    a, b, c = d[k], ldu[k + 1, k], d[k + 1]
-    det = a * c - b * b
-    # a 2x2 block: one negative eigenvalue when det < 0, two when det > 0 and trace < 0
-    neg += int(np.count_nonzero(det < 0.0)) + 2 * int(np.count_nonzero((det > 0.0) & (a + c < 0.0)))
-    return neg
+    piv, d = ipiv.tolist(), ldu.diagonal().tolist()  # plain floats: cheaper than array ops at this size
+    neg, k, n = 0, 0, len(piv)
+    while k < n:
+        if piv[k] > 0:  # a 1x1 block
+            neg += d[k] < 0.0
+            k += 1
+        else:  # a 2x2 block: one negative eigenvalue when det < 0, two when det > 0 and trace < 0
+            a, c, b = d[k], d[k + 1], float(ldu[k + 1, k])
+            det = a * c - b * b
+            neg += 1 if det < 0.0 else (2 if det > 0.0 and a + c < 0.0 else 0)
+            k += 2
+    return int(neg)
 
 
 def reduced_tangent(H, rows, scale) -> Reduced:
@@ -296,14 +322,88 @@ def assembly_matrix(susp, kin, closure_rows) -> np.ndarray | None:
     return A * susp.coordinate_scale[None, :]
 
 
+class _AssemblyPlan:
+    """What :func:`assembly_matrix` gathers, fixed per suspension: the rack column, the
+    wheels, and every bushing with rigid-in-kinematic-mode directions stacked (frames I and
+    J, joints, the selection rows padded to six)."""
+
+    def __init__(self, susp):
+        self.rack = susp.rack.idx_v if susp.rack is not None else None
+        self.wheels = [(c.wheel.joint, c.wheel.centre_frame) for c in susp.corners]
+        picked = [(b, _rigid_selection(b)) for b in susp.bushings]
+        picked = [(b, S) for b, S in picked if S is not None]
+        self.fi = np.array([b.frame_i for b, _ in picked], dtype=np.intp)
+        self.fj = np.array([b.frame_j for b, _ in picked], dtype=np.intp)
+        self.ja = np.array([b.joint_a for b, _ in picked], dtype=np.intp)
+        self.jb = np.array([b.joint_b for b, _ in picked], dtype=np.intp)
+        S = np.zeros((len(picked), 6, 6))
+        valid = []
+        for k, (_, Sk) in enumerate(picked):
+            S[k, :len(Sk)] = Sk
+            valid += range(6 * k, 6 * k + len(Sk))
+        self.S, self.valid = S, np.array(valid, dtype=np.intp)
+        self.nrows = susp.nv - (self.rack is not None) - len(self.wheels) - len(self.valid)
+
+    @classmethod
+    def of(cls, susp) -> "_AssemblyPlan":
+        plan = susp._support_cache.get("assembly_plan")
+        if plan is None:
+            plan = susp._support_cache["assembly_plan"] = cls(susp)
+        return plan
+
+    def matrix(self, susp, kin, closure_rows):
+        """The same matrix as :func:`assembly_matrix`, the bushing rows in one batch."""
+        if closure_rows.shape[0] != self.nrows:
+            return None
+        nv = susp.nv
+        A = np.empty((nv, nv))
+        k = closure_rows.shape[0]
+        A[:k] = closure_rows
+        if self.rack is not None:
+            A[k] = 0.0
+            A[k, self.rack] = 1.0
+            k += 1
+        for joint, frame in self.wheels:  # vertical velocity of the wheel centre c: u_z + (w x c)_z
+            c = kin.oMf[frame].translation
+            Jw = kin._J[joint]
+            A[k] = Jw[2] + c[1] * Jw[3] - c[0] * Jw[4]
+            k += 1
+        if len(self.valid):
+            RiT = kin.frame_rotations(self.fi).transpose(0, 2, 1)
+            p = kin.frame_points(self.fj)
+            d = kin._J[self.jb] - kin._J[self.ja]  # [nb, 6, nv]: relative twist columns
+            dW = d[:, 3:]
+            sk = np.zeros((len(p), 3, 3))
+            sk[:, 0, 1], sk[:, 0, 2], sk[:, 1, 2] = -p[:, 2], p[:, 1], -p[:, 0]
+            sk[:, 1, 0], sk[:, 2, 0], sk[:, 2, 1] = p[:, 2], -p[:, 1], p[:, 0]
+            vel = d[:, :3] - sk @ dW  # relative velocity of the material points at p
+            T = np.concatenate([RiT @ vel, RiT @ dW], axis=1)  # [nb, 6, nv] in frames I
+            A[k:] = (self.S @ T).reshape(-1, nv)[self.valid]
+        return A * susp.coordinate_scale[None, :]
+
+
 def assembly_sign(susp, kin, closure_rows) -> int:
     """+1 / -1: the assembly branch (sign of ``det A``); 0 when undetermined (a singular
-    pose, or no square matrix for this topology)."""
-    A = assembly_matrix(susp, kin, closure_rows)
+    pose, or no square matrix for this topology). ``A`` is :func:`assembly_matrix`'s,
+    gathered in one batch (:class:`_AssemblyPlan`)."""
+    A = _AssemblyPlan.of(susp).matrix(susp, kin, closure_rows)
     if A is None:
         return 0
-    sign, logdet = np.linalg.slogdet(A)
-    return int(sign) if np.isfinite(logdet) else 0
+    return _det_sign(A)
+
+
+def _det_sign(A) -> int:
+    """The sign of ``det A`` from its LU factorisation (LAPACK ``dgetrf``, as
+    ``numpy.linalg.slogdet``): 0 when a pivot is zero or the matrix is not finite."""
+    if not np.all(np.isfinite(A)):
+        return 0
+    lu, piv, info = _getrf(A)
+    d = np.diagonal(lu)
+    if info > 0 or not np.all(d):
+        return 0
+    swaps = int(np.count_nonzero(piv != np.arange(len(piv))))
+    neg = int(np.count_nonzero(d < 0.0))
+    return -1 if (swaps + neg) % 2 else 1
 
 
 def _bushing_rigid_rows(b, kin):

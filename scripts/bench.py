@@ -1,17 +1,23 @@
 """Benchmarks of the equilibrium solver on the shipped five-link corner (prints figures).
 
 Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only] [--fuzz-models STEM ...]
+     python scripts/bench.py --goals-only [--rounds N] [--cli-rounds N]
 
-Medians on this machine for: a cold compliant solve (design pose to Fz = 6000 N), a warm
-solve (one 250 N step from an equilibrium), a 41-point compliant and a 41-point kinematic
-bounce sweep (-100..+100 mm, rig holds the wheel centre), each next to a naive baseline:
-scipy.optimize.root on the same residual (r, phi) with a finite-difference Jacobian, in
-the same tangent chart, from the same start; the share of a warm solve spent on the path's
-branch check and step control; and, with ``--fuzz N``, N random loads (forces, moments,
-traction, rack and wheel travel) per shipped model in both modes: how many converged,
-folded, locked up, were unstable or failed, the solve times (p50, p99, max), and the count
-of unflagged wrong answers (a converged result that does not balance to 1e-9 or is off the
-design assembly branch), which must be 0.
+Medians on this machine (thread CPU time, so that figures from a shared machine stay
+comparable) for: a cold compliant solve (design pose to Fz = 6000 N), a warm solve (one
+250 N step from an equilibrium), a 41-point compliant and a 41-point kinematic bounce sweep
+(-100..+100 mm, rig holds the wheel centre), each next to a naive baseline: scipy.optimize.root
+on the same residual (r, phi) with a finite-difference Jacobian, in the same tangent chart,
+from the same start; sensitivities and goal attainment; the K&C suite. Then the speed goals,
+each figure next to its goal: warm step, cold solve, both sweeps, the corner K&C suite in
+each mode without plots, the axle tests against the corner tests, the one-shot
+``kcsusp solve MODEL --json`` process (wall and CPU time), the peak resident memory of
+``kcsusp kc``, and the share of a warm solve spent in the path's checks (stability and
+rank, assembly branch sign, step limits, poses). With ``--fuzz N``, N random loads (forces,
+moments, traction, rack and wheel travel) per shipped model in both modes: how many
+converged, folded, locked up, were unstable or failed, the solve times (p50, p99, max), and
+the count of unflagged wrong answers (a converged result that does not balance to 1e-9 or is
+off the design assembly branch), which must be 0.
 """
 
 from __future__ import annotations
@@ -33,13 +39,116 @@ MODEL = Path(__file__).resolve().parents[1] / "models" / "five_link.toml"
 
 
 def median_time(fun, repeat):
+    """Median thread CPU time [s] of ``repeat`` calls, and the last result."""
     times = []
     out = None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.thread_time()
         out = fun()
-        times.append(time.perf_counter() - t)
+        times.append(time.thread_time() - t)
     return statistics.median(times), out
+
+
+def interleaved(workloads: dict, rounds: int) -> dict:
+    """Median thread CPU time [s] of each workload, run in turn in every round (so that a
+    change in the machine's load falls on all of them alike)."""
+    times = {k: [] for k in workloads}
+    for _ in range(rounds):
+        for k, fun in workloads.items():
+            t = time.thread_time()
+            fun()
+            times[k].append(time.thread_time() - t)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
+def one_shot_cli(args, rounds: int):
+    """(median wall time [s], median CPU time [s] of the process and its children, peak
+    resident memory [MiB]) of ``python -m kcsusp.cli ARGS`` as a fresh process, run by a
+    small wrapper process that reports its child's resource use."""
+    import json
+    import subprocess
+    import sys
+
+    wrapper = ("import json, resource, subprocess, sys, time\n"
+               "t = time.perf_counter()\n"
+               "p = subprocess.run([sys.executable, '-m', 'kcsusp.cli'] + sys.argv[1:], stdout=subprocess.DEVNULL)\n"
+               "wall = time.perf_counter() - t\n"
+               "r = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+               "print(json.dumps([p.returncode, wall, r.ru_utime + r.ru_stime, r.ru_maxrss]))\n")
+    env = dict(__import__("os").environ)
+    env["PYTHONPATH"] = str(MODEL.parents[1]) + (":" + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    walls, cpus, rss = [], [], []
+    for _ in range(rounds):
+        out = subprocess.run([sys.executable, "-c", wrapper] + list(args), capture_output=True, text=True, env=env,
+                             check=True)
+        code, wall, cpu, maxrss = json.loads(out.stdout.strip().splitlines()[-1])
+        if code != 0:
+            raise RuntimeError(f"kcsusp {' '.join(args)} exited with {code}")
+        walls.append(wall)
+        cpus.append(cpu)
+        rss.append(maxrss / 1024.0)  # ru_maxrss is in KiB on Linux
+    return statistics.median(walls), statistics.median(cpus), max(rss)
+
+
+def goals(rounds: int, cli_rounds: int):
+    """Every measurable figure of the speed goals, next to its goal (thread CPU time,
+    medians of interleaved rounds; the one-shot CLI in wall time as a fresh process)."""
+    import tempfile
+
+    from kcsusp import rig
+
+    W = kcsusp.WheelLoad.from_engineering
+    comp = kcsusp.load_model(MODEL, mode="compliant")
+    kin = kcsusp.load_model(MODEL, mode="kinematic")
+    axle = load_axle(MODEL, mode="compliant")
+    base = solve(comp, load=W(fz=4000.0))
+    base_axle = solve(axle, load=W(fz=4000.0))
+    travels = np.linspace(-0.1, 0.1, 41)
+    corner_tests = rig.CORNER_TESTS
+    work = {
+        "warm": lambda: solve(comp, load=W(fz=4250.0), warm_start=base),
+        "warm_axle": lambda: solve(axle, load=W(fz=4250.0), warm_start=base_axle),
+        "cold": lambda: solve(comp, load=W(fz=6000.0)),
+        "sweep_c": lambda: sweep_wheel_travel(comp, travels),
+        "sweep_k": lambda: sweep_wheel_travel(kin, travels),
+    }
+    t = interleaved(work, rounds)
+    suites = {
+        "kc_k": lambda: rig.run_suite(kcsusp.load_model(MODEL, mode="kinematic"), tests=corner_tests),
+        "kc_c": lambda: rig.run_suite(kcsusp.load_model(MODEL, mode="compliant"), tests=corner_tests),
+        "axle_k": lambda: rig.run_suite(kcsusp.load_model(MODEL, mode="kinematic"),
+                                        axle=load_axle(MODEL, mode="kinematic"), tests=rig.AXLE_TESTS),
+        "axle_c": lambda: rig.run_suite(kcsusp.load_model(MODEL, mode="compliant"),
+                                        axle=load_axle(MODEL, mode="compliant"), tests=rig.AXLE_TESTS),
+    }
+    t.update(interleaved(suites, max(3, rounds // 5)))
+    wall, cpu, _ = one_shot_cli(["solve", str(MODEL), "--json"], cli_rounds)
+    with tempfile.TemporaryDirectory() as tmp:
+        _, _, kc_rss = one_shot_cli(["kc", str(MODEL), "--out", str(Path(tmp) / "r"), "--quiet", "--force"], 1)
+    ms = 1e3
+    rows = [
+        ("warm compliant 250 N step", t["warm"] * ms, "ms", "<= 0.3 ms"),
+        ("cold compliant solve, design -> Fz 6 kN", t["cold"] * ms, "ms", "<= 1 ms"),
+        ("41-point bounce sweep, compliant", t["sweep_c"] * ms, "ms", "<= 10 ms"),
+        ("41-point bounce sweep, kinematic", t["sweep_k"] * ms, "ms", "<= 10 ms"),
+        ("K&C corner suite, kinematic, no plots", t["kc_k"] * ms, "ms", "<= 150 ms"),
+        ("K&C corner suite, compliant, no plots", t["kc_c"] * ms, "ms", "<= 150 ms"),
+        ("K&C axle tests / corner tests, kinematic", t["axle_k"] / t["kc_k"], "x", "<= 2x"),
+        ("K&C axle tests / corner tests, compliant", t["axle_c"] / t["kc_c"], "x", "<= 2x"),
+        ("warm 250 N step, axle / corner", t["warm_axle"] / t["warm"], "x", "(axle: two corners)"),
+        ("kcsusp solve MODEL --json, one shot (wall)", wall * 1e3, "ms", "<= 500 ms"),
+        ("kcsusp solve MODEL --json, one shot (CPU)", cpu * 1e3, "ms", ""),
+        ("kcsusp kc MODEL (all tests, plots), peak RSS", kc_rss, "MiB", "<= 250 MiB"),
+    ]
+    print(f"\ngoals: five-link corner, thread CPU time, medians of {rounds} interleaved rounds "
+          f"({max(3, rounds // 5)} for the suites; corner tests {', '.join(corner_tests)}; axle tests "
+          f"{', '.join(rig.AXLE_TESTS)}); the CLI as a fresh process, median of {cli_rounds}")
+    for name, value, unit, goal in rows:
+        print(f"  {name:48s} {value:10.2f} {unit:4s} goal {goal}")
+    shares, per = path_overhead(comp, base, W(fz=4250.0))
+    parts = ", ".join(f"{k} {100 * v:.1f} %" for k, v in shares.items())
+    print(f"  path_overhead: the path's checks take {100 * sum(shares.values()):.1f} % of a warm 250 N solve "
+          f"({per * 1e3:.2f} ms thread CPU; goal < 10 %): {parts}")
 
 
 def naive_root(susp, inputs: Inputs, q0, lam0):
@@ -58,34 +167,51 @@ def naive_root(susp, inputs: Inputs, q0, lam0):
     return sol
 
 
+#: the path's checks of a corrected point, by what they decide: module, function
+PATH_CHECKS = {
+    "stability and rank": ("solve", "_stability"),
+    "assembly branch sign": ("path", "_sign_of"),
+    "step limits": ("path", "_rate_limits"),
+    "poses and motion": ("path", ("_pose", "_motion")),
+}
+
+
 def path_overhead(susp, base, load, rounds=200):
-    """Share of a warm solve's time spent in the path's checks: the assembly-branch sign,
-    the configuration-step limits and the pose bookkeeping."""
+    """Share of a warm solve's thread CPU time spent in each of the path's checks (the
+    stability and rank verdict, the assembly-branch sign, the configuration-step limits,
+    the pose bookkeeping). Returns ({check: share}, CPU seconds per solve)."""
     from kcsusp import path as P
+    from kcsusp import solve as S
 
-    spent = [0.0]
-    originals = {name: getattr(P, name) for name in ("_sign_of", "_rate_limits", "_motion", "_pose")}
+    modules = {"path": P, "solve": S}
+    spent = dict.fromkeys(PATH_CHECKS, 0.0)
+    patched = []
 
-    def timed(fun):
+    def timed(check, fun):
         def wrapper(*a, **k):
-            t = time.perf_counter()
+            t = time.thread_time()
             try:
                 return fun(*a, **k)
             finally:
-                spent[0] += time.perf_counter() - t
+                spent[check] += time.thread_time() - t
         return wrapper
 
-    for name, fun in originals.items():
-        setattr(P, name, timed(fun))
+    for check, (mod, names) in PATH_CHECKS.items():
+        for name in (names,) if isinstance(names, str) else names:
+            fun = getattr(modules[mod], name)
+            patched.append((modules[mod], name, fun))
+            setattr(modules[mod], name, timed(check, fun))
     try:
-        t = time.perf_counter()
+        solve(susp, load=load, warm_start=base)
+        spent = dict.fromkeys(PATH_CHECKS, 0.0)
+        t = time.thread_time()
         for _ in range(rounds):
             solve(susp, load=load, warm_start=base)
-        total = time.perf_counter() - t
+        total = time.thread_time() - t
     finally:
-        for name, fun in originals.items():
-            setattr(P, name, fun)
-    return spent[0] / total, total / rounds
+        for mod, name, fun in patched:
+            setattr(mod, name, fun)
+    return {k: v / total for k, v in spent.items()}, total / rounds
 
 
 def fuzz(n: int, seed: int = 20261216, only: list[str] | None = None):
@@ -151,9 +277,15 @@ def main(argv=None):
     ap.add_argument("--fuzz", type=int, default=10000, help="random loads per model and mode (0: none)")
     ap.add_argument("--fuzz-only", action="store_true", help="only the random-load table")
     ap.add_argument("--fuzz-models", nargs="+", metavar="STEM", help="shipped models to fuzz (default: all)")
+    ap.add_argument("--goals-only", action="store_true", help="only the figures of the speed goals")
+    ap.add_argument("--rounds", type=int, default=25, help="interleaved rounds for the goal figures")
+    ap.add_argument("--cli-rounds", type=int, default=5, help="one-shot CLI runs for the goal figures")
     args = ap.parse_args(argv)
     if args.fuzz_only:
         return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
+    if args.goals_only:
+        goals(args.rounds, args.cli_rounds)
+        return 0
     R = args.repeat
     comp = kcsusp.load_model(MODEL, mode="compliant")
     kin = kcsusp.load_model(MODEL, mode="kinematic")
@@ -234,13 +366,11 @@ def main(argv=None):
     rows.append(("kcsusp kc (everything: both modes, axle, plots, HTML)", t_full, "one run"))
 
     print(f"kcsusp {kcsusp.__version__} benchmark, five-link corner ({comp.nv} coordinates compliant, "
-          f"{kin.nv} kinematic); medians of {R} runs")
+          f"{kin.nv} kinematic); medians of {R} runs, thread CPU time")
     for name, t, note in rows:
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
-    share, per = path_overhead(comp, base, W(fz=4250.0))
-    print(f"path checks (assembly branch sign, step limits, poses) in a warm 250 N solve: {100 * share:.1f} % "
-          f"of {per * 1e3:.2f} ms")
+    goals(args.rounds, args.cli_rounds)
     if args.fuzz:
         return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
     return 0
