@@ -250,7 +250,8 @@ class Kinematics:
 
     def placements(self):
         """World placements of every joint as stacked arrays ``(R [njoints, 3, 3], t
-        [njoints, 3])`` (copies, read once per configuration)."""
+        [njoints, 3])``: copies, read from the Data at the first call (make that call before
+        the Data is reused for another configuration, as ``oMf`` / ``oMi`` are its views)."""
         if self._placements is None:
             M = np.array([m.homogeneous for m in self.oMi])
             self._placements = (M[:, :3, :3], M[:, :3, 3])
