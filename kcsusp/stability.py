@@ -11,6 +11,11 @@ global axes). They know elements and constraints only through the suspension's d
 - **Rank margin**: smallest singular value of the scaled constraint Jacobian over the
   largest (or over 1, when the largest is smaller); below the lock-up tolerance the
   constraints no longer determine the motion (a dead centre).
+- **Verdicts first** (:class:`Reduced`): whether a point is locked up or unstable is
+  decided from a Cholesky lower bound on the rank margin and the inertia of the scaled KKT
+  matrix (an LDL^T factorisation: ``m`` negative pivots exactly when the reduced stiffness
+  has none); the eigen-decomposition, the SVD and the modes are computed only when a
+  number is read or a verdict is close, and then give the same verdict as the definitions.
 - **Assembly sign**: the sign of ``det A`` of the square matrix of the kinematic
   mechanism with every corner's wheel-centre height and the rack held (in compliant mode
   also each bushing's directions that are rigid in kinematic mode). ``det A`` is a
@@ -23,62 +28,191 @@ from __future__ import annotations
 import math
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dgetrf as _getrf, dpotrf as _potrf, dsytrf as _sytrf, dtrtri as _trtri
 
 from .kinematics import cross3, point_jacobian, skew
 
 
 class Reduced:
-    """The reduced tangent at a point: its eigenvalues [N/m, scaled] and, on demand, the
-    modes (scaled tangent directions), with the rank margin of the constraint rows."""
+    """The reduced tangent at a point, computed as far as a question needs it.
 
-    __slots__ = ("eigenvalues", "rank_margin", "left_null", "_Z", "_Hr", "_modes")
+    The verdicts come first and cheaply: :meth:`locked` from the eigenvalues of the scaled
+    rows' Gram matrix ``A A^T`` [m, m], :meth:`unstable` from the inertia of the scaled
+    symmetric KKT matrix ``[Hs A^T; A 0]`` (one symmetric-indefinite LDL^T factorisation,
+    LAPACK ``dsytrf``): with ``A`` of full rank ``m`` it has exactly ``m`` negative
+    eigenvalues plus one for each negative eigenvalue of ``Z^T Hs Z`` (Sylvester's law of
+    inertia on the null-space basis). Only when a verdict is close (a negative pivot
+    beyond the ``m``, or a Gram estimate of the rank margin below ``RANK_SAFE``) is it
+    decided by the exact definitions below, which are also what the numbers are:
+    ``eigenvalues`` [N/m, scaled] of ``Z^T Hs Z`` (QR null space ``Z``, ascending),
+    ``rank_margin`` (the smallest singular value of the scaled rows over max(largest, 1)),
+    ``left_null`` (the row combination of that singular value) and ``modes`` (scaled
+    tangent directions, one per eigenvalue), each computed when first read."""
 
-    def __init__(self, eigenvalues, rank_margin, left_null, Z, Hr):
-        self.eigenvalues = eigenvalues  # ascending
-        self.rank_margin = rank_margin  # smallest singular value of the scaled rows / max(largest, 1)
-        self.left_null = left_null  # row combination of the smallest singular value
-        self._Z, self._Hr, self._modes = Z, Hr, None
+    __slots__ = ("nv", "m", "_A", "_Hs", "_ev", "_rank", "_left", "_Z", "_Hr", "_modes", "_negatives",
+                 "_rank_estimate")
+
+    def __init__(self, H, rows, scale):
+        self.nv = H.shape[0]
+        self.m = rows.shape[0]
+        self._A = rows * scale[None, :]
+        Hs = H * scale[:, None] * scale[None, :]
+        self._Hs = 0.5 * (Hs + Hs.T)
+        self._ev = self._rank = self._left = self._Z = self._Hr = self._modes = None
+        self._negatives = self._rank_estimate = None
 
     @property
     def free_motions(self) -> int:
-        return int(self._Z.shape[1])
+        """How many motions the rows leave free (``nv - m``, at least 0)."""
+        return max(self.nv - self.m, 0)
+
+    # ---------------------------------------------------------------- exact (on demand)
+    def _null_space(self):
+        if self._Z is None:
+            A, m = self._A, self.m
+            if m == 0:
+                self._Z = np.eye(self.nv)
+                self._rank, self._left = 1.0, np.zeros(0)
+            else:
+                # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
+                Q, R = sla.qr(A.T, mode="full", check_finite=False)
+                _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
+                # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes
+                # at a dead centre counts, as a ratio of singular values would not
+                self._rank = float(sv[-1] / max(sv[0], 1.0))
+                self._left = vt[-1]  # A = R^T Q^T, R = U S V^T: A's left singular vectors are V's columns
+                self._Z = Q[:, m:]
+        return self._Z
+
+    @property
+    def rank_margin(self) -> float:
+        """Smallest singular value of the scaled rows / max(largest, 1)."""
+        self._null_space()
+        return self._rank
+
+    @property
+    def left_null(self) -> np.ndarray:
+        """The row combination of the smallest singular value [m]."""
+        self._null_space()
+        return self._left
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of the symmetric reduced tangent [N/m, scaled], ascending."""
+        if self._ev is None:
+            Z = self._null_space()
+            if Z.shape[1] == 0:
+                self._Hr, self._ev = np.zeros((0, 0)), np.zeros(0)
+            else:
+                self._Hr = Z.T @ self._Hs @ Z
+                self._ev = np.linalg.eigvalsh(self._Hr)
+        return self._ev
 
     @property
     def modes(self) -> np.ndarray:
         """[nv, k] scaled tangent directions, one per eigenvalue (computed when asked)."""
         if self._modes is None:
-            if self._Z.shape[1] == 0:
-                self._modes = np.zeros((self._Z.shape[0], 0))
+            self.eigenvalues
+            Z = self._Z
+            if Z.shape[1] == 0:
+                self._modes = np.zeros((Z.shape[0], 0))
             else:
                 _, vec = np.linalg.eigh(self._Hr)
-                self._modes = self._Z @ vec
+                self._modes = Z @ vec
         return self._modes
+
+    # ---------------------------------------------------------------- verdicts
+    def rank_bound(self) -> float:
+        """A lower bound on the rank margin from the Cholesky factor ``L`` of ``A A^T``:
+        ``sigma_min >= 1 / ||L^-1||_F`` and ``sigma_max <= ||A||_F`` (loose by at most a
+        factor ``m``; 0 when the Gram matrix is not numerically positive definite)."""
+        if self._rank_estimate is None:
+            if self.m == 0:
+                self._rank_estimate = 1.0
+            else:
+                G = self._A @ self._A.T
+                c, info = _potrf(G, lower=1)
+                bound = 0.0
+                if info == 0:
+                    inv, info = _trtri(c, lower=1)
+                    if info == 0:
+                        low = inv[_lower_triangle(self.m)]
+                        top = math.sqrt(max(float(np.trace(G)), 0.0))
+                        bound = 1.0 / math.sqrt(float(low @ low)) / max(top, 1.0)
+                self._rank_estimate = bound if math.isfinite(bound) else 0.0
+        return self._rank_estimate
+
+    def locked(self, tolerance: float) -> bool:
+        """``rank_margin < tolerance``, decided by the Cholesky bound when it is far above."""
+        if self._rank is None and tolerance <= 1e-2 * RANK_SAFE and self.rank_bound() > RANK_SAFE:
+            return False
+        return self.rank_margin < tolerance
+
+    def negative_pivots(self) -> int:
+        """Negative eigenvalues of the scaled symmetric KKT matrix (its LDL^T inertia)."""
+        if self._negatives is None:
+            nv, m = self.nv, self.m
+            K = np.zeros((nv + m, nv + m))
+            K[:nv, :nv] = self._Hs
+            K[nv:, :nv] = self._A
+            K[:nv, nv:] = self._A.T
+            self._negatives = kkt_negative_pivots(K)
+        return self._negatives
+
+    def unstable(self, tolerance: float) -> bool:
+        """A negative reduced stiffness beyond ``tolerance`` relative to the largest
+        (:func:`is_unstable`); decided by the KKT inertia when it has exactly ``m``
+        negative pivots and the rows are clearly of full rank."""
+        if self.free_motions == 0:
+            return False
+        if (self._ev is None and self.m <= self.nv and self.rank_bound() > RANK_SAFE
+                and self.negative_pivots() == self.m):
+            return False
+        ev = self.eigenvalues
+        return bool(len(ev) and ev[0] < -tolerance * max(abs(ev[-1]), 1.0))
+
+
+#: a lower bound on the rank margin above this decides "full rank" without the SVD, for a
+#: lock-up tolerance up to 1e-2 of it (the bound's round-off is below 1e-7 of the largest
+#: singular value); typical margins are 5e-3..5e-2
+RANK_SAFE = 1e-4
+
+
+_TRIL = {}
+
+
+def _lower_triangle(m):
+    """``numpy.tril_indices(m)`` (cached: it costs more than the factorisation it reads)."""
+    idx = _TRIL.get(m)
+    if idx is None:
+        idx = _TRIL[m] = np.tril_indices(m)
+    return idx
+
+
+def kkt_negative_pivots(K) -> int:
+    """The number of negative eigenvalues of a symmetric matrix ``K`` from its
+    Bunch-Kaufman LDL^T factorisation (LAPACK ``dsytrf``: 1x1 and 2x2 diagonal blocks)."""
+    ldu, ipiv, info = _sytrf(K, lower=1)
+    if info < 0:
+        raise ValueError(f"dsytrf: argument {-info} is invalid")
+    piv, d = ipiv.tolist(), ldu.diagonal().tolist()  # plain floats: cheaper than array ops at this size
+    neg, k, n = 0, 0, len(piv)
+    while k < n:
+        if piv[k] > 0:  # a 1x1 block
+            neg += d[k] < 0.0
+            k += 1
+        else:  # a 2x2 block: one negative eigenvalue when det < 0, two when det > 0 and trace < 0
+            a, c, b = d[k], d[k + 1], float(ldu[k + 1, k])
+            det = a * c - b * b
+            neg += 1 if det < 0.0 else (2 if det > 0.0 and a + c < 0.0 else 0)
+            k += 2
+    return int(neg)
 
 
 def reduced_tangent(H, rows, scale) -> Reduced:
-    """Eigenvalues of the symmetric part of the scaled tangent on the null space of the
-    scaled constraint rows (``rows`` [m, nv], ``scale`` [nv])."""
-    nv = H.shape[0]
-    A = rows * scale[None, :]
-    Hs = H * scale[:, None] * scale[None, :]
-    Hs = 0.5 * (Hs + Hs.T)
-    m = A.shape[0]
-    if m == 0:
-        Z = np.eye(nv)
-        rank_margin, left = 1.0, np.zeros(0)
-    else:
-        # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
-        Q, R = sla.qr(A.T, mode="full", check_finite=False)
-        _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
-        # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes at
-        # a dead centre counts, as a ratio of singular values would not
-        rank_margin = float(sv[-1] / max(sv[0], 1.0))
-        left = vt[-1]  # A = R^T Q^T and R = U S V^T: A's left singular vectors are V's columns
-        Z = Q[:, m:]
-    if Z.shape[1] == 0:
-        return Reduced(np.zeros(0), rank_margin, left, Z, np.zeros((0, 0)))
-    Hr = Z.T @ Hs @ Z
-    return Reduced(np.linalg.eigvalsh(Hr), rank_margin, left, Z, Hr)
+    """The reduced tangent of ``H`` [nv, nv] on the null space of the scaled constraint rows
+    ``rows`` [m, nv] (``scale`` [nv]); its quantities are computed as they are read."""
+    return Reduced(H, rows, scale)
 
 
 def stiffness_margin(red: Reduced) -> float:
@@ -88,8 +222,8 @@ def stiffness_margin(red: Reduced) -> float:
 
 
 def is_unstable(red: Reduced, tolerance: float) -> bool:
-    ev = red.eigenvalues
-    return bool(len(ev) and ev[0] < -tolerance * max(abs(ev[-1]), 1.0))
+    """A negative reduced stiffness below ``-tolerance * max(|largest|, 1)``."""
+    return red.unstable(tolerance)
 
 
 # ---------------------------------------------------------------------- naming motions
@@ -188,14 +322,88 @@ def assembly_matrix(susp, kin, closure_rows) -> np.ndarray | None:
     return A * susp.coordinate_scale[None, :]
 
 
+class _AssemblyPlan:
+    """What :func:`assembly_matrix` gathers, fixed per suspension: the rack column, the
+    wheels, and every bushing with rigid-in-kinematic-mode directions stacked (frames I and
+    J, joints, the selection rows padded to six)."""
+
+    def __init__(self, susp):
+        self.rack = susp.rack.idx_v if susp.rack is not None else None
+        self.wheels = [(c.wheel.joint, c.wheel.centre_frame) for c in susp.corners]
+        picked = [(b, _rigid_selection(b)) for b in susp.bushings]
+        picked = [(b, S) for b, S in picked if S is not None]
+        self.fi = np.array([b.frame_i for b, _ in picked], dtype=np.intp)
+        self.fj = np.array([b.frame_j for b, _ in picked], dtype=np.intp)
+        self.ja = np.array([b.joint_a for b, _ in picked], dtype=np.intp)
+        self.jb = np.array([b.joint_b for b, _ in picked], dtype=np.intp)
+        S = np.zeros((len(picked), 6, 6))
+        valid = []
+        for k, (_, Sk) in enumerate(picked):
+            S[k, :len(Sk)] = Sk
+            valid += range(6 * k, 6 * k + len(Sk))
+        self.S, self.valid = S, np.array(valid, dtype=np.intp)
+        self.nrows = susp.nv - (self.rack is not None) - len(self.wheels) - len(self.valid)
+
+    @classmethod
+    def of(cls, susp) -> "_AssemblyPlan":
+        plan = susp._support_cache.get("assembly_plan")
+        if plan is None:
+            plan = susp._support_cache["assembly_plan"] = cls(susp)
+        return plan
+
+    def matrix(self, susp, kin, closure_rows):
+        """The same matrix as :func:`assembly_matrix`, the bushing rows in one batch."""
+        if closure_rows.shape[0] != self.nrows:
+            return None
+        nv = susp.nv
+        A = np.empty((nv, nv))
+        k = closure_rows.shape[0]
+        A[:k] = closure_rows
+        if self.rack is not None:
+            A[k] = 0.0
+            A[k, self.rack] = 1.0
+            k += 1
+        for joint, frame in self.wheels:  # vertical velocity of the wheel centre c: u_z + (w x c)_z
+            c = kin.oMf[frame].translation
+            Jw = kin._J[joint]
+            A[k] = Jw[2] + c[1] * Jw[3] - c[0] * Jw[4]
+            k += 1
+        if len(self.valid):
+            RiT = kin.frame_rotations(self.fi).transpose(0, 2, 1)
+            p = kin.frame_points(self.fj)
+            d = kin._J[self.jb] - kin._J[self.ja]  # [nb, 6, nv]: relative twist columns
+            dW = d[:, 3:]
+            sk = np.zeros((len(p), 3, 3))
+            sk[:, 0, 1], sk[:, 0, 2], sk[:, 1, 2] = -p[:, 2], p[:, 1], -p[:, 0]
+            sk[:, 1, 0], sk[:, 2, 0], sk[:, 2, 1] = p[:, 2], -p[:, 1], p[:, 0]
+            vel = d[:, :3] - sk @ dW  # relative velocity of the material points at p
+            T = np.concatenate([RiT @ vel, RiT @ dW], axis=1)  # [nb, 6, nv] in frames I
+            A[k:] = (self.S @ T).reshape(-1, nv)[self.valid]
+        return A * susp.coordinate_scale[None, :]
+
+
 def assembly_sign(susp, kin, closure_rows) -> int:
     """+1 / -1: the assembly branch (sign of ``det A``); 0 when undetermined (a singular
-    pose, or no square matrix for this topology)."""
-    A = assembly_matrix(susp, kin, closure_rows)
+    pose, or no square matrix for this topology). ``A`` is :func:`assembly_matrix`'s,
+    gathered in one batch (:class:`_AssemblyPlan`)."""
+    A = _AssemblyPlan.of(susp).matrix(susp, kin, closure_rows)
     if A is None:
         return 0
-    sign, logdet = np.linalg.slogdet(A)
-    return int(sign) if np.isfinite(logdet) else 0
+    return _det_sign(A)
+
+
+def _det_sign(A) -> int:
+    """The sign of ``det A`` from its LU factorisation (LAPACK ``dgetrf``, as
+    ``numpy.linalg.slogdet``): 0 when a pivot is zero or the matrix is not finite."""
+    if not np.all(np.isfinite(A)):
+        return 0
+    lu, piv, info = _getrf(A)
+    d = np.diagonal(lu)
+    if info > 0 or not np.all(d):
+        return 0
+    swaps = int(np.count_nonzero(piv != np.arange(len(piv))))
+    neg = int(np.count_nonzero(d < 0.0))
+    return -1 if (swaps + neg) % 2 else 1
 
 
 def _bushing_rigid_rows(b, kin):
