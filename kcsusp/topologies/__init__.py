@@ -28,3 +28,14 @@ def build_urdf(spec) -> str:
     if mod is generic:
         return generic.build_generic(spec)
     return mod.build(spec)
+
+
+def build_layout(spec):
+    """The :class:`~kcsusp.urdf.UrdfBuilder` of a hardpoint spec (what :func:`build_urdf`
+    writes as text): design placements of every body, joint and frame, world frame, SI."""
+    mod = template(spec.template, source=spec.source)
+    if mod is generic:
+        return generic.layout_builder(spec, generic.layout_from_dict(spec.extra.get("layout"), source=spec.source),
+                                      template=generic.NAME)
+    layout = mod.layout_for(spec) if hasattr(mod, "layout_for") else mod.LAYOUT
+    return generic.layout_builder(spec, layout, template=mod.NAME)

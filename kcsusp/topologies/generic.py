@@ -108,6 +108,15 @@ class Layout:
 
 def build(spec, layout: Layout, *, template: str) -> str:
     """URDF text of ``spec`` laid out as ``layout``."""
+    b = layout_builder(spec, layout, template=template)
+    origin = Path(spec.source).name if spec.source else "a hardpoint spec"
+    return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from {origin}; "
+                            "SI units")
+
+
+def layout_builder(spec, layout: Layout, *, template: str) -> UrdfBuilder:
+    """The :class:`~kcsusp.urdf.UrdfBuilder` of ``spec`` laid out as ``layout``: every body,
+    joint and frame at its design placement (world, SI), before any XML is written."""
     required = layout.required_hardpoints()
     extra_points = {n: body for n, body in layout.optional_points if n in spec.hardpoints}
     for name, body in spec.extra.get("hardpoint_bodies", {}).items():
@@ -188,9 +197,7 @@ def build(spec, layout: Layout, *, template: str) -> str:
         _add_joint(b, spec, joint, k)
     base.add_spring(b, spec, upper_body=layout.spring_upper_body)
     nonlinear_io.add_extensions(b, spec)
-    origin = Path(spec.source).name if spec.source else "a hardpoint spec"
-    return b.to_xml(comment=f"kcsusp {template} model '{spec.name}' ({spec.side}), generated from {origin}; "
-                            "SI units")
+    return b
 
 
 def _add_joint(b: UrdfBuilder, spec, j: Joint, k: int):

@@ -25,8 +25,12 @@ LAYOUT = Layout(
 HARDPOINTS = LAYOUT.required_hardpoints()
 
 
-def build(spec) -> str:
-    layout = LAYOUT
+def layout_for(spec) -> Layout:
+    """The layout of ``spec``: the spring seats on the top mount when the strut top is a bushing."""
     if "strut_top" in spec.bushings:
-        layout = dataclasses.replace(LAYOUT, spring_upper_body=base.TOP_MOUNT)
-    return build_layout(spec, layout, template=NAME)
+        return dataclasses.replace(LAYOUT, spring_upper_body=base.TOP_MOUNT)
+    return LAYOUT
+
+
+def build(spec) -> str:
+    return build_layout(spec, layout_for(spec), template=NAME)
