@@ -64,6 +64,8 @@ def varied_spec(spec, params, values_si):
             kk = k.setdefault(name, {"k_trans": bs.k_trans.copy(), "k_rot": bs.k_rot.copy()})
             kk[what][i] = v
         elif p.kind == "spring":
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"spring rate must be finite and positive, got {v * 1e-3:.6g} N/mm")
             spring = dataclasses.replace(spring, rate=v)
         else:
             raise InputError(f"{p.name}: unknown parameter kind {p.kind!r}")
@@ -71,6 +73,9 @@ def varied_spec(spec, params, values_si):
         R = rotation_zyx(a)
         bushings[name] = dataclasses.replace(bushings[name], rotation=mirror_rotation(R) if spec.side == "right" else R)
     for name, kk in k.items():
+        for what, rates in kk.items():
+            if not (np.all(np.isfinite(rates)) and np.all(rates > 0)):
+                raise InputError(f"bushing '{name}': {what} must be finite and positive, got {rates.tolist()} (SI)")
         bushings[name] = dataclasses.replace(bushings[name], k_trans=kk["k_trans"], k_rot=kk["k_rot"])
     return dataclasses.replace(spec, hardpoints=hp, bushings=bushings, wheel=wheel, spring=spring)
 
@@ -92,10 +97,17 @@ class VariantModel:
                      for m in dict.fromkeys(("kinematic",) + self.modes)}
         self.lock = threading.Lock()
         self.in_place = all(self._frame_only(s) for s in self.base.values())
-        self.parameters = parameters(self.base[self.modes[-1]], spec=spec)
-        self.by_name = {p.name: p for p in self.parameters}
         self._kept = {m: {k: v for k, v in s._support_cache.items() if _topological_key(k)}
                       for m, s in self.base.items()}
+
+    @staticmethod
+    def model_parameters(spec) -> list:
+        """Every parameter of the corner model of ``spec`` (:func:`kcsusp.variants.parameters`
+        of its compliant model: rates, orientations, hardpoints, wheel radius)."""
+        from .model import suspension_from_urdf
+        from .topologies import build_urdf
+
+        return parameters(suspension_from_urdf(build_urdf(spec), mode="compliant", source=spec.source), spec=spec)
 
     @staticmethod
     def _frame_only(susp) -> bool:
