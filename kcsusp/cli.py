@@ -1,5 +1,5 @@
 """The ``kcsusp`` command line: ``solve``, ``sensitivity``, ``optimize``, ``build``, ``kc``,
-``models``, ``new``, ``hardpoints``, ``view`` and ``clearance``.
+``study``, ``models``, ``new``, ``hardpoints``, ``view`` and ``clearance``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -120,6 +120,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="replace DIR when it holds an earlier kcsusp report (a folder holding anything else "
                         "is never replaced)")
     k.set_defaults(func=_cmd_kc)
+
+    _add_study_parser(sub)
 
     m = sub.add_parser("models", help="list the shipped sample models",
                        description="List the sample models shipped with kcsusp (name, template, model name, "
@@ -425,6 +427,57 @@ def _cmd_kc(args) -> int:
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")
+    return EXIT_OK
+
+
+def _add_study_parser(sub):
+    st = sub.add_parser("study", help="design study: DOE / Monte Carlo over hardpoints and rates, on Dask",
+                        description="Run the variants of a study file (docs/study.md: base model, varied "
+                                    "parameters and their distributions, sampler, tests and metrics to record, "
+                                    "target bands) on a Dask LocalCluster, a running scheduler, or this process; "
+                                    "writes results.parquet (one row per variant: parameters, metrics, status, "
+                                    "reason), chunks as they finish, summary.html and sobol.csv. Exit 0 when "
+                                    "every variant ran (failed variants are rows with their reason), 1 bad input.")
+    st.add_argument("study", metavar="STUDY.toml", help="the study file")
+    st.add_argument("--out", metavar="DIR", required=True, help="output folder (new or empty; or the study's own "
+                                                                 "folder with --resume)")
+    st.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                    help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster)")
+    st.add_argument("--workers", type=int, default=2, metavar="N",
+                    help="LocalCluster worker processes, one thread each (default 2; 0: run in this process)")
+    st.add_argument("--resume", action="store_true", help="continue the study in DIR: compute only the "
+                                                           "variants it lacks")
+    st.add_argument("--small-signal", action="store_true",
+                    help="predict the compliance metrics from the exact sensitivities at nominal and check them "
+                         "against full solves of [small_signal].check variants")
+    st.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    st.set_defaults(func=_cmd_study)
+
+
+def _cmd_study(args) -> int:
+    from .study import run_study
+
+    if args.workers < 0:
+        raise InputError(f"--workers must be >= 0, got {args.workers}")
+    res = run_study(args.study, args.out, scheduler=args.scheduler, workers=args.workers, resume=args.resume,
+                    small_signal=args.small_signal)
+    s = res.summary
+    if args.json:
+        print(json.dumps(s, default=str))
+        return EXIT_OK
+    print(f"study '{s['name']}': {s['variants']} variants ({s['ok']} ok, {s['failed']} failed), "
+          f"{s['computed_this_run']} computed in this run, {s['wall_s']:.3g} s; results in {Path(args.out).resolve()}")
+    for w in s.get("per_worker", []):
+        print(f"  {w['worker']}: {w['variants']} variants, {w['variants_per_cpu_s']:.3g} variants per CPU second")
+    if "small_signal" in s:
+        ss = s["small_signal"]
+        print(f"  small-signal: {ss['variants_per_s']:.4g} variants/s (sensitivities {ss['sensitivity_s']:.3g} s); "
+              f"error against {ss['checked']} full solves:")
+        for e in ss["errors"]:
+            print(f"    {e['metric']}: max {e['max_abs_error']:.3g}, rms {e['rms_error']:.3g} "
+                  f"({e['max_error_over_spread']:.3g} x the spread)")
+    if s.get("violating_variants"):
+        print(f"  {s['violating_variants']} variants outside a target band (violations.csv)")
     return EXIT_OK
 
 

@@ -109,7 +109,7 @@ def evaluate_variant(job: _Job, values) -> dict:
             for m in metrics:
                 if not m.corner and any(fnmatch.fnmatchcase(m.name, p) for p in job.metrics):
                     out["metrics"][(mode, m.name)] = (float(m.value), m.unit)
-            reasons += [f"{mode}: {n}" for n in notes]
+            reasons += [n if n.startswith(f"{mode}:") else f"{mode}: {n}" for n in notes]
             for t in tests.values():
                 out["failed_points"] += len(t.failed)
                 if t.failed:
@@ -127,10 +127,14 @@ def evaluate_chunk(job: _Job, ids, values) -> list:
     metrics, status, reason, the worker that ran it and its CPU time [s] (thread time)."""
     worker = _worker_name()
     rows = []
+    t0 = time.thread_time()
+    _variant_model(job)  # built once per worker: its cost is the worker's set-up, not a variant's
+    setup = time.thread_time() - t0
     for vid, x in zip(ids, values):
         t0 = time.thread_time()
         res = evaluate_variant(job, x)
-        res.update(variant=int(vid), worker=worker, cpu_s=time.thread_time() - t0)
+        res.update(variant=int(vid), worker=worker, cpu_s=time.thread_time() - t0, setup_cpu_s=setup)
+        setup = 0.0
         rows.append(res)
     return rows
 
@@ -179,6 +183,7 @@ class _Columns:
         data["failed_points"] = np.array([r.get("failed_points", 0) for r in rows], np.int64)
         data["worker"] = [r.get("worker", "") for r in rows]
         data["cpu_s"] = np.array([r.get("cpu_s", math.nan) for r in rows], float)
+        data["setup_cpu_s"] = np.array([r.get("setup_cpu_s", 0.0) for r in rows], float)
         return pd.DataFrame(data)
 
 
@@ -368,7 +373,7 @@ def _per_worker(df, *, computed_ids) -> list:
     out = []
     for w, g in sub.groupby("worker", sort=True):
         cpu = float(g["cpu_s"].sum())
-        out.append({"worker": w, "variants": int(len(g)), "cpu_s": cpu,
+        out.append({"worker": w, "variants": int(len(g)), "cpu_s": cpu, "setup_cpu_s": float(g["setup_cpu_s"].sum()),
                     "variants_per_cpu_s": len(g) / cpu if cpu > 0 else math.nan})
     return out
 

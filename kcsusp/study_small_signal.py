@@ -80,6 +80,7 @@ def run_small_signal(study, job, params, X, cols, nominal, out, *, client, execu
     df["failed_points"] = np.zeros(len(X), np.int64)
     df["worker"] = "small-signal"
     df["cpu_s"] = cpu / max(len(X), 1)
+    df["setup_cpu_s"] = 0.0
     _write_parquet_atomic(df, out / RESULTS)
 
     n_check = min(study.small_signal_check, len(X))
