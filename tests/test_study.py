@@ -298,7 +298,6 @@ def test_worker_killed_mid_study_loses_no_finished_variant(tmp_path, client, ser
     assert read_chunks(out)["variant"].is_unique
     after = {c.name: c.read_bytes() for c in (out / "chunks").glob("part-*.parquet")}
     assert all(after[name] == data for name, data in state["before"].items())
-    client.wait_for_workers(2, timeout=60)  # the nanny restarts it for the next test
 
 
 def _free_port() -> int:
@@ -321,7 +320,7 @@ def test_scheduler_and_worker_as_separate_processes(tmp_path, serial_tiny):
                                "--no-dashboard"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
         procs.append(subprocess.Popen([str(dask_cli), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                       "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                                       "--no-nanny", "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL))
         from distributed import Client
 
