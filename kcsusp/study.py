@@ -256,7 +256,7 @@ def _client(scheduler, workers):
             return Client(scheduler, timeout="20s"), None
         except (OSError, TimeoutError) as exc:
             raise InputError(f"cannot reach the Dask scheduler at {scheduler}: {_one_line(exc)}") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
@@ -268,12 +268,17 @@ def _execute(job, ids, X, *, chunk, client, on_rows):
         for g in groups:
             on_rows(evaluate_chunk(job, g, X[g]))
         return
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
 
     # the job travels with each chunk (a few kB): nothing is lost with a worker
     futures = [client.submit(evaluate_chunk, job, g, X[g], pure=False) for g in groups]
     for fut in as_completed(futures):
-        on_rows(fut.result())
+        try:
+            rows = fut.result()
+        except KilledWorker as exc:
+            raise InputError(f"the Dask workers died again and again on a chunk ({_one_line(exc)}); the finished "
+                             "chunks are on disk: run again with --resume") from None
+        on_rows(rows)
         fut.release()
 
 

@@ -77,7 +77,7 @@ def main(argv=None):
     small.write_text(_small_signal_text(args.small_signal_variants))
     clusters = {}
     for w in (1, 2):
-        cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0")
         clusters[w] = (cluster, Client(cluster))
     per_cpu = {1: [], 2: []}
     wall = {1: [], 2: []}
