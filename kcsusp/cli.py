@@ -475,7 +475,7 @@ def _cmd_study(args) -> int:
               f"error against {ss['checked']} full solves:")
         for e in ss["errors"]:
             print(f"    {e['metric']}: max {e['max_abs_error']:.3g}, rms {e['rms_error']:.3g} "
-                  f"({e['max_error_over_spread']:.3g} x the spread)")
+                  f"({e['max_error_over_spread']:.3g} x the spread, {100 * e['max_error_over_nominal']:.3g} % of nominal)")
     if s.get("violating_variants"):
         print(f"  {s['violating_variants']} variants outside a target band (violations.csv)")
     return EXIT_OK

@@ -38,11 +38,15 @@ def linear_model(job, params, cols, spec) -> dict:
             eq = solve(susp, load=WheelLoad.from_engineering(fz=design_load(susp)))
             if not eq.converged:
                 raise InputError(f"no nominal {mode} equilibrium under the design load: {eq.message}")
-            sens = sensitivity(eq, params=list(params), outputs=[], metrics=True, spec=spec)
+            # a kinematic model has rigid joints for bushings: their rates do not act (derivative 0)
+            acting = [j for j, p in enumerate(params) if p.kind != "bushings" or susp.bushings]
+            sens = sensitivity(eq, params=[params[j] for j in acting], outputs=[], metrics=True, spec=spec)
             index = {n: i for i, (n, _) in enumerate(sens.outputs)}
             for (m, n, _), c in zip(cols.metrics, cols.metric_names):
                 if m == mode and n in index:
-                    out[c] = (float(sens.values[index[n]]), sens.derivatives[index[n]].copy())
+                    row = np.zeros(len(params))
+                    row[acting] = sens.derivatives[index[n]]
+                    out[c] = (float(sens.values[index[n]]), row)
     return out
 
 
@@ -101,6 +105,8 @@ def run_small_signal(study, job, params, X, cols, nominal, out, *, client, execu
             errors.append({"metric": c, "max_abs_error": float(err.max()) if err.size else math.nan,
                            "rms_error": float(np.sqrt(np.mean(err ** 2))) if err.size else math.nan,
                            "nominal": lin[c][0], "spread_std": spread,
+                           "max_error_over_nominal": float(err.max()) / abs(lin[c][0])
+                           if err.size and lin[c][0] != 0 else math.nan,
                            "max_error_over_spread": float(err.max()) / spread if err.size and spread > 0
                            else math.nan})
         check.to_csv(out / "small_signal_check.csv", index=False)

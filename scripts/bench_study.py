@@ -40,7 +40,7 @@ def _study_text(n: int, *, suite: bool) -> str:
             line = "chunk = 2"
         elif line.startswith("tests =") and suite:
             line = "tests = [" + ", ".join(f'"{t}"' for t in SUITE) + "]"
-        elif line.startswith("check ="):
+        elif line.startswith("check =") and suite:
             line = "check = 2"
         out.append(line)
     assert raw["sampler"]["method"] == "monte_carlo"
@@ -64,6 +64,7 @@ def main(argv=None):
     ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds (default 2)")
     ap.add_argument("--small-signal-variants", type=int, default=1000,
                     help="variants of the small-signal run (default 1000, the shipped study's size)")
+    ap.add_argument("--skip-suite", action="store_true", help="the small-signal run only")
     args = ap.parse_args(argv)
 
     from distributed import Client, LocalCluster
@@ -76,25 +77,28 @@ def main(argv=None):
     small = tmp / "small.toml"
     small.write_text(_small_signal_text(args.small_signal_variants))
     clusters = {}
-    for w in (1, 2):
+    for w in (() if args.skip_suite else (1, 2)):
         cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0")
         clusters[w] = (cluster, Client(cluster))
     per_cpu = {1: [], 2: []}
     wall = {1: [], 2: []}
-    ss_rate, ss_err = [], []
+    ss_rate, ss_err, ss_cpu = [], [], []
     try:
         for r in range(args.rounds):
-            for w in (1, 2):
+            for w in clusters:
                 t0 = time.perf_counter()
                 res = run_study(suite, tmp / f"suite_{w}_{r}", client=clusters[w][1], report=False)
                 wall[w].append(args.variants / (time.perf_counter() - t0))
                 df = res.results
                 per_cpu[w].append(len(df) / df["cpu_s"].sum() * 1.0)
                 assert (df["status"] == "ok").all(), df.loc[df["status"] != "ok", "reason"].tolist()
+            c0 = time.process_time()
             res = run_study(small, tmp / f"small_{r}", workers=0, small_signal=True, report=False)
             ss = res.summary["small_signal"]
+            ss_cpu.append(time.process_time() - c0)
             ss_rate.append(ss["variants_per_s"])
-            ss_err.append(max(e["max_error_over_spread"] for e in ss["errors"]))
+            ss_err.append((max(e["max_error_over_spread"] for e in ss["errors"]),
+                           max(e["max_error_over_nominal"] for e in ss["errors"])))
     finally:
         for cluster, client in clusters.values():
             client.close()
@@ -102,12 +106,15 @@ def main(argv=None):
     med = statistics.median
     print(f"five-link K&C corner suite ({', '.join(SUITE)}; kinematic and compliant), {args.variants} variants "
           f"of the shipped tolerance study, medians of {args.rounds} interleaved rounds:")
-    for w in (1, 2):
+    for w in clusters:
         print(f"  {w} worker{'s' if w > 1 else ''}: {med(per_cpu[w]):.3g} variants per worker CPU second "
               f"(thread time), {med(wall[w]):.3g} variants/s wall clock on this shared machine")
     print(f"  small-signal mode ({args.small_signal_variants} variants, compliance metrics, in this process): "
-          f"{med(ss_rate):.4g} variants/s wall clock including the nominal sensitivities; largest prediction "
-          f"error {med(ss_err):.3g} x the metric's spread on the checked variants")
+          f"{med(ss_rate):.4g} variants/s wall clock including the nominal sensitivities "
+          f"({args.small_signal_variants / med(ss_cpu):.4g} variants per CPU second for the whole run, checks "
+          f"included); on the {ss['checked']} checked variants the largest prediction error is "
+          f"{med(e[0] for e in ss_err):.3g} x the metric's spread and {100 * med(e[1] for e in ss_err):.3g} % of its "
+          "nominal value")
 
 
 if __name__ == "__main__":
