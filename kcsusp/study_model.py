@@ -145,29 +145,10 @@ class VariantModel:
         return out
 
     def _update(self, mode, builder, ext, spec):
+        """The Suspension of ``mode`` with the placements and numbers of ``builder``."""
         base = self.base[mode]
         model = base.model
-        world = _world_placements(builder)
-        joint_world = [pin.SE3.Identity()]
-        for j in range(1, model.njoints):
-            name = model.names[j]
-            M = world.get(("joint", name))
-            if M is None:
-                raise ModelFileError(f"joint '{name}' of the model is not in the template's layout", source=spec.source)
-            joint_world.append(M)
-            model.jointPlacements[j] = joint_world[model.parents[j]].actInv(M)
-            axis = _joint_axis(builder, ext, name)
-            if axis is not None:
-                _set_axis(model, j, axis)
-        for fid in range(len(model.frames)):
-            fr = model.frames[fid]
-            if fr.type not in (pin.FrameType.BODY, pin.FrameType.FIXED_JOINT):
-                continue
-            M = world.get(("frame", fr.name))
-            if M is None:
-                continue  # a substitute's cross link: on its joint's frame by construction
-            fr.placement = joint_world[fr.parentJoint].actInv(M)
-            model.frames[fid] = fr
+        _set_placements(model, builder, ext, spec)
         data = model.createData()
         pin.forwardKinematics(model, data, pin.neutral(model))
         elements = []
@@ -224,6 +205,32 @@ class VariantModel:
         mounts = tuple(dataclasses.replace(m, point=mount_ext.get(m.name, m.point)) for m in base.mounts)
         return dataclasses.replace(base, elements=tuple(elements), closures=tuple(closures), corners=tuple(corners),
                                    rack=rack, mounts=mounts, urdf="", _support_cache=dict(self._kept[mode]))
+
+
+def _set_placements(model, builder, ext, spec):
+    """Joint placements, joint axes and frame placements of ``model`` set, in place, to the
+    design placements the template laid out in ``builder``."""
+    world = _world_placements(builder)
+    joint_world = [pin.SE3.Identity()]
+    for j in range(1, model.njoints):
+        name = model.names[j]
+        M = world.get(("joint", name))
+        if M is None:
+            raise ModelFileError(f"joint '{name}' of the model is not in the template's layout", source=spec.source)
+        joint_world.append(M)
+        model.jointPlacements[j] = joint_world[model.parents[j]].actInv(M)
+        axis = _joint_axis(builder, ext, name)
+        if axis is not None:
+            _set_axis(model, j, axis)
+    for fid in range(len(model.frames)):
+        fr = model.frames[fid]
+        if fr.type not in (pin.FrameType.BODY, pin.FrameType.FIXED_JOINT):
+            continue
+        M = world.get(("frame", fr.name))
+        if M is None:
+            continue  # a substitute's cross link: on its joint's frame by construction
+        fr.placement = joint_world[fr.parentJoint].actInv(M)
+        model.frames[fid] = fr
 
 
 def _with_springs(susp, free_length, design_load):
