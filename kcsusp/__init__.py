@@ -22,9 +22,11 @@ __all__ = [
 
 
 def __getattr__(name):
-    # the solver is imported on first use so that `import kcsusp` stays light
+    # the solver is imported on first use so that `import kcsusp` stays light; `kcsusp.solve`
+    # is the solver module (its function is `kcsusp.solve.solve`), imported here too
     if name in ("solve", "sweep_wheel_travel", "Equilibrium", "SolveOptions"):
-        from . import solve as _solve
+        import importlib
 
-        return getattr(_solve, name)
+        module = importlib.import_module(f"{__name__}.solve")  # not `from . import solve`: that asks this hook again
+        return module if name == "solve" else getattr(module, name)
     raise AttributeError(f"module 'kcsusp' has no attribute {name!r}")

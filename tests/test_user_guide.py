@@ -88,3 +88,17 @@ def test_readme_lists_the_user_guide():
     for page in ("install.md", "cli.md", "python-api.md", "statuses.md", "validation.md"):
         assert f"docs/{page}" in readme, page
         assert (DOCS / page).is_file(), page
+
+
+def test_lazy_solver_names_in_a_fresh_interpreter():
+    """``kcsusp.SolveOptions`` / ``Equilibrium`` / ``sweep_wheel_travel`` work before anything
+    imported the solver (a fresh interpreter), and ``kcsusp.solve`` is the solver module."""
+    import subprocess
+    import sys
+
+    code = ("import kcsusp, types; assert kcsusp.SolveOptions().path_step_mm == 10.0; "
+            "assert callable(kcsusp.sweep_wheel_travel) and kcsusp.Equilibrium.__name__ == 'Equilibrium'; "
+            "assert isinstance(kcsusp.solve, types.ModuleType) and callable(kcsusp.solve.solve)")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
