@@ -79,7 +79,7 @@ EXAMPLES: dict[str, list[tuple[str, str]]] = {
         ("overwrite an earlier starter file", "kcsusp new macpherson --out my_corner.toml --force"),
     ],
     "view": [
-        ("open the corner in a live Meshcat viewer with a bounce animation and hardpoint labels",
+        ("open the corner in a live Meshcat viewer with a bounce animation and hardpoint labels (serves until Ctrl-C)",
          "kcsusp view models/five_link.toml --test bounce --labels"),
         ("a roll animation of the axle as a standalone HTML file",
          "kcsusp view models/five_link.toml --test roll --out roll.html --no-browser"),
