@@ -86,6 +86,21 @@ EXAMPLES: dict[str, list[tuple[str, str]]] = {
         ("a steer sweep with the closest pair of bodies coloured",
          "kcsusp view models/five_link.toml --test steer --out steer.html --no-browser --closest"),
     ],
+    "study": [
+        ("the shipped tolerance study of the five-link (1000 Monte Carlo variants) on a 2-worker LocalCluster",
+         "kcsusp study models/studies/five_link_study.toml --out study_five_link"),
+        ("continue a stopped study: only the variants it lacks are computed",
+         "kcsusp study models/studies/five_link_study.toml --out study_five_link --resume"),
+        ("the same study on a running Dask scheduler",
+         "kcsusp study models/studies/five_link_study.toml --out study_remote --scheduler tcp://10.0.0.5:8786"),
+        ("the small-signal prediction from the exact sensitivities, checked against full solves, in this process",
+         "kcsusp study models/studies/five_link_study.toml --out study_small --small-signal --workers 0"),
+    ],
+    "app": [
+        ("the workbench on the shipped five-link, opened in the browser at http://127.0.0.1:8765", "kcsusp app"),
+        ("two models side by side on another port, without opening a browser",
+         "kcsusp app models/five_link.toml models/four_link.toml --port 8800 --no-browser"),
+    ],
     "clearance": [
         ("minimum distance between bodies over bounce x rack travel, as a table and a CSV file",
          "kcsusp clearance models/five_link.toml --travel -80:80:10 --steer -40:40:10 --csv clearance.csv"),
