@@ -206,3 +206,80 @@ def _full_rows(c, kin, nv):
     out = np.zeros((c.size, nv))
     out[:, rk.idx] = Jc
     return out
+
+
+def wheel_rate_split(eq, corner: str | None = None) -> list:
+    """The wheel rate ``1 / C_zz`` of a converged equilibrium split by contributor [N/m].
+
+    With ``u`` the motion of the free corner (rig row dropped, as in
+    :meth:`Linearization.compliance_matrix`) for a vertical force at the wheel centre,
+    scaled to unit wheel-centre travel, the KKT equations give ``u^T H u = 1 / C_zz``
+    exactly (``J u = 0``). The exact tangent ``H`` is a sum over the force elements
+    (spring, each bushing, anti-roll bar, stops, compliant rack), the applied loads, and the
+    constraint rows weighted by their multipliers (the geometric stiffness of the loaded
+    links and joints, and of a rig force kept as a dead load): each contributor's share is
+    its ``u^T H_part u``. An element's share is its rate times its deflection per unit travel
+    squared, plus its force times the curvature of that deflection.
+
+    Returns ``[(name, kind, rate [N/m]), ...]`` with kind ``spring``, ``bushing``,
+    ``anti_roll_bar``, ``element`` (anything else), ``load`` or ``constraints``; the rates
+    sum to ``1 / C_zz`` (to round-off, which a test checks at 1e-9 relative)."""
+    from .elements import AntiRollBar, Bushing, CoilSpring
+    from .loads import generalized_force
+
+    lin = Linearization(eq, corner=corner)
+    susp, kin = lin.susp, lin.kin
+    nv = susp.nv
+    ez = lin.E[2:3].T  # unit vertical force at this corner's wheel centre
+    dv = lin.response(df=ez)[:, 0]
+    czz = float(lin.E[2] @ dv)
+    if not czz > 0.0:
+        raise InputError(f"no positive vertical compliance at this equilibrium (C_zz = {czz:g} m/N)")
+    u = dv / czz  # unit WC travel
+
+    def quad(h, idx=None):
+        if idx is None:
+            return float(u @ h @ u)
+        ui = u[idx]
+        return float(ui @ h @ ui)
+
+    prob = eq._problem()
+    parts = []
+    for e in prob.elements:
+        sj = e.support_joints() if hasattr(e, "support_joints") else None
+        if sj is None:
+            he = e.evaluate(kin, hessian=True)[2]
+            val = quad(he)
+        else:
+            rk = kin.restricted(sj)
+            he = e.evaluate(rk, hessian=True)[2]
+            val = quad(he, rk.idx)
+        kind = ("spring" if isinstance(e, CoilSpring) else "bushing" if isinstance(e, Bushing)
+                else "anti_roll_bar" if isinstance(e, AntiRollBar) else "element")
+        parts.append((e.name, kind, val))
+    load_part = 0.0
+    for cn, load in zip(susp.corners, prob.inputs.loads):
+        rk = kin.restricted((cn.wheel.joint,))
+        _, dQ = generalized_force(susp, rk, load, hessian=True, wheel=cn.wheel)
+        load_part -= quad(dQ, rk.idx)
+    if load_part != 0.0:
+        parts.append(("applied load", "load", load_part))
+    lam = eq.multipliers
+    k = 0
+    cons_part = 0.0
+    for c, n in zip(prob.constraints, prob.sizes):
+        sj = c.support_joints() if hasattr(c, "support_joints") else None
+        if sj is None:
+            hc = c.hessian(kin, lam[k:k + n])
+            if hc is not None:
+                cons_part += quad(hc)
+        else:
+            rk = kin.restricted(sj)
+            hc = c.hessian(rk, lam[k:k + n])
+            if hc is not None:
+                cons_part += quad(hc, rk.idx)
+        k += n
+    parts.append(("link and joint forces", "constraints", cons_part))
+    if nv != len(u):  # pragma: no cover - the tangent and the model always agree
+        raise InputError("tangent size does not match the model")
+    return parts

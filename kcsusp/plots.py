@@ -1,7 +1,14 @@
 """The standard K&C plot set (matplotlib, imported lazily; Agg canvas, no pyplot state).
 
-Every axis label carries its unit and sign convention; kinematic and compliant curves of
-every model are overlaid (solid: compliant, dashed: kinematic), failed points are gaps.
+Every panel is titled with its quantity, unit and sign convention. Colour = model, line
+style = mode (solid: compliant, dashed: kinematic; on the axle tests a cross marks the
+opposed arrangement), one legend outside the axes; failed points are gaps. ``delta=True``
+plots each curve's change from its reference state (the point of the sweep at zero
+input: design height, zero force, rack centred, zero roll). Target bands
+(:mod:`kcsusp.kc_targets`) are drawn on the panel of the quantity they bound.
+
+Rendering is kept cheap: fixed margins instead of a layout engine, no markers on plain
+curves, one figure per panel layout reused across the set, 90 dpi.
 """
 
 from __future__ import annotations
@@ -49,93 +56,229 @@ LABELS = {
 }
 
 
-def _figure(nrows, ncols, size=(11, 7)):
+#: line style of each mode; colour comes from the model's place in the report
+MODE_STYLE = {"compliant": "-", "kinematic": "--"}
+COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
+DPI = 90
+
+
+def _figure(nrows, ncols, size=(11, 7), *, layout=True):
+    """A new Agg figure (no pyplot state) with a grid of axes; ``layout=False`` leaves the
+    margins to the caller (cheaper than a layout engine)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=size, constrained_layout=True)
+    fig = Figure(figsize=size, constrained_layout=layout)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     return fig, axes
 
 
-def plot_test(test, y, *, ax=None, label=None):
-    """Plot column(s) ``y`` of a :class:`~kcsusp.rig.TestResult` against its swept column."""
+def reference_value(test, col) -> float:
+    """The value of ``col`` at the test's reference state: the converged row whose swept
+    input is zero (nan when there is none)."""
+    for r in test.rows:
+        if r.get("converged") and abs(float(r.get(test.x, math.nan))) < 1e-12 and not r.get("arrangement") == "opposed":
+            return float(r.get(col, math.nan))
+    return math.nan
+
+
+def _curve(test, col, *, delta=False):
+    """(x, y, group) per arrangement of one column of a test; y relative to the reference
+    state with ``delta``."""
+    x = np.array([r.get(test.x, math.nan) for r in test.rows], float)
+    y = test.column(col)
+    if delta:
+        y = y - reference_value(test, col)
+    groups = list(dict.fromkeys(r.get("arrangement", "") for r in test.rows))
+    out = []
+    for grp in groups:
+        sel = np.array([r.get("arrangement", "") == grp for r in test.rows])
+        out.append((x[sel], y[sel], grp))
+    return out
+
+
+def plot_test(test, y, *, ax=None, label=None, color=None, delta=False):
+    """Plot column(s) ``y`` of a :class:`~kcsusp.rig.TestResult` against its swept column
+    (line style: the mode; ``delta``: change from the reference state). Returns the Axes."""
     ys = [y] if isinstance(y, str) else list(y)
     if ax is None:
         fig, axes = _figure(1, 1, (6, 4))
         ax = axes[0][0]
-    x = np.array([r[test.x] for r in test.rows], float)
-    groups = sorted({r.get("arrangement", "") for r in test.rows})
     for col in ys:
-        y = test.column(col)
-        for grp in groups:
-            sel = np.array([r.get("arrangement", "") == grp for r in test.rows])
+        for x, yy, grp in _curve(test, col, delta=delta):
             tag = f" {grp}" if grp else ""
-            ax.plot(x[sel], y[sel], "-" if test.mode == "compliant" else "--", marker="." if grp != "opposed" else "x",
+            ax.plot(x, yy, MODE_STYLE.get(test.mode, "-"), color=color, lw=1.3,
+                    marker="x" if grp == "opposed" else None, ms=4,
                     label=(label or f"{test.model} {test.mode} {col}") + tag)
-        ax.set_ylabel(LABELS.get(col, col))
+        ax.set_ylabel(_label(col, delta))
     ax.set_xlabel(LABELS.get(test.x, test.x))
     ax.grid(True, alpha=0.3)
     return ax
 
 
-def _overlay(results, test, cols, fname, out_dir, title):
+def _label(col, delta=False) -> str:
+    text = LABELS.get(col, col)
+    if not delta:
+        return text
+    name, _, rest = text.partition(" [")
+    return f"{name} change from reference [{rest}" if rest else f"{name} change from reference"
+
+
+def _draw_band(ax, band, x, y0):
+    """Shade a target band on ``ax``: ``level`` (a value range at the reference state,
+    drawn across the panel) or ``slope`` (a rate range: the wedge through the reference
+    point ``y0`` at x = 0)."""
+    lo, hi = band["lo"], band["hi"]
+    x = np.array([np.nanmin(x), np.nanmax(x)]) if np.isfinite(x).any() else np.array([-1.0, 1.0])
+    kw = dict(color="0.45", alpha=0.18, lw=0, label=band["label"], zorder=0)
+    line = dict(color="0.35", ls=":", lw=1.2, label=band["label"], zorder=0)
+    if band["kind"] == "level":
+        if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+            ax.axhspan(lo, hi, **kw)
+        else:
+            for v in (lo, hi):
+                if math.isfinite(v):
+                    ax.axhline(v, **line)
+                    line["label"] = None
+        return
+    s = band["scale"]  # plotted y unit per plotted x unit, per metric unit
+    xs = np.linspace(x[0], x[1], 9)
+    if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+        a, b = y0 + lo * s * xs, y0 + hi * s * xs
+        ax.fill_between(xs, np.minimum(a, b), np.maximum(a, b), **kw)
+    else:
+        for v in (lo, hi):
+            if math.isfinite(v):
+                ax.plot(xs, y0 + v * s * xs, **line)
+                line["label"] = None
+
+
+class _Canvas:
+    """Figures reused across the plot set, one per panel layout: clearing the artists of an
+    existing figure is cheaper than building its axes and ticks anew."""
+
+    def __init__(self):
+        self._figs = {}
+
+    def get(self, nrows, ncols):
+        key = (nrows, ncols)
+        if key not in self._figs:
+            from matplotlib.ticker import MaxNLocator
+
+            fig, axes = _figure(nrows, ncols, (11.5, 2.9 * nrows + 0.9), layout=False)
+            for row in axes:
+                for ax in row:  # fewer tick labels: text is most of the drawing time
+                    ax.xaxis.set_major_locator(MaxNLocator(6))
+                    ax.yaxis.set_major_locator(MaxNLocator(5))
+            fig.subplots_adjust(left=0.07, right=0.76, bottom=0.38 / nrows + 0.04, top=1 - 0.5 / (2.9 * nrows + 0.9),
+                                wspace=0.28, hspace=0.55)
+            self._figs[key] = (fig, axes)
+            return fig, axes
+        fig, axes = self._figs[key]
+        for leg in list(fig.legends):
+            leg.remove()
+        for row in axes:
+            for ax in row:
+                for art in list(ax.lines) + list(ax.collections) + list(ax.patches):
+                    art.remove()
+                if ax.get_legend() is not None:
+                    ax.get_legend().remove()
+                ax.set_visible(True)
+                ax.relim()
+                ax.autoscale(True)
+        return fig, axes
+
+
+def _overlay(results, test, cols, fname, out_dir, title, *, delta=False, bands=(), canvas=None):
     """One figure, one panel per column, every model and mode overlaid; returns the path or None."""
-    curves = [(r, t) for r in results for name, t in r.tests.items() if t.test == test]
-    if not any(col in row for _, t in curves for row in t.rows for col in cols):  # e.g. no stops
+    curves = [(k, r, t) for k, r in enumerate(results) for name, t in r.tests.items() if t.test == test]
+    cols = [c for c in cols if any(c in row for _, _, t in curves for row in t.rows)]
+    if not cols:  # e.g. no stops
         return None
     n = len(cols)
     ncols = 2 if n > 1 else 1
     nrows = math.ceil(n / ncols)
-    fig, axes = _figure(nrows, ncols, (11, 3.4 * nrows + 0.6))
+    fig, axes = (canvas or _Canvas()).get(nrows, ncols)
+    handles = {}
     for k, col in enumerate(cols):
         ax = axes[k // ncols][k % ncols]
-        for r, t in curves:
-            if any(col in row for row in t.rows):
-                plot_test(t, col, ax=ax, label=f"{r.model} ({t.mode})")
-        ax.set_title(LABELS.get(col, col), fontsize=9)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+        xs = []
+        for i, r, t in curves:
+            if not any(col in row for row in t.rows):
+                continue
+            for x, yy, grp in _curve(t, col, delta=delta):
+                lab = f"{r.model} ({t.mode}{', ' + grp if grp else ''})"
+                (ln,) = ax.plot(x, yy, MODE_STYLE.get(t.mode, "-"), color=COLOURS[i % len(COLOURS)], lw=1.3,
+                                marker="x" if grp == "opposed" else None, ms=4, markevery=2, label=lab)
+                handles.setdefault(lab, ln)
+                xs.append(x)
+        for band in bands:
+            if band["test"] == test and band["column"] == col:
+                ref = [t for _, _, t in curves if t.mode == band["mode"]]
+                y0 = 0.0 if delta or not ref else reference_value(ref[0], col)
+                if band["kind"] == "level" and delta and ref:
+                    y0r = reference_value(ref[0], col)
+                    band = dict(band, lo=band["lo"] - y0r, hi=band["hi"] - y0r)
+                _draw_band(ax, band, np.concatenate(xs) if xs else np.array([math.nan]), y0)
+                for art in ax.collections[-1:] + ax.lines[-1:]:
+                    if art.get_label() == band["label"]:
+                        handles.setdefault(band["label"], art)
+        ax.set_title(_label(col, delta), fontsize=9)
+        ax.set_ylabel("")
+        ax.set_xlabel(LABELS.get(curves[0][2].x, curves[0][2].x), fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.grid(True, alpha=0.3)
     for k in range(n, nrows * ncols):
         axes[k // ncols][k % ncols].set_visible(False)
-    fig.suptitle(title)
+    fig.legend(list(handles.values()), list(handles.keys()), loc="upper left", bbox_to_anchor=(0.775, 0.98),
+               fontsize=8, frameon=False)
+    fig.suptitle(title + (" (change from the reference state)" if delta else ""), fontsize=11, x=0.42)
     path = out_dir / fname
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 1})  # zlib level 1: a third of the encode time
     return path
 
 
-def standard_plots(results, out_dir) -> list:
+SPECS = [
+    ("bounce", ["toe_deg", "camber_deg", "caster_deg", "track_change_mm"], "bounce_toe_camber_caster.png",
+     "Bounce: toe, camber, caster, track change vs wheel travel (+ bump)"),
+    ("bounce", ["rig_force_N", "wheel_rate_N_per_mm"], "bounce_wheel_rate.png",
+     "Bounce: vertical load and wheel rate vs wheel travel (+ bump)"),
+    ("bounce", ["bump_stop_force_N", "rebound_stop_force_N", "bump_stop_wheel_rate_N_per_mm",
+                "damper_motion_ratio"], "bounce_stops.png",
+     "Bounce: stop forces, the bump stop's share of the wheel rate, damper motion ratio"),
+    ("bounce", ["roll_centre_height_mm", "kpi_deg", "scrub_radius_mm", "mechanical_trail_mm"],
+     "bounce_roll_centre_steer_axis.png", "Bounce: roll centre migration and steer axis vs wheel travel (+ bump)"),
+    ("lateral", ["toe_deg", "camber_deg", "wc_dy_mm"], "lateral_toe_camber.png",
+     "Lateral force Fy at the contact point (+ toward +y)"),
+    ("braking", ["toe_deg", "camber_deg", "wc_dx_mm"], "braking.png",
+     "Braking force at the contact point (+ braking, Fx = -value)"),
+    ("traction", ["toe_deg", "camber_deg", "wc_dx_mm"], "traction.png", "Traction force Fx at the wheel centre (+ forward)"),
+    ("aligning", ["toe_deg", "camber_deg"], "aligning.png", "Aligning torque Mz (+ about +z, turning the wheel left)"),
+    ("steer", ["toe_deg", "camber_deg", "caster_deg", "kpi_deg"], "steer.png",
+     "Steer: rack lock to lock (+ rack to +y)"),
+    ("roll", ["left_toe_deg", "left_camber_deg", "roll_moment_Nm", "right_toe_deg"], "roll.png",
+     "Roll: opposite wheel travel at constant total load (+ left wheel up)"),
+    ("axle_steer", ["left_steer_deg", "right_steer_deg", "ackermann_percent"], "axle_steer.png",
+     "Axle steer and Ackermann (+ rack to +y; steer + left)"),
+    ("axle_lateral", ["left_toe_deg", "left_camber_deg", "left_wc_dy_mm", "right_toe_deg"], "axle_lateral.png",
+     "Axle lateral force, parallel (both + toward +y) and opposed (both + outward)"),
+    ("axle_braking", ["left_toe_deg", "left_wc_dx_mm", "right_toe_deg", "right_wc_dx_mm"], "axle_braking.png",
+     "Axle braking force, parallel and opposed (left braking, right driving)"),
+]
+
+
+def standard_plots(results, out_dir, *, delta: bool = False, bands=()) -> list:
     """Write the standard K&C plot set for the given :class:`~kcsusp.rig.KCResult` list;
-    returns [(title, path)]."""
-    specs = [
-        ("bounce", ["toe_deg", "camber_deg", "caster_deg", "track_change_mm"], "bounce_toe_camber_caster.png",
-         "Bounce: toe, camber, caster, track change vs wheel travel"),
-        ("bounce", ["rig_force_N", "wheel_rate_N_per_mm"], "bounce_wheel_rate.png",
-         "Bounce: vertical load and wheel rate vs wheel travel"),
-        ("bounce", ["bump_stop_force_N", "rebound_stop_force_N", "bump_stop_wheel_rate_N_per_mm",
-                    "damper_motion_ratio"], "bounce_stops.png",
-         "Bounce: stop forces, the bump stop's share of the wheel rate, damper motion ratio"),
-        ("bounce", ["roll_centre_height_mm", "kpi_deg", "scrub_radius_mm", "mechanical_trail_mm"],
-         "bounce_roll_centre_steer_axis.png", "Bounce: roll centre migration and steer axis"),
-        ("lateral", ["toe_deg", "camber_deg", "wc_dy_mm"], "lateral_toe_camber.png",
-         "Lateral force: toe, camber, WC lateral displacement"),
-        ("braking", ["toe_deg", "camber_deg", "wc_dx_mm"], "braking.png", "Braking force at CP"),
-        ("traction", ["toe_deg", "camber_deg", "wc_dx_mm"], "traction.png", "Traction force at WC"),
-        ("aligning", ["toe_deg", "camber_deg"], "aligning.png", "Aligning torque"),
-        ("steer", ["toe_deg", "camber_deg", "caster_deg", "kpi_deg"], "steer.png", "Steer: rack lock to lock"),
-        ("roll", ["left_toe_deg", "left_camber_deg", "roll_moment_Nm", "right_toe_deg"], "roll.png",
-         "Roll: opposite wheel travel at constant total load"),
-        ("axle_steer", ["left_steer_deg", "right_steer_deg", "ackermann_percent"], "axle_steer.png",
-         "Axle steer and Ackermann"),
-        ("axle_lateral", ["left_toe_deg", "left_camber_deg", "left_wc_dy_mm", "right_toe_deg"], "axle_lateral.png",
-         "Axle lateral force, parallel and opposed"),
-        ("axle_braking", ["left_toe_deg", "left_wc_dx_mm", "right_toe_deg", "right_wc_dx_mm"], "axle_braking.png",
-         "Axle braking force, parallel and opposed"),
-    ]
+    returns [(title, path)]. ``delta``: every curve as its change from the reference state;
+    ``bands``: target bands to shade (dicts from :func:`kcsusp.kc_targets.plot_bands`)."""
+    from pathlib import Path
+
+    out_dir = Path(out_dir)
+    canvas = _Canvas()
     out = []
-    for test, cols, fname, title in specs:
-        p = _overlay(results, test, cols, fname, out_dir, title)
+    for test, cols, fname, title in SPECS:
+        p = _overlay(results, test, cols, fname, out_dir, title, delta=delta, bands=bands, canvas=canvas)
         if p is not None:
             out.append((title, p))
     return out
