@@ -116,6 +116,11 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
     k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
+    k.add_argument("--delta", action="store_true",
+                   help="plot every curve as its change from the reference state of its mode")
+    k.add_argument("--targets", metavar="FILE", default=None,
+                   help="targets file (the optimiser's, docs/sensitivity.md): pass/fail per target in "
+                        "metrics.csv and the report, bands on the plots")
     k.add_argument("--force", action="store_true",
                    help="replace DIR when it holds an earlier kcsusp report (a folder holding anything else "
                         "is never replaced)")
@@ -421,7 +426,8 @@ def _cmd_kc(args) -> int:
     if unknown:
         raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
     out = Path(args.out)
-    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force)
+    results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force,
+                     targets=args.targets, delta=args.delta)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")

@@ -45,21 +45,44 @@ def _vehicle(path: Path) -> dict:
 
 def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -> rig.KCResult:
     """Every requested test and metric of one model file in both modes."""
+    return _run_model(path, tests=tests, progress=progress)[0]
+
+
+def wheel_rate_metrics(eq, mode: str) -> list:
+    """The wheel rate at ``eq`` split by contributor (:func:`kcsusp.linearize.wheel_rate_split`)
+    as metrics ``wheel_rate_part.<contributor>`` [N/mm]; the parts sum to ``wheel_rate``."""
+    from .linearize import wheel_rate_split
+
+    parts = wheel_rate_split(eq)
+    total = sum(v for _, _, v in parts)
+    out = []
+    for name, kind, v in parts:
+        what = {"spring": "the spring", "bushing": f"bushing {name}", "anti_roll_bar": "the anti-roll bar",
+                "load": "the applied load (its direction fixed while the wheel moves)",
+                "constraints": "the forces in the links and joints (geometric stiffness)"}.get(kind, name)
+        out.append(rig.Metric(f"wheel_rate_part.{name}", v * 1e-3, "N/mm",
+                              f"share of the wheel rate carried by {what}: u^T H_part u for unit WC travel of the "
+                              "free corner; the parts sum to wheel_rate; + resists bump",
+                              "compliance", mode, note=f"{100.0 * v / total:.1f} % of the wheel rate"))
+    return out
+
+
+def _run_model(path, *, tests=rig.ALL_TESTS, progress=None) -> tuple:
+    """(KCResult, {mode: corner Suspension}) of one model file."""
     path = Path(path)
     tests = tuple(tests)
     vehicle = _vehicle(path)
     result = None
+    corners = {}
     for mode in MODES:
         corner = load_model(path, mode=mode)
+        corners[mode] = corner
         axle = None
         if any(t in rig.AXLE_TESTS for t in tests):
             if path.suffix.lower() == ".toml":
                 from .axle import load_axle
 
                 axle = load_axle(path, mode=mode)
-            elif mode == MODES[0]:
-                # noted once; the axle is built from a hardpoint file only
-                pass
         if result is None:
             result = rig.KCResult(corner.name, "")
             parts = []
@@ -71,18 +94,29 @@ def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -
         result.metrics += m
         result.compliance.update({f"{k}_{mode}": v for k, v in c.items()})
         result.notes += notes
+        try:
+            eq = rig.compliance_metrics(corner, mode=mode)[2]
+            result.metrics += wheel_rate_metrics(eq, mode)
+        except KcsuspError as exc:
+            result.notes.append(f"{mode}: wheel rate split not available: {exc}")
     result.description = "; ".join(parts)
-    return result
+    return result, corners
 
 
 def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, plots: bool = True,
-           force: bool = False) -> list:
+           force: bool = False, targets=None, delta: bool = False) -> list:
     """Run the K&C suite on each model file and write the report into the folder ``out_dir``.
 
     The report is written into a temporary folder beside ``out_dir`` and moved into place
     when complete, with a ``manifest.json`` (:mod:`kcsusp.outdir`). ``out_dir`` may be new or
     empty; one that holds an earlier report is replaced only with ``force``; one that
     holds anything else, or symlinks, is refused (:class:`~kcsusp.errors.InputError`).
+
+    ``targets``: a targets file (the optimiser's, :mod:`kcsusp.targets`) or a loaded
+    :class:`~kcsusp.targets.Problem`: each target is evaluated on every model
+    (:mod:`kcsusp.kc_targets`), ``metrics.csv`` and the report gain a pass/fail column, and
+    the plots shade the bands. ``delta``: the plots show each curve's change from its
+    reference state.
 
     Returns the :class:`~kcsusp.rig.KCResult` of each model (``.tests[name].to_dataframe()``,
     ``.metrics_dataframe()``, ``.plot(test, column)``)."""
@@ -93,6 +127,11 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     paths = [Path(p) for p in model_paths]
     folder = ReportFolder(out_dir, force=force)
     folder.check()  # before the suite: a refused folder should not cost a run
+    problem = None
+    if targets is not None:
+        from .targets import Problem, load_targets
+
+        problem = targets if isinstance(targets, Problem) else load_targets(targets)
     bar = None
     if not quiet:
         from tqdm import tqdm
@@ -103,17 +142,25 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
             total += 2 * rig.points_in(tests, c, c if p.suffix.lower() == ".toml" else None)
         bar = tqdm(total=total, desc="kcsusp kc", unit="pt", leave=False, delay=1.0)  # runs > 1 s only
     t0 = time.perf_counter()
-    results = []
+    results, corners = [], []
     try:
         for p in paths:
-            results.append(run_model(p, tests=tests, progress=bar))
+            r, c = _run_model(p, tests=tests, progress=bar)
+            results.append(r)
+            corners.append(c)
     finally:
         if bar is not None:
             bar.close()
+    target_rows = None
+    if problem is not None:
+        from . import kc_targets
+
+        target_rows = kc_targets.evaluate(problem, results, corners)
     t_suite = time.perf_counter() - t0
     stage = folder.stage()
     try:
-        write_report(results, paths, stage, plots=plots, suite_seconds=t_suite)
+        write_report(results, paths, stage, plots=plots, suite_seconds=t_suite, corners=corners,
+                     targets=(problem, target_rows) if problem is not None else None, delta=delta)
         n_failed = sum(len(r.failed_points()) for r in results)
         folder.commit(models=paths, status="complete" if not n_failed else f"complete, {n_failed} points "
                       "without equilibrium (listed in summary.txt)",
@@ -162,11 +209,19 @@ def _metrics_table(results):
     return keys, values, conv
 
 
-def _write_metrics(results, out: Path):
+def _write_metrics(results, out: Path, target_rows=None):
+    """metrics.csv / .json: one row per metric, a value column per model, a delta column
+    per model after the first; with targets a ``target`` column and a ``pass:<model>``
+    column per model (True/False on the rows that have a target, empty elsewhere), and one
+    row for each target that is not a metric of the report."""
     import pandas as pd
 
     keys, values, conv = _metrics_table(results)
     models = [r.model for r in results]
+    by_metric = {}
+    for tr in target_rows or ():
+        by_metric.setdefault((tr["metric"], tr["mode"]), []).append(tr)
+    used = set()
     rows = []
     for key in keys:
         name, unit, mode, corner = key
@@ -178,6 +233,27 @@ def _write_metrics(results, out: Path):
             for mname in models[1:]:
                 row[f"delta:{mname}"] = values[key].get(mname, math.nan) - base
         row["convention"], row["test"], row["note"] = conv[key]
+        if target_rows is not None:
+            trs = by_metric.get((name, mode), []) if not corner else []
+            trs = [tr for tr in trs if tr["source"] == "report metric"]
+            row["target"] = "; ".join(tr["target"] for tr in trs)
+            for mname in models:
+                row[f"pass:{mname}"] = all(tr[f"pass:{mname}"] for tr in trs) if trs else None
+            used.update(id(tr) for tr in trs)
+        rows.append(row)
+    for tr in target_rows or ():
+        if id(tr) in used:
+            continue
+        row = {"metric": tr["metric"], "unit": tr["unit"], "mode": tr["mode"], "corner": ""}
+        for mname in models:
+            row[f"value:{mname}"] = tr[f"value:{mname}"]
+        if len(models) > 1:
+            for mname in models[1:]:
+                row[f"delta:{mname}"] = tr[f"value:{mname}"] - tr[f"value:{models[0]}"]
+        row.update({"convention": "as the targets file defines it (docs/sensitivity.md)", "test": "targets",
+                    "note": tr["note"] or tr["source"], "target": tr["target"]})
+        for mname in models:
+            row[f"pass:{mname}"] = tr[f"pass:{mname}"]
         rows.append(row)
     df = pd.DataFrame(rows)
     df.to_csv(out / "metrics.csv", index=False)
@@ -202,35 +278,70 @@ def _write_compliance(results, out: Path):
             (out / f"compliance_{slug}_{safe_slug(key)}.csv").write_text("\n".join(lines) + "\n")
 
 
-def write_report(results, paths, out: Path, *, plots=True, suite_seconds=float("nan")):
+def write_report(results, paths, out: Path, *, plots=True, suite_seconds=float("nan"), corners=None,
+                 targets=None, delta=False):
+    """Write every file of the report into ``out``. ``corners``: {mode: Suspension} per
+    model (loaded again when not given); ``targets``: (Problem, rows of
+    :func:`kcsusp.kc_targets.evaluate`)."""
+    from . import kc_inputs
+
+    if corners is None:
+        corners = [{m: load_model(p, mode=m) for m in MODES} for p in paths]
     tables = _tables(results, out)
-    mdf = _write_metrics(results, out)
+    problem, target_rows = targets if targets is not None else (None, None)
+    mdf = _write_metrics(results, out, target_rows)
     _write_compliance(results, out)
+    inputs = kc_inputs.report_inputs(results, paths, [c["compliant"] for c in corners])
+    kc_inputs.write_inputs(inputs, out)
     figs = []
     t_plot = float("nan")
     if plots:
         from .plots import standard_plots
 
+        bands = []
+        if problem is not None:
+            from .kc_targets import plot_bands
+
+            bands = plot_bands(problem, target_rows)
         t = time.perf_counter()
-        figs = standard_plots(results, out)
+        figs = standard_plots(results, out, delta=delta, bands=bands)
         t_plot = time.perf_counter() - t
     view = out / "view.html"
     if len(results) >= 1:
         try:
             from .viz import export_html
 
-            v = export_html(load_model(paths[0], mode="compliant"), view, test="bounce")
+            bounce = results[0].tests.get("bounce_compliant")
+            eqs = [e for e in (bounce.equilibria if bounce is not None else []) if e is not None]
+            # the report's own bounce sweep when it has one (no second solve of the sweep)
+            v = export_html(eqs if eqs else corners[0]["compliant"], view, **({} if eqs else {"test": "bounce"}))
             results[0].notes.append(f"3D view: view.html (compliant bounce, {v.frames} frames; opens in a "
                                     "browser without a server)")
         except ImportError as exc:
             results[0].notes.append(f"3D view not written: {exc}")
         except (KcsuspError, OSError, RuntimeError) as exc:
             results[0].notes.append(f"3D view not written: {exc}")
-    (out / "summary.txt").write_text(summary_text(results, mdf, tables, suite_seconds, t_plot))
-    (out / "report.html").write_text(report_html(results, mdf, figs, view if view.exists() else None))
+    (out / "summary.txt").write_text(summary_text(results, mdf, tables, suite_seconds, t_plot, target_rows))
+    (out / "report.html").write_text(report_html(results, mdf, figs, view if view.exists() else None,
+                                                 inputs=inputs, target_rows=target_rows, delta=delta))
 
 
-def summary_text(results, mdf, tables, suite_seconds, plot_seconds) -> str:
+def _pass_text(v) -> str:
+    if v is True or (isinstance(v, (bool,)) and v):
+        return "pass"
+    if v is False:
+        return "FAIL"
+    try:
+        import numpy as np
+
+        if isinstance(v, np.bool_):
+            return "pass" if v else "FAIL"
+    except ImportError:  # pragma: no cover
+        pass
+    return ""
+
+
+def summary_text(results, mdf, tables, suite_seconds, plot_seconds, target_rows=None) -> str:
     lines = ["kcsusp K&C report", "=================", "",
              "Frame: ISO 8855 (x forward, y left, z up); units in every column name; signs in the "
              "convention column of metrics.csv (CONVENTIONS.md).", ""]
@@ -250,6 +361,14 @@ def summary_text(results, mdf, tables, suite_seconds, plot_seconds) -> str:
         deltas = ("  " + " ".join(f"{row[f'delta:{m}']:18.4f}" for m in models[1:])) if len(models) > 1 else ""
         lines.append(f"{row['metric']:{width}s} {row['mode']:10s} {row['corner']:6s} {vals}{deltas}  {row['unit']}")
     lines.append("")
+    if target_rows is not None:
+        n_fail = sum(1 for tr in target_rows for m in models if not tr[f"pass:{m}"])
+        lines.append(f"targets: {len(target_rows)}, {n_fail} not met")
+        for tr in target_rows:
+            verdict = ", ".join(f"{m}: {tr[f'value:{m}']:.6g} {_pass_text(tr[f'pass:{m}'])}" for m in models)
+            lines.append(f"  {tr['metric']} [{tr['unit']}] ({tr['mode']}): {tr['target']}: {verdict}"
+                         + (f" ({tr['note']})" if tr["note"] else ""))
+        lines.append("")
     failed = [(r.model, name, row) for r in results for name, row in r.failed_points()]
     lines.append(f"failed points: {len(failed)}")
     for model, name, row in failed:
@@ -275,7 +394,50 @@ def _img(path: Path) -> str:
     return f'<img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}" style="max-width:100%">'
 
 
-def report_html(results, mdf, figs, view) -> str:
+def _wheel_rate_html(results) -> str:
+    """The wheel rate split by contributor, one table per model and mode."""
+    esc = html.escape
+    parts = []
+    for r in results:
+        for mode in MODES:
+            ms = [m for m in r.metrics if m.mode == mode and m.name.startswith("wheel_rate_part.")]
+            if not ms:
+                continue
+            total = sum(m.value for m in ms)
+            parts.append(f"<h3>{esc(r.model)}, {esc(mode)}: {total:.4g} N/mm</h3><table><tr><th class='l'>"
+                         "contributor</th><th>N/mm</th><th>share</th></tr>")
+            for m in ms:
+                parts.append(f"<tr><td class='l'>{esc(m.name.split('.', 1)[1])}</td><td>{m.value:.4g}</td>"
+                             f"<td>{100.0 * m.value / total:.1f} %</td></tr>")
+            parts.append("</table>")
+    if not parts:
+        return ""
+    return ("<h2>Wheel rate by contributor</h2><p>From the linearised equilibrium under the design load (free "
+            "corner, tyre excluded): each contributor's share u<sup>T</sup> H<sub>part</sub> u for unit "
+            "wheel-centre travel; the shares sum to the wheel rate 1/C<sub>zz</sub>. A bushing share is its "
+            "rate times its deflection per mm of travel squared plus its force times the curvature.</p>"
+            + "".join(parts))
+
+
+def _targets_html(models, target_rows) -> str:
+    esc = html.escape
+    parts = ["<h2>Targets</h2><table><tr><th class='l'>target</th><th class='l'>mode</th>"
+             "<th class='l'>allowed</th><th class='l'>unit</th>"]
+    parts += [f"<th>{esc(m)}</th><th>{esc(m)}: met</th>" for m in models]
+    parts.append("<th class='l'>note</th></tr>")
+    for tr in target_rows:
+        cells = "".join(f"<td>{tr[f'value:{m}']:.6g}</td><td class='{'' if tr[f'pass:{m}'] else 'fail'}'>"
+                        f"{_pass_text(tr[f'pass:{m}'])}</td>" for m in models)
+        parts.append(f"<tr><td class='l'>{esc(tr['metric'])}</td><td class='l'>{esc(tr['mode'])}</td>"
+                     f"<td class='l'>{esc(tr['target'])}</td><td class='l'>{esc(tr['unit'])}</td>{cells}"
+                     f"<td class='l'>{esc(tr['note'] or tr['source'])}</td></tr>")
+    parts.append("</table>")
+    return "".join(parts)
+
+
+def report_html(results, mdf, figs, view, *, inputs=None, target_rows=None, delta=False) -> str:
+    from .kc_inputs import inputs_html
+
     models = [r.model for r in results]
     esc = html.escape
     parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>kcsusp K&amp;C report</title>",
@@ -291,18 +453,37 @@ def report_html(results, mdf, figs, view) -> str:
     if view is not None:
         parts.append(f"<p>3D view of the bounce test (Meshcat, opens without a server): "
                      f"<a href='{esc(view.name)}'>{esc(view.name)}</a></p>")
+    if inputs:
+        parts.append(inputs_html(inputs))
+        parts.append("<p>The same tables as CSV: <code>inputs/*.csv</code>.</p>")
+    if target_rows is not None:
+        parts.append(_targets_html(models, target_rows))
+    has_targets = "target" in mdf.columns
     parts.append("<h2>Metrics</h2><table><tr><th class='l'>metric</th><th class='l'>mode</th><th class='l'>corner</th>")
     parts += [f"<th>{esc(m)}</th>" for m in models]
     parts += [f"<th>delta {esc(m)}</th>" for m in models[1:]]
+    if has_targets:
+        parts.append("<th class='l'>target</th>")
+        parts += [f"<th>{esc(m)}: met</th>" for m in models]
     parts.append("<th class='l'>unit</th><th class='l'>sign convention</th></tr>")
     for _, row in mdf.iterrows():
         cells = "".join(f"<td>{row[f'value:{m}']:.4g}</td>" for m in models)
         cells += "".join(f"<td>{row[f'delta:{m}']:+.4g}</td>" for m in models[1:])
+        if has_targets:
+            tgt = row["target"] if isinstance(row["target"], str) else ""
+            cells += f"<td class='l'>{esc(tgt)}</td>"
+            for m in models:
+                txt = _pass_text(row[f"pass:{m}"])
+                cells += f"<td class='{'fail' if txt == 'FAIL' else ''}'>{txt}</td>"
         parts.append(f"<tr><td class='l'>{esc(row['metric'])}</td><td class='l'>{esc(row['mode'])}</td>"
                      f"<td class='l'>{esc(row['corner'])}</td>{cells}<td class='l'>{esc(row['unit'])}</td>"
                      f"<td class='l'>{esc(row['convention'])}</td></tr>")
     parts.append("</table>")
+    parts.append(_wheel_rate_html(results))
     parts.append("<h2>Plots</h2>")
+    parts.append("<p>Colour: model; solid: compliant, dashed: kinematic; a cross marks the opposed arrangement "
+                 "of the axle tests" + ("; every curve as its change from the reference state of its mode"
+                                        if delta else "") + "; shaded: target bands.</p>")
     for title, path in figs:
         parts.append(f"<h3>{esc(title)}</h3>{_img(path)}")
     failed = [(r.model, name, row) for r in results for name, row in r.failed_points()]

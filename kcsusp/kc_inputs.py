@@ -182,7 +182,7 @@ def reference_state(result) -> list:
                      "wc_x_mm": ref.get("wc_x_mm", math.nan), "wc_y_mm": ref.get("wc_y_mm", math.nan),
                      "wc_z_mm": ref.get("wc_z_mm", math.nan), "toe_deg": ref.get("toe_deg", math.nan),
                      "camber_deg": ref.get("camber_deg", math.nan),
-                     "spring_force_N": ref.get("spring_force_N", math.nan), "note": MODE_TEXT[mode]})
+                     "spring_force_N": ref.get("spring_force_N", math.nan), "note": ""})
     return rows
 
 

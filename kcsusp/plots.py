@@ -166,13 +166,13 @@ class _Canvas:
         if key not in self._figs:
             from matplotlib.ticker import MaxNLocator
 
-            fig, axes = _figure(nrows, ncols, (11.5, 2.9 * nrows + 0.9), layout=False)
+            h = 2.6 * nrows + 0.8  # [in]
+            fig, axes = _figure(nrows, ncols, (12.0, h), layout=False)
             for row in axes:
                 for ax in row:  # fewer tick labels: text is most of the drawing time
                     ax.xaxis.set_major_locator(MaxNLocator(6))
                     ax.yaxis.set_major_locator(MaxNLocator(5))
-            fig.subplots_adjust(left=0.07, right=0.76, bottom=0.38 / nrows + 0.04, top=1 - 0.5 / (2.9 * nrows + 0.9),
-                                wspace=0.28, hspace=0.55)
+            fig.subplots_adjust(left=0.06, right=0.72, bottom=0.5 / h, top=1 - 0.62 / h, wspace=0.22, hspace=0.5)
             self._figs[key] = (fig, axes)
             return fig, axes
         fig, axes = self._figs[key]
@@ -231,9 +231,12 @@ def _overlay(results, test, cols, fname, out_dir, title, *, delta=False, bands=(
         ax.grid(True, alpha=0.3)
     for k in range(n, nrows * ncols):
         axes[k // ncols][k % ncols].set_visible(False)
-    fig.legend(list(handles.values()), list(handles.keys()), loc="upper left", bbox_to_anchor=(0.775, 0.98),
-               fontsize=8, frameon=False)
-    fig.suptitle(title + (" (change from the reference state)" if delta else ""), fontsize=11, x=0.42)
+    import textwrap
+
+    fig.legend(list(handles.values()), [textwrap.fill(k, 40) for k in handles], loc="upper left",
+               bbox_to_anchor=(0.735, 1 - 0.5 / fig.get_figheight()), fontsize=8, frameon=False)
+    fig.suptitle(title + (" (change from the reference state)" if delta else ""), fontsize=11, x=0.39,
+                 y=1 - 0.12 / fig.get_figheight(), va="top")
     path = out_dir / fname
     fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 1})  # zlib level 1: a third of the encode time
     return path
