@@ -363,7 +363,8 @@ def summary_text(results, mdf, tables, suite_seconds, plot_seconds, target_rows=
     lines.append("")
     if target_rows is not None:
         n_fail = sum(1 for tr in target_rows for m in models if not tr[f"pass:{m}"])
-        lines.append(f"targets: {len(target_rows)}, {n_fail} not met")
+        lines.append(f"targets: {len(target_rows)} on {len(models)} model(s): {n_fail} of "
+                     f"{len(target_rows) * len(models)} not met")
         for tr in target_rows:
             verdict = ", ".join(f"{m}: {tr[f'value:{m}']:.6g} {_pass_text(tr[f'pass:{m}'])}" for m in models)
             lines.append(f"  {tr['metric']} [{tr['unit']}] ({tr['mode']}): {tr['target']}: {verdict}"
