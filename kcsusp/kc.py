@@ -43,9 +43,13 @@ def _vehicle(path: Path) -> dict:
     return load_spec(path).extra.get("vehicle", {})
 
 
-def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None) -> rig.KCResult:
-    """Every requested test and metric of one model file in both modes."""
-    return _run_model(path, tests=tests, progress=progress)[0]
+def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None, corners=None) -> rig.KCResult:
+    """Every requested test and metric of one model file in both modes; ``corners``, a
+    dict, receives the loaded corner Suspension of each mode."""
+    result, loaded = _run_model(path, tests=tests, progress=progress)
+    if corners is not None:
+        corners.update(loaded)
+    return result
 
 
 def wheel_rate_metrics(eq, mode: str) -> list:
@@ -145,9 +149,9 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     results, corners = [], []
     try:
         for p in paths:
-            r, c = _run_model(p, tests=tests, progress=bar)
-            results.append(r)
-            corners.append(c)
+            c = {}
+            results.append(run_model(p, tests=tests, progress=bar, corners=c))
+            corners.append(c if c else {m: load_model(p, mode=m) for m in MODES})
     finally:
         if bar is not None:
             bar.close()
