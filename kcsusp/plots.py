@@ -23,10 +23,10 @@ LABELS = {
     "camber_deg": "camber [deg], + top outboard",
     "caster_deg": "caster [deg], + top rearward",
     "kpi_deg": "KPI [deg], + top inboard",
-    "scrub_radius_mm": "scrub radius [mm]",
-    "mechanical_trail_mm": "mechanical trail [mm]",
-    "rig_force_N": "vertical load (rig) [N]",
-    "wheel_rate_N_per_mm": "wheel rate [N/mm]",
+    "scrub_radius_mm": "scrub radius [mm], + axis meets the ground inboard of CP",
+    "mechanical_trail_mm": "mechanical trail [mm], + axis meets the ground ahead of CP",
+    "rig_force_N": "vertical load (rig) [N], + pushing the wheel up",
+    "wheel_rate_N_per_mm": "wheel rate [N/mm], + resists bump",
     "bump_stop_force_N": "bump stop force [N], + pushing",
     "rebound_stop_force_N": "rebound stop force [N], + pulling",
     "damper_motion_ratio": "damper motion ratio [-], d compression / d z_wc",
@@ -34,10 +34,10 @@ LABELS = {
     "rebound_stop_wheel_rate_N_per_mm": "rebound stop share of the wheel rate [N/mm], k MR^2",
     "roll_centre_height_mm": "kinematic roll centre height [mm], above ground",
     "track_change_mm": "track change [mm], + outward",
-    "lateral_force_N": "lateral force Fy at CP [N]",
-    "braking_force_N": "braking force at CP [N]",
-    "traction_force_N": "traction force Fx at WC [N]",
-    "aligning_torque_Nm": "aligning torque Mz [N*m]",
+    "lateral_force_N": "lateral force Fy at CP [N], + toward +y",
+    "braking_force_N": "braking force at CP [N], + braking (Fx = -value)",
+    "traction_force_N": "traction force Fx at WC [N], + forward",
+    "aligning_torque_Nm": "aligning torque Mz [N*m], + about +z",
     "rack_mm": "rack travel [mm], + rack to +y",
     "roll_deg": "roll angle [deg], + left wheel up",
     "wc_dx_mm": "WC dx [mm], + forward",
@@ -46,13 +46,13 @@ LABELS = {
     "right_toe_deg": "right toe [deg], + toe-in",
     "left_camber_deg": "left camber [deg], + top outboard",
     "right_camber_deg": "right camber [deg], + top outboard",
-    "roll_moment_Nm": "roll moment [N*m]",
+    "roll_moment_Nm": "roll moment [N*m], t/2 (F_left - F_right) of the rig forces",
     "left_steer_deg": "left steer angle [deg], + left",
     "left_wc_dy_mm": "left WC dy [mm], + left",
     "left_wc_dx_mm": "left WC dx [mm], + forward",
     "right_wc_dx_mm": "right WC dx [mm], + forward",
     "right_steer_deg": "right steer angle [deg], + left",
-    "ackermann_percent": "Ackermann [%]",
+    "ackermann_percent": "Ackermann [%], 100 = Ackermann, 0 = parallel steer",
 }
 
 
@@ -128,30 +128,24 @@ def _label(col, delta=False) -> str:
 def _draw_band(ax, band, x, y0):
     """Shade a target band on ``ax``: ``level`` (a value range at the reference state,
     drawn across the panel) or ``slope`` (a rate range: the wedge through the reference
-    point ``y0`` at x = 0)."""
+    point ``y0`` at x = 0). Returns the artist for the legend."""
     lo, hi = band["lo"], band["hi"]
     x = np.array([np.nanmin(x), np.nanmax(x)]) if np.isfinite(x).any() else np.array([-1.0, 1.0])
     kw = dict(color="0.45", alpha=0.18, lw=0, label=band["label"], zorder=0)
     line = dict(color="0.35", ls=":", lw=1.2, label=band["label"], zorder=0)
+    two_sided = math.isfinite(lo) and math.isfinite(hi) and hi > lo
     if band["kind"] == "level":
-        if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
-            ax.axhspan(lo, hi, **kw)
-        else:
-            for v in (lo, hi):
-                if math.isfinite(v):
-                    ax.axhline(v, **line)
-                    line["label"] = None
-        return
+        if two_sided:
+            return ax.axhspan(lo, hi, **kw)
+        arts = [ax.axhline(v, **line) for v in (lo, hi) if math.isfinite(v)]
+        return arts[0] if arts else None
     s = band["scale"]  # plotted y unit per plotted x unit, per metric unit
     xs = np.linspace(x[0], x[1], 9)
-    if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+    if two_sided:
         a, b = y0 + lo * s * xs, y0 + hi * s * xs
-        ax.fill_between(xs, np.minimum(a, b), np.maximum(a, b), **kw)
-    else:
-        for v in (lo, hi):
-            if math.isfinite(v):
-                ax.plot(xs, y0 + v * s * xs, **line)
-                line["label"] = None
+        return ax.fill_between(xs, np.minimum(a, b), np.maximum(a, b), **kw)
+    arts = [ax.plot(xs, y0 + v * s * xs, **line)[0] for v in (lo, hi) if math.isfinite(v)]
+    return arts[0] if arts else None
 
 
 class _Canvas:
@@ -220,10 +214,9 @@ def _overlay(results, test, cols, fname, out_dir, title, *, delta=False, bands=(
                 if band["kind"] == "level" and delta and ref:
                     y0r = reference_value(ref[0], col)
                     band = dict(band, lo=band["lo"] - y0r, hi=band["hi"] - y0r)
-                _draw_band(ax, band, np.concatenate(xs) if xs else np.array([math.nan]), y0)
-                for art in ax.collections[-1:] + ax.lines[-1:]:
-                    if art.get_label() == band["label"]:
-                        handles.setdefault(band["label"], art)
+                art = _draw_band(ax, band, np.concatenate(xs) if xs else np.array([math.nan]), y0)
+                if art is not None:
+                    handles.setdefault(band["label"], art)
         ax.set_title(_label(col, delta), fontsize=9)
         ax.set_ylabel("")
         ax.set_xlabel(LABELS.get(curves[0][2].x, curves[0][2].x), fontsize=8)
@@ -249,7 +242,8 @@ SPECS = [
      "Bounce: vertical load and wheel rate vs wheel travel (+ bump)"),
     ("bounce", ["bump_stop_force_N", "rebound_stop_force_N", "bump_stop_wheel_rate_N_per_mm",
                 "damper_motion_ratio"], "bounce_stops.png",
-     "Bounce: stop forces, the bump stop's share of the wheel rate, damper motion ratio"),
+     "Bounce: stop forces, the bump stop's share of the wheel rate, damper motion ratio vs wheel travel "
+     "(+ bump)"),
     ("bounce", ["roll_centre_height_mm", "kpi_deg", "scrub_radius_mm", "mechanical_trail_mm"],
      "bounce_roll_centre_steer_axis.png", "Bounce: roll centre migration and steer axis vs wheel travel (+ bump)"),
     ("lateral", ["toe_deg", "camber_deg", "wc_dy_mm"], "lateral_toe_camber.png",

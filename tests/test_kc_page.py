@@ -314,3 +314,13 @@ def test_wheel_rate_parts_in_the_report(report):
         for model in ("five_link_example", "five_link_moved"):
             assert parts[f"value:{model}"].sum() == pytest.approx(rate[f"value:{model}"], rel=1e-9)
     assert "Wheel rate by contributor" in (out / "report.html").read_text()
+
+
+def test_every_panel_and_figure_states_its_sign_convention():
+    """Each plotted quantity's title says more than name and unit (its sign or its
+    definition), and so does each figure's input (the x axis)."""
+    for test, cols, _, title in plots.SPECS:
+        for col in cols:
+            label = plots.LABELS[col]
+            assert "]" in label and label.split("]", 1)[1].strip(" ,"), col
+        assert "(" in title, title
