@@ -135,6 +135,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="take the compliance metrics at the free equilibrium under this total load (fx, fy, fz [N] "
                         "at the contact point, mx, my, mz [N*m], traction [N]; e.g. fz=3500) instead of the "
                         "reference state (wheel centre held at design height, its rig force kept as a dead load)")
+    k.add_argument("--delta", action="store_true",
+                   help="plot every curve as its change from the reference state of its mode")
+    k.add_argument("--targets", metavar="FILE", default=None,
+                   help="targets file (the optimiser's, docs/sensitivity.md): pass/fail per target in "
+                        "metrics.csv and the report, bands on the plots")
     k.add_argument("--force", action="store_true",
                    help="replace DIR when it holds an earlier kcsusp report (a folder holding anything else "
                         "is never replaced)")
@@ -470,7 +475,8 @@ def _cmd_kc(args) -> int:
         raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
     out = Path(args.out)
     results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force,
-                     travel=args.travel, lateral=args.lateral, braking=args.braking, load=args.load)
+                     travel=args.travel, lateral=args.lateral, braking=args.braking, load=args.load,
+                     targets=args.targets, delta=args.delta)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")
