@@ -79,7 +79,7 @@ def run_model(path, *, tests=rig.ALL_TESTS, quiet: bool = True, progress=None, r
         corners.update(loaded)
     return result
 
-def wheel_rate_metrics(eq, mode: str) -> list:
+def wheel_rate_metrics(eq, mode: str, state_note: str = "") -> list:
     """The wheel rate at ``eq`` split by contributor (:func:`kcsusp.linearize.wheel_rate_split`)
     as metrics ``wheel_rate_part.<contributor>`` [N/mm]; the parts sum to ``wheel_rate``."""
     from .linearize import wheel_rate_split
@@ -94,7 +94,8 @@ def wheel_rate_metrics(eq, mode: str) -> list:
         out.append(rig.Metric(f"wheel_rate_part.{name}", v * 1e-3, "N/mm",
                               f"share of the wheel rate carried by {what}: u^T H_part u for unit WC travel of the "
                               "free corner; the parts sum to wheel_rate; + resists bump",
-                              "compliance", mode, note=f"{100.0 * v / total:.1f} % of the wheel rate"))
+                              "compliance", mode, note=f"{100.0 * v / total:.1f} % of the wheel rate"
+                              + (f"; {state_note}" if state_note else "")))
     return out
 
 
@@ -130,8 +131,8 @@ def _run_model(path, *, tests=rig.ALL_TESTS, progress=None, ranges=None, load=No
         result.compliance.update({f"{k}_{mode}": v for k, v in c.items()})
         result.notes += notes
         try:
-            eq = rig.compliance_metrics(corner, mode=mode, load=load)[2]
-            result.metrics += wheel_rate_metrics(eq, mode)
+            ms, _, eq = rig.compliance_metrics(corner, mode=mode, load=load)
+            result.metrics += wheel_rate_metrics(eq, mode, ms[0].note if ms else "")
         except KcsuspError as exc:
             result.notes.append(f"{mode}: wheel rate split not available: {exc}")
     result.description = "; ".join(parts)
