@@ -202,7 +202,7 @@ def _html(study, df, ok, cols, sobol, viol, failed, figures, summary) -> str:
                   _table(pd.DataFrame(ss["errors"]))]
     parts += ["<h2>Variance contributions</h2>",
               "<p>First-order Sobol indices from the samples beside the linear estimate from the exact "
-              "sensitivities at nominal (compliance metrics only). Where they agree the small-signal view holds."
+              "sensitivities at nominal (compliance and bounce metrics). Where they agree the small-signal view holds."
               + (f" {e(summary['linear_estimate_note'])}" if summary.get("linear_estimate_note") else "") + "</p>"]
     if len(sobol):
         top = sobol.sort_values(["metric", "sobol_first_order"], ascending=[True, False]).groupby("metric").head(5)

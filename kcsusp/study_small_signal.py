@@ -22,9 +22,8 @@ from .errors import InputError
 
 def linear_model(job, params, cols, spec) -> dict:
     """``{metric column: (nominal value, derivative row [metric unit per parameter unit])}``
-    for every recorded metric with an exact sensitivity (the compliance metrics)."""
-    from .loads import WheelLoad
-    from .rig import design_load
+    for every recorded metric with an exact sensitivity (the compliance metrics and the bounce
+    test's first-order metrics, at the reference state)."""
     from .sensitivity import sensitivity
     from .solve import solve
     from .study import _variant_model
@@ -35,18 +34,24 @@ def linear_model(job, params, cols, spec) -> dict:
         models = vm.apply(params, [p.value for p in params])
         for mode in job.modes:
             susp = models[mode]
-            eq = solve(susp, load=WheelLoad.from_engineering(fz=design_load(susp)))
+            # the reference state (the rig holds the wheel centre at design height), where the
+            # K&C suite takes its compliance and bounce metrics
+            eq = solve(susp, wheel_travel=0.0)
             if not eq.converged:
-                raise InputError(f"no nominal {mode} equilibrium under the design load: {eq.message}")
+                raise InputError(f"no nominal {mode} reference state: {eq.message}")
             # a kinematic model has rigid joints for bushings: their rates do not act (derivative 0)
             acting = [j for j, p in enumerate(params) if p.kind != "bushings" or susp.bushings]
-            sens = sensitivity(eq, params=[params[j] for j in acting], outputs=[], metrics=True, spec=spec)
-            index = {n: i for i, (n, _) in enumerate(sens.outputs)}
-            for (m, n, _), c in zip(cols.metrics, cols.metric_names):
-                if m == mode and n in index:
-                    row = np.zeros(len(params))
-                    row[acting] = sens.derivatives[index[n]]
-                    out[c] = (float(sens.values[index[n]]), row)
+            wanted = {n for (m, n, _) in cols.metrics if m == mode}
+            for which in ("compliance", "bounce"):
+                sens = sensitivity(eq, params=[params[j] for j in acting], outputs=[], metrics=which, spec=spec)
+                index = {n: i for i, (n, _) in enumerate(sens.outputs)}
+                if not wanted & set(index):
+                    continue
+                for (m, n, _), c in zip(cols.metrics, cols.metric_names):
+                    if m == mode and n in index and c not in out:
+                        row = np.zeros(len(params))
+                        row[acting] = sens.derivatives[index[n]]
+                        out[c] = (float(sens.values[index[n]]), row)
     return out
 
 
@@ -64,7 +69,8 @@ def run_small_signal(study, job, params, X, cols, nominal, out, *, client, execu
     missing = [c for c in cols.metric_names if c not in lin]
     if missing:
         raise InputError("small-signal mode predicts metrics with exact sensitivities only (the compliance "
-                         f"metrics); [record] also asks for {', '.join(missing[:6])}"
+                         "metrics and the bounce test's first-order metrics, not roll centre migration); "
+                         f"[record] also asks for {', '.join(missing[:6])}"
                          + (" ..." if len(missing) > 6 else "") + ": narrow [record].metrics or tests")
     t_sens = time.perf_counter() - t0
     x0 = np.array([p.value for p in params], float)
