@@ -1,6 +1,6 @@
 """Benchmarks of the equilibrium solver on the shipped five-link corner (prints figures).
 
-Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only] [--fuzz-models STEM ...]
+Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only] [--fuzz-models STEM ...] [--study] [--peer]
      python scripts/bench.py --goals-only [--rounds N] [--cli-rounds N]
 
 Medians on this machine (thread CPU time, so that figures from a shared machine stay
@@ -280,6 +280,11 @@ def main(argv=None):
     ap.add_argument("--goals-only", action="store_true", help="only the figures of the speed goals")
     ap.add_argument("--rounds", type=int, default=25, help="interleaved rounds for the goal figures")
     ap.add_argument("--cli-rounds", type=int, default=5, help="one-shot CLI runs for the goal figures")
+    ap.add_argument("--study", action="store_true",
+                    help="also the design-study throughput: variants per second for the five-link K&C suite with 1 "
+                         "and 2 Dask workers and for the small-signal mode (scripts/bench_study.py)")
+    ap.add_argument("--peer", action="store_true",
+                    help="also kcsusp beside exudyn's native static solver (scripts/bench_peer.py, the bench extra)")
     args = ap.parse_args(argv)
     if args.fuzz_only:
         return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
@@ -371,9 +376,23 @@ def main(argv=None):
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
     goals(args.rounds, args.cli_rounds)
+    if args.study:
+        _sibling("bench_study").main([])
+    if args.peer:
+        _sibling("bench_peer").main([])
     if args.fuzz:
         return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
     return 0
+
+
+def _sibling(name: str):
+    """The benchmark script ``scripts/<name>.py`` beside this one, as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name(f"{name}.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 if __name__ == "__main__":
