@@ -5,6 +5,7 @@ not converging) or exit 1 with one line naming the file, never an exception that
 the command line. Bounded: a fixed number of examples, derandomized so that every machine
 runs the same ones (about 10 s)."""
 
+import copy
 import json
 import math
 import re
@@ -72,13 +73,13 @@ def mutated_document(draw):
         parent, last = parent_of(doc, path), path[-1]
         action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "rename", "add"]))
         if action == "replace":
-            parent[last] = draw(junk)
+            parent[last] = copy.deepcopy(draw(junk))  # st.just values are shared between draws
         elif action == "delete":
             del parent[last]
         elif action == "rename" and isinstance(parent, dict):
             parent[last + draw(st.sampled_from(["s", "_", "x"]))] = parent.pop(last)
         elif action == "add" and isinstance(parent, dict):
-            parent[draw(st.sampled_from(["extra", "travel_limits", "sides", "points", "axis"]))] = draw(junk)
+            parent[draw(st.sampled_from(["extra", "travel_limits", "sides", "points", "axis"]))] = copy.deepcopy(draw(junk))
     return name, doc
 
 
