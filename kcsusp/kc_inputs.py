@@ -89,15 +89,8 @@ def _from_spec(name, spec) -> dict:
                            "rate_unit": "" if rk.stiffness is None else "N/mm",
                            "sizing": "travel_limit_mm", "sizing_value": _clean(rk.travel_limit * 1e3)})
     for b in spec.bushings.values():
-        z, y, x = _zyx_deg(b.rotation)
-        row = {"model": name, "bushing": b.name}
-        for a, v in zip("xyz", b.k_trans):
-            row[f"k_{a}_N_per_mm"] = _clean(v * 1e-3)
-        for a, v in zip("xyz", b.k_rot):
-            row[f"k_r{a}_Nmm_per_rad"] = _clean(v * 1e3)
-        row.update({"orientation_z_deg": _clean(z), "orientation_y_deg": _clean(y), "orientation_x_deg": _clean(x),
-                    "tables": ", ".join(sorted(b.tables)) if b.tables else ""})
-        out["bushings"].append(row)
+        out["bushings"].append(_bushing_row(name, b.name, b.k_trans, b.k_rot, b.rotation,
+                                            ", ".join(sorted(b.tables)) if b.tables else ""))
     w = spec.wheel
     out["wheel"].append({"model": name, "side": spec.side, "radius_mm": _clean(w.radius * 1e3),
                          "tyre_rate_N_per_mm": math.nan if w.tyre_rate is None else _clean(w.tyre_rate * 1e-3),
@@ -126,16 +119,7 @@ def _from_model(name, susp) -> dict:
                              "tyre_rate_N_per_mm": math.nan, "static_toe_deg": math.nan,
                              "static_camber_deg": math.nan})
     for b in susp.bushings:
-        R = kin.oMf[b.frame_i].rotation
-        z, y, x = _zyx_deg(R)
-        row = {"model": name, "bushing": b.name}
-        for a, v in zip("xyz", b.k_trans):
-            row[f"k_{a}_N_per_mm"] = _clean(v * 1e-3)
-        for a, v in zip("xyz", b.k_rot):
-            row[f"k_r{a}_Nmm_per_rad"] = _clean(v * 1e3)
-        row.update({"orientation_z_deg": _clean(z), "orientation_y_deg": _clean(y), "orientation_x_deg": _clean(x),
-                    "tables": ""})
-        out["bushings"].append(row)
+        out["bushings"].append(_bushing_row(name, b.name, b.k_trans, b.k_rot, kin.oMf[b.frame_i].rotation, ""))
     return out
 
 
@@ -234,3 +218,17 @@ def inputs_html(inputs: dict) -> str:
             parts.append("<tr>" + "".join(cells) + "</tr>")
         parts.append("</table>")
     return "\n".join(parts)
+
+
+def _bushing_row(model, bushing, k_trans, k_rot, R, tables) -> dict:
+    """One row of the bushings table: rates [N/m, N*m/rad] as N/mm and N*mm/rad, the frame's
+    ZYX angles [deg] from its rotation ``R`` (bushing frame I in global axes)."""
+    z, y, x = _zyx_deg(R)
+    row = {"model": model, "bushing": bushing}
+    for a, v in zip("xyz", k_trans):
+        row[f"k_{a}_N_per_mm"] = _clean(v * 1e-3)
+    for a, v in zip("xyz", k_rot):
+        row[f"k_r{a}_Nmm_per_rad"] = _clean(v * 1e3)
+    row.update({"orientation_z_deg": _clean(z), "orientation_y_deg": _clean(y), "orientation_x_deg": _clean(x),
+                "tables": tables})
+    return row

@@ -14,7 +14,6 @@ import fnmatch
 import hashlib
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -168,15 +167,10 @@ def _spec_numbers(spec) -> dict:
 def load_study(path, *, parameters=None) -> Study:
     """Read a study file (TOML; docs/study.md). ``parameters``: the model's parameter list
     (:func:`kcsusp.variants.parameters`), computed from the model when not given."""
+    from .spec import read_toml  # bounded, UTF-8, one-line errors naming the file
+
     path = Path(path)
-    src = str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError("study file not found", source=src) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ModelFileError(f"not valid TOML: {exc}", source=src) from None
-    return study_from_dict(raw, source=src, base_dir=path.parent, parameters=parameters)
+    return study_from_dict(read_toml(path), source=str(path), base_dir=path.parent, parameters=parameters)
 
 
 def _num(v, where, src):

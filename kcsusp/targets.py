@@ -8,9 +8,7 @@ tolerances in the output's unit; absolute bounds in the rate's unit (N/mm, N*mm/
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from .errors import ModelFileError
 
@@ -82,15 +80,9 @@ class Problem:
 
 def load_targets(path) -> Problem:
     """Read a targets file (TOML; see docs/sensitivity.md for every field)."""
-    path = Path(path)
-    src = str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError("file not found", source=src) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelFileError(f"not valid TOML: {exc}", source=src) from None
-    return targets_from_dict(raw, source=src)
+    from .spec import read_toml  # bounded, UTF-8, one-line errors naming the file
+
+    return targets_from_dict(read_toml(path), source=str(path))
 
 
 def _num(v, where, src):
