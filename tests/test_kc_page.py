@@ -195,12 +195,8 @@ def test_band_scales_match_the_curves(report, metric):
     test, col, kind, scale = kc_targets.PLOT_BANDS[metric]
     r = results[0]
     t = r.tests.get(f"{test}_compliant")
-    if t is None:
-        pytest.skip(f"{test} not in this report")
-    try:
-        value = r.metric(metric, "compliant").value
-    except KeyError:
-        pytest.skip(f"{metric} not in this report")
+    assert t is not None, f"{test} is one of the report's tests"
+    value = r.metric(metric, "compliant").value  # every banded metric is in the report
     x = np.array([row[t.x] for row in t.rows], float)
     y = t.column(col)
     i0 = int(np.argmin(np.abs(x)))
