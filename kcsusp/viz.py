@@ -764,29 +764,66 @@ CHROMIUM = "/usr/bin/chromium"
 def headless_screenshot(page, png, *, size=(1024, 768), budget_ms: int = 5000, chromium: str = CHROMIUM,
                         timeout_s: float = 120.0) -> Path:
     """Render a standalone page (a file path) in headless Chromium and save a PNG of the
-    window (``size`` in pixels; ``budget_ms`` of virtual time lets the viewer load and draw).
-    A throwaway profile keeps the run independent of any user profile. Raises
-    :class:`~kcsusp.errors.InputError` when Chromium is missing or fails."""
-    import subprocess
-    import tempfile
-
+    window (``size`` in pixels). With Playwright installed (the ``app`` extra) Chromium is
+    driven through it: the page is loaded, its WebGL canvas awaited and the shot taken after
+    ``min(budget_ms, 1500)`` ms of drawing. Without Playwright, Chromium's own ``--screenshot``
+    is used with ``budget_ms`` of virtual time, tried twice. A throwaway profile keeps the run
+    independent of any user profile. Raises :class:`~kcsusp.errors.InputError` when Chromium
+    is missing or fails."""
     page, png = Path(page).resolve(), Path(png)
     if not Path(chromium).exists():
         raise InputError(f"no Chromium at {chromium} (Debian: apt-get install chromium)")
-    with tempfile.TemporaryDirectory(prefix="kcsusp-chromium-") as profile:
-        cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-               "--disable-background-networking", "--disable-component-update", "--disable-sync",
-               f"--user-data-dir={profile}", f"--screenshot={png.resolve()}",
-               f"--window-size={int(size[0])},{int(size[1])}", f"--virtual-time-budget={int(budget_ms)}",
-               page.as_uri()]
-        try:
-            subprocess.run(cmd, check=True, timeout=timeout_s, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        except (subprocess.CalledProcessError, subprocess.TimeoutExpired) as exc:
-            raise InputError(f"headless Chromium could not render {page}: {exc}") from None
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        sync_playwright = None
+    if sync_playwright is not None:
+        _screenshot_playwright(sync_playwright, page, png, size, budget_ms, chromium, timeout_s)
+    else:
+        _screenshot_cli(page, png, size, budget_ms, chromium, timeout_s)
     if not png.exists():
         raise InputError(f"headless Chromium wrote no screenshot of {page}")
     return png
 
+
+def _screenshot_playwright(sync_playwright, page, png, size, budget_ms, chromium, timeout_s):
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(chromium), timeout=timeout_s * 1e3,
+                                         args=["--no-sandbox", "--disable-gpu", "--disable-quic"])
+            try:
+                tab = browser.new_page(viewport={"width": int(size[0]), "height": int(size[1])})
+                tab.set_default_timeout(timeout_s * 1e3)
+                tab.goto(page.as_uri(), wait_until="load")
+                if tab.query_selector("script") is not None:  # a scripted page (the viewer) draws on a canvas
+                    tab.wait_for_selector("canvas")
+                tab.wait_for_timeout(min(int(budget_ms), 1500))
+                tab.screenshot(path=str(png))
+            finally:
+                browser.close()
+    except Exception as exc:  # Playwright's own errors (timeouts, launch failures) carry the reason
+        raise InputError(f"headless Chromium could not render {page}: {exc}") from None
+
+
+def _screenshot_cli(page, png, size, budget_ms, chromium, timeout_s):
+    import subprocess
+    import tempfile
+
+    last = None
+    for _attempt in range(2):  # Chromium's own --screenshot mode now and then never returns: try once more
+        with tempfile.TemporaryDirectory(prefix="kcsusp-chromium-") as profile:
+            cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                   f"--user-data-dir={profile}", f"--screenshot={png.resolve()}",
+                   f"--window-size={int(size[0])},{int(size[1])}", f"--virtual-time-budget={int(budget_ms)}",
+                   page.as_uri()]
+            try:
+                subprocess.run(cmd, check=True, timeout=timeout_s / 2, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE)
+                return
+            except (subprocess.CalledProcessError, subprocess.TimeoutExpired) as exc:
+                last = exc
+    raise InputError(f"headless Chromium could not render {page}: {last}")
 
 
 def export_html(target, path, **options) -> View:
