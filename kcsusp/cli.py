@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 from .errors import InputError  # noqa: E402
-from .rig import ALL_TESTS  # noqa: E402  (light: no plotting imports)
+from .rig import ALL_TESTS, OPTIONAL_TESTS  # noqa: E402  (light: no plotting imports)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -121,7 +121,8 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("model", metavar="MODEL", nargs="*", default=None,
                    help="hardpoint files (.toml) or .urdf (default: the shipped five_link.toml, see 'kcsusp models')")
     k.add_argument("--tests", metavar="LIST", default=",".join(ALL_TESTS),
-                   help=f"comma-separated tests (default all: {','.join(ALL_TESTS)})")
+                   help=f"comma-separated tests (default all: {','.join(ALL_TESTS)}; also, when named: "
+                        f"{','.join(OPTIONAL_TESTS)}, the toe-link adjustment sweep of a rear axle)")
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
     k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
@@ -131,6 +132,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="largest lateral force each way [N] (default 0.8 x the design wheel load)")
     k.add_argument("--braking", type=float, default=None, metavar="N",
                    help="largest braking force [N] (default 0.8 x the design wheel load)")
+    k.add_argument("--toe-link", type=float, default=None, metavar="MM",
+                   help="toe-link mount travel each way [mm] for --tests toe_link (default 5, at most the "
+                        "[rack] travel_limit)")
     k.add_argument("--load", default=None, metavar="KEY=N,...",
                    help="take the compliance metrics at the free equilibrium under this total load (fx, fy, fz [N] "
                         "at the contact point, mx, my, mz [N*m], traction [N]; e.g. fz=3500) instead of the "
@@ -470,12 +474,14 @@ def _cmd_kc(args) -> int:
 
     models = [Path(m) for m in args.model] if args.model else [default_model_path()]
     tests = tuple(t.strip() for t in args.tests.split(",") if t.strip())
-    unknown = [t for t in tests if t not in ALL_TESTS]
+    unknown = [t for t in tests if t not in ALL_TESTS + OPTIONAL_TESTS]
     if unknown:
-        raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
+        raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} "
+                         f"(known: {', '.join(ALL_TESTS + OPTIONAL_TESTS)})")
     out = Path(args.out)
     results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force,
-                     travel=args.travel, lateral=args.lateral, braking=args.braking, load=args.load,
+                     travel=args.travel, lateral=args.lateral, braking=args.braking, toe_link=args.toe_link,
+                     load=args.load,
                      targets=args.targets, delta=args.delta)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""

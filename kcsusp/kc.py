@@ -140,7 +140,7 @@ def _run_model(path, *, tests=rig.ALL_TESTS, progress=None, ranges=None, load=No
 
 
 def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, plots: bool = True,
-           force: bool = False, travel=None, lateral=None, braking=None, load=None, targets=None,
+           force: bool = False, travel=None, lateral=None, braking=None, load=None, targets=None, toe_link=None,
            delta: bool = False) -> list:
     """Run the K&C suite on each model file and write the report into the folder ``out_dir``.
 
@@ -151,9 +151,10 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
 
     ``travel`` [mm] (bounce travel each way), ``lateral`` [N] (largest lateral force each
     way), ``braking`` [N] (largest braking force): test ranges, default scaled to each
-    model (:class:`~kcsusp.rig.Ranges`). ``load``: take the compliance metrics at the free
-    equilibrium under this total load (``{"fz": 3500}``, or ``"fz=3500"``) instead of the
-    reference state; each metric's note says which.
+    model (:class:`~kcsusp.rig.Ranges`); ``toe_link`` [mm]: the toe-link sweep's mount
+    travel each way (the sweep runs when ``tests`` names ``toe_link``). ``load``: take the
+    compliance metrics at the free equilibrium under this total load (``{"fz": 3500}``, or
+    ``"fz=3500"``) instead of the reference state; each metric's note says which.
     ``targets``: a targets file (the optimiser's, :mod:`kcsusp.targets`) or a loaded
     :class:`~kcsusp.targets.Problem`: each target is evaluated on every model
     (:mod:`kcsusp.kc_targets`), ``metrics.csv`` and the report gain a pass/fail column, and
@@ -164,7 +165,7 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     ``.metrics_dataframe()``, ``.plot(test, column)``)."""
     from .outdir import ReportFolder
 
-    ranges = rig.Ranges(travel_mm=travel, lateral_N=lateral, braking_N=braking)
+    ranges = rig.Ranges(travel_mm=travel, lateral_N=lateral, braking_N=braking, toe_link_mm=toe_link)
     load = compliance_load(load)
 
     if isinstance(model_paths, (str, Path)):

@@ -42,6 +42,9 @@ from .solve import CornerResult, Equilibrium, solve
 CORNER_TESTS = ("bounce", "steer", "lateral", "braking", "traction", "aligning", "load_cases")
 AXLE_TESTS = ("roll", "axle_steer", "axle_lateral", "axle_braking")
 ALL_TESTS = CORNER_TESTS + AXLE_TESTS
+#: tests run only when asked for by name (not in the default suite)
+OPTIONAL_TESTS = ("toe_link",)
+KNOWN_TESTS = ALL_TESTS + OPTIONAL_TESTS
 STEER_TESTS = ("steer", "axle_steer")  # front axles only
 
 ROLL_DEG = (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0)
@@ -57,13 +60,17 @@ BRAKING_PER_LOAD = 0.8
 TRACTION_PER_LOAD = 0.5
 ALIGNING_ARM_M = 0.05
 BOUNCE_POINTS, FORCE_POINTS, ALIGNING_POINTS, STEER_POINTS = 33, 7, 9, 17
+#: the toe-link adjustment sweep of a rear axle: +/- TOE_LINK_MM of the toe-link inner mount
+#: (the model's rack) along its travel direction, TOE_LINK_POINTS points
+TOE_LINK_MM, TOE_LINK_POINTS = 5.0, 11
 
 #: a metric whose magnitude is below ZERO_RELATIVE x its unit's scale (UNIT_SCALE) is
 #: round-off and is stored and printed as exactly 0
 ZERO_RELATIVE = 1e-9
 UNIT_SCALE = {"deg": 10.0, "mm": 100.0, "deg/m": 100.0, "mm/m": 100.0, "mm/mm": 1.0, "mm/rad": 100.0,
               "N/mm": 100.0, "mm/kN": 1.0, "deg/kN": 1.0, "deg/(100 N*m)": 1.0, "%": 100.0, "-": 1.0,
-              "N*m/deg": 1000.0, "deg/deg": 1.0, "N/kN": 100.0, "mm/deg": 10.0}
+              "N*m/deg": 1000.0, "deg/deg": 1.0, "N/kN": 100.0, "mm/deg": 10.0,
+              "deg/mm": 1.0}
 
 #: the two-ball-joint templates: their steer axis is the line (lower, upper) through these
 #: hardpoints in both modes (CONVENTIONS: steer axis)
@@ -175,9 +182,10 @@ class Ranges:
     travel_mm: float | None = None
     lateral_N: float | None = None
     braking_N: float | None = None
+    toe_link_mm: float | None = None
 
     def __post_init__(self):
-        for name in ("travel_mm", "lateral_N", "braking_N"):
+        for name in ("travel_mm", "lateral_N", "braking_N", "toe_link_mm"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"test range {name.replace('_mm', ' [mm]').replace('_N', ' [N]')} must be a "
@@ -193,6 +201,13 @@ class Ranges:
     def bounce_mm(self, susp) -> tuple:
         t = self.travel(susp)
         return tuple(float(x) for x in np.linspace(-t, t, BOUNCE_POINTS))
+
+    def toe_link_values(self, susp) -> tuple:
+        """Toe-link mount travels [mm]: +/- the given range (default TOE_LINK_MM), at most
+        the rack's travel limit."""
+        lim = susp.rack.travel_limit * 1e3 if susp.rack is not None else 0.0
+        t = min(float(self.toe_link_mm if self.toe_link_mm is not None else TOE_LINK_MM), lim)
+        return tuple(float(x) for x in np.linspace(-t, t, TOE_LINK_POINTS))
 
     def lateral_values(self, susp) -> tuple:
         f = self.lateral_N if self.lateral_N is not None else _round_load(LATERAL_PER_LOAD * design_load(susp))
@@ -490,6 +505,43 @@ def steer(susp: Suspension, *, n=STEER_POINTS, vehicle=None, progress=None) -> T
                        need_lin=True, extra=lambda r: _steer_extra(r, ratio))
     return TestResult(f"steer_{susp.mode}", "steer", susp.mode, susp.name, "handwheel_deg" if ratio else "rack_mm",
                       rows, eqs)
+
+
+def toe_link(susp: Suspension, *, travels_mm=None, progress=None) -> TestResult:
+    """Toe-link adjustment of a rear axle: the toe-link inner mount (the model's rack) moved
+    along its +travel direction over ``travels_mm`` [mm] (default +/- TOE_LINK_MM) at design
+    height (rig holds the WC), other loads zero; the column ``toe_link_mm`` is the mount's
+    travel, as an eccentric or slotted adjuster moves it."""
+    if susp.rack is None:
+        raise InputError(f"model '{susp.name}' has no toe-link mount ([rack] block): no toe-link sweep")
+    vals = list(travels_mm) if travels_mm is not None else list(DEFAULT_RANGES.toe_link_values(susp))
+    lim = susp.rack.travel_limit * 1e3
+    bad = [v for v in vals if not math.isfinite(v) or abs(v) > lim * (1 + 1e-12)]
+    if bad:
+        raise InputError(f"toe-link travel {bad[0]:g} mm is beyond the mount's travel limit of +/-{lim:g} mm "
+                         "([rack] travel_limit)")
+    rows, eqs = _sweep(susp, [v * 1e-3 for v in vals], lambda r: {"rack_travel": r, "wheel_travel": 0.0},
+                       progress=progress, extra=lambda r: {"toe_link_mm": r * 1e3})
+    return TestResult(f"toe_link_{susp.mode}", "toe_link", susp.mode, susp.name, "toe_link_mm", rows, eqs)
+
+
+def toe_link_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = None) -> list:
+    """Toe and camber per mm of toe-link mount travel at the reference state [deg/mm], exact
+    from the linearised equilibrium with the wheel centre held (the rack row driven)."""
+    ref = ref if ref is not None else reference_state(susp)
+    lin = Linearization(ref, hold_wheel_centre=True)
+    try:
+        dv = lin.rack_response()
+        note = "exact, from the tangent at the reference state (wheel centre at design height)"
+        rates = [math.degrees(g @ (lin.E[3:] @ dv)) * 1e-3 for g in (lin.toe_gradient(), lin.camber_gradient())]
+    except (KeyError, ValueError, InputError):
+        note = "no rigidly driven toe-link mount (a compliant [rack] has no travel input)"
+        rates = [math.nan, math.nan]
+    return [Metric("toe_link_toe_rate", rates[0], "deg/mm",
+                   "toe change per +1 mm of toe-link inner mount travel (+y); + toe-in", "toe_link", mode, note=note),
+            Metric("toe_link_camber_rate", rates[1], "deg/mm",
+                   "camber change per +1 mm of toe-link inner mount travel (+y); + top outboard", "toe_link", mode,
+                   note=note)]
 
 
 def _steer_extra(rack_m, ratio):
@@ -1202,9 +1254,9 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
     mode = corner.mode
     ranges = ranges or DEFAULT_RANGES
     out_tests, out_metrics, comp, notes = {}, [], {}, []
-    unknown = [t for t in tests if t not in ALL_TESTS]
+    unknown = [t for t in tests if t not in KNOWN_TESTS]
     if unknown:
-        raise InputError(f"unknown test(s) {unknown} (known: {', '.join(ALL_TESTS)})")
+        raise InputError(f"unknown test(s) {unknown} (known: {', '.join(KNOWN_TESTS)})")
     rear = is_rear(vehicle)
     try:
         ref = reference_state(corner)
@@ -1221,9 +1273,16 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
         "braking": lambda: braking(corner, values=ranges.braking_values(corner), ref=ref, progress=progress),
         "traction": lambda: traction(corner, values=ranges.traction_values(corner), ref=ref, progress=progress),
         "aligning": lambda: aligning(corner, values=ranges.aligning_values(corner), ref=ref, progress=progress),
-        "load_cases": lambda: load_cases(corner, progress=progress)}
+        "load_cases": lambda: load_cases(corner, progress=progress),
+        "toe_link": lambda: toe_link(corner, travels_mm=ranges.toe_link_values(corner), progress=progress)}
     for name in tests:
         if name in runners:
+            if name == "toe_link" and (corner.rack is None or not rear):
+                notes.append(f"toe-link sweep skipped: model '{corner.name}' "
+                             + ("has no toe-link mount ([rack] block)" if corner.rack is None else
+                                "is not a rear axle (set [vehicle] axle = \"rear\"; a front axle's rack is its "
+                                "steering: see the steer test)"))
+                continue
             if name == "steer" and (corner.rack is None or rear):
                 notes.append(f"steer test skipped: model '{corner.name}' "
                              + ("is a rear axle ([vehicle] axle = \"rear\": its rack is a toe link)" if rear
@@ -1237,6 +1296,8 @@ def run_suite(corner: Suspension, *, axle: Suspension | None = None, tests=ALL_T
                     notes.append(f"{mode} {name} {what} folds (the softer car cannot carry it): {row['limit']}")
     if "bounce" in tests:
         out_metrics += reference_metrics(corner, mode=mode, ref=ref)
+    if f"toe_link_{mode}" in out_tests:
+        out_metrics += toe_link_metrics(corner, mode=mode, ref=ref)
     try:
         ms, C, eq = compliance_metrics(corner, mode=mode, ref=ref, load=load)
         out_metrics += ms
@@ -1280,9 +1341,11 @@ def points_in(tests, corner: Suspension, axle: Suspension | None, *, vehicle=Non
     rear = is_rear(vehicle)
     n = 0
     sizes = {"bounce": BOUNCE_POINTS, "steer": STEER_POINTS, "lateral": FORCE_POINTS, "braking": FORCE_POINTS,
-             "traction": FORCE_POINTS, "aligning": ALIGNING_POINTS, "load_cases": len(LOAD_CASES)}
+             "traction": FORCE_POINTS, "aligning": ALIGNING_POINTS, "load_cases": len(LOAD_CASES),
+             "toe_link": TOE_LINK_POINTS}
     for t in tests:
-        if t in sizes and not (t == "steer" and (corner.rack is None or rear)):
+        if t in sizes and not (t == "steer" and (corner.rack is None or rear)) \
+                and not (t == "toe_link" and (corner.rack is None or not rear)):
             n += sizes[t]
         elif axle is not None and t == "roll":
             n += len(ROLL_DEG)
