@@ -290,6 +290,15 @@ HARDPOINT_BODIES = Block(
     "point for clearance checks). Bodies: chassis, knuckle, rack and the template's or layout's bodies.",
     keys=(Key("<name>", "name", "the body the hardpoint is on"),))
 
+UNIVERSAL_JOINTS = Block(
+    "universal_joints", "points", "The cross axes of a rigid universal joint at a two-point link's inner end: "
+    "<inner hardpoint> = [x, y, z], the first cross axis (fixed in the parent body; any length, global axes, "
+    "as given for the left side). Its part across the link is used; the second axis is perpendicular to "
+    "both. The axes set how the link turns about its own axis as the suspension moves, which moves "
+    "anything the link carries (a spring seat, a stop). Without an entry the first axis is the link axis "
+    "crossed with z (with x for a vertical link). A bushing at that end keeps the axes for its kinematic "
+    "mode.", keys=(Key("<name>", "vector", "first cross axis: x, y, z (direction only)", size=3),))
+
 LINK = Block("layout.links", "array", "A two-point link from inner (on parent) to outer (on to): a "
              "universal joint or bushing inside, a ball joint or bushing outside.", keys=(
     Key("body", "name", "the link's body name", default=REQUIRED),
@@ -347,8 +356,8 @@ LAYOUT = Block("layout", "table", "template = \"generic\": the bodies and how th
 ))
 
 #: the top-level blocks, in the order the reference page and starter files show them
-BLOCKS = (MODEL, HARDPOINTS, HARDPOINT_BODIES, WHEEL, SPRING, RACK, BUSHINGS, STOPS, DAMPER, ANTI_ROLL_BAR,
-          VEHICLE, LAYOUT)
+BLOCKS = (MODEL, HARDPOINTS, HARDPOINT_BODIES, WHEEL, SPRING, RACK, BUSHINGS, UNIVERSAL_JOINTS, STOPS, DAMPER,
+          ANTI_ROLL_BAR, VEHICLE, LAYOUT)
 BY_NAME = {b.name: b for b in BLOCKS}
 
 

@@ -151,6 +151,17 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
         axis = -(MIRROR @ axis)
     rack = RackSpec(travel_limit=rk["travel_limit"], stiffness=rk.get("stiffness"), axis=tuple(axis))
     extra = {"hardpoint_bodies": dict(f.get("hardpoint_bodies", {}))}
+    if f.get("universal_joints"):
+        axes = {}
+        for name, a in f["universal_joints"].items():
+            a = np.array(a, float)
+            if name not in hardpoints:
+                raise ModelFileError(f"[universal_joints].{name}: '{name}' is not in [hardpoints]", source=source)
+            if not np.linalg.norm(a) > 0:
+                raise ModelFileError(f"[universal_joints].{name} must not be zero", source=source)
+            a = a / np.linalg.norm(a)
+            axes[name] = MIRROR @ a if mirror else a
+        extra["universal_joints"] = axes
     for name in extra["hardpoint_bodies"]:
         if name not in hardpoints:
             raise ModelFileError(f"[hardpoint_bodies].{name}: '{name}' is not in [hardpoints]", source=source)

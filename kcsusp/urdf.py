@@ -65,6 +65,8 @@ class UrdfBuilder:
     bodies: dict = field(default_factory=dict)
     joints: list = field(default_factory=list)
     extensions: list = field(default_factory=list)
+    #: inner hardpoints whose universal-joint axes the file set ([universal_joints])
+    universal_set: set = field(default_factory=set)
 
     def __post_init__(self):
         self.bodies[self.root] = _Body(self.root, np.eye(3), np.zeros(3))

@@ -334,7 +334,7 @@ def model_text(raw: dict, *, disabled: dict | None = None, header: str | None = 
             continue
         value = raw[block.name]
         if block.form == "points":
-            lines += ["", f"[{block.name}]  # [{u.label('length') if block.name == 'hardpoints' else ''}]"]
+            lines += ["", f"[{block.name}]" + (f"  # [{u.label('length')}]" if block.name == "hardpoints" else "")]
             lines += [f"{n} = {_toml_value(v)}" for n, v in value.items()]
         elif block.form == "named":
             for n, t in value.items():

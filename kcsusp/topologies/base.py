@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import nonlinear_io
 from ..conventions import Z, spin_axis_from_angles
-from ..errors import ModelFileError
+from ..errors import GeometryError, ModelFileError
 from ..urdf import UrdfBuilder
 
 KNUCKLE = "knuckle"
@@ -20,17 +20,33 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def universal_axes(inner: np.ndarray, outer: np.ndarray):
+#: a given first cross axis must be at least this far from the link's own axis [rad]
+MIN_CROSS_ANGLE = np.radians(10.0)
+
+
+def universal_axes(inner: np.ndarray, outer: np.ndarray, first=None, *, where: str = "", source=None):
     """Cross axes of a rigid universal joint at ``inner`` for a link toward ``outer`` [world].
 
-    ``a1 = normalize(e x z)`` (fixed in the parent), ``a2 = normalize(e x a1)`` (fixed in
-    the link), both perpendicular to the link axis ``e``, so the joint locks the link's
-    spin about its own axis and passes no torque about the two cross axes.
+    ``a1`` is fixed in the parent, ``a2 = normalize(e x a1)`` in the link, both
+    perpendicular to the link axis ``e``, so the joint locks the link's spin about its own
+    axis and passes no torque about the two cross axes. ``a1`` is ``first`` (a direction)
+    with its part along ``e`` removed, or by default ``normalize(e x z)`` (``e x x`` for a
+    vertical link). A ``first`` within :data:`MIN_CROSS_ANGLE` of ``e`` is refused (``where``
+    names the file entry in the message).
     """
     e = unit(outer - inner)
-    c = np.cross(e, Z)
-    if np.linalg.norm(c) < 1e-6:  # vertical link
-        c = np.cross(e, np.array([1.0, 0.0, 0.0]))
+    if first is not None:
+        f = unit(np.asarray(first, float))
+        c = f - (f @ e) * e
+        if np.linalg.norm(c) < np.sin(MIN_CROSS_ANGLE):
+            angle = np.degrees(np.arccos(min(1.0, abs(float(f @ e)))))
+            raise GeometryError(f"{where}: the cross axis is {angle:.3g} deg from the link's own axis; a "
+                                f"universal joint's axes run across the link (at least "
+                                f"{np.degrees(MIN_CROSS_ANGLE):g} deg from it)", source=source)
+    else:
+        c = np.cross(e, Z)
+        if np.linalg.norm(c) < 1e-6:  # vertical link
+            c = np.cross(e, np.array([1.0, 0.0, 0.0]))
     a1 = unit(c)
     a2 = unit(np.cross(e, a1))
     return a1, a2
@@ -95,7 +111,11 @@ def add_two_point_link(b: UrdfBuilder, spec, link: str, inner: str, outer: str, 
     """
     hp = spec.hardpoints
     p_in, p_out = hp[inner], hp[outer]
-    a1, a2 = universal_axes(p_in, p_out)
+    given = spec.extra.get("universal_joints", {})
+    a1, a2 = universal_axes(p_in, p_out, given.get(inner), where=f"[universal_joints].{inner} (link '{link}')",
+                            source=spec.source)
+    if inner in given:
+        b.universal_set.add(inner)
     b_in = spec.bushings.get(inner)
     on_parent = f"{inner}@{parent}"
     if b_in is not None:

@@ -197,6 +197,11 @@ def layout_builder(spec, layout: Layout, *, template: str) -> UrdfBuilder:
         _add_joint(b, spec, joint, k)
     base.add_spring(b, spec, upper_body=layout.spring_upper_body)
     nonlinear_io.add_extensions(b, spec)
+    unused = sorted(set(spec.extra.get("universal_joints", {})) - b.universal_set)
+    if unused:
+        inner = sorted(l.inner for l in layout.links)
+        raise ModelFileError(f"[universal_joints].{unused[0]}: '{unused[0]}' is not the inner end of a two-point "
+                             f"link of template '{template}' (inner ends: {', '.join(inner)})", source=spec.source)
     return b
 
 
