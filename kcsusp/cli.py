@@ -290,8 +290,7 @@ def _solve_from_flags(args):
     susp = load_model(args.model, mode=args.mode, side=args.side)
     load = WheelLoad.from_engineering(fx=args.fx, fy=args.fy, fz=args.fz, mx=args.mx, my=args.my, mz=args.mz,
                                       traction=args.traction, load_point=args.load_point)
-    return solve(susp, load=load, rack_travel=args.rack * 1e-3,
-                 wheel_travel=None if args.wheel_travel is None else args.wheel_travel * 1e-3)
+    return solve(susp, load=load, rack_travel_mm=args.rack, wheel_travel_mm=args.wheel_travel)
 
 
 def _version() -> str:

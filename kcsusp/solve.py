@@ -296,8 +296,40 @@ class _Problem:
         return math.sqrt(float(rw @ rw + pw @ pw) + (bound_violation * self.phi_weight) ** 2)
 
 
+class _EngineeringUnits:
+    """The engineering-unit views of a result (mm, deg), named with their unit; the plain
+    names (``toe``, ``wheel_centre``, ...) stay SI (rad, m)."""
+
+    __slots__ = ()
+
+    @property
+    def toe_deg(self) -> float:
+        """Toe [deg], positive toe-in."""
+        return math.degrees(self.toe)
+
+    @property
+    def camber_deg(self) -> float:
+        """Camber [deg], positive top outboard."""
+        return math.degrees(self.camber)
+
+    @property
+    def wheel_centre_mm(self) -> np.ndarray:
+        """Wheel centre [mm], global."""
+        return self.wheel_centre * 1e3
+
+    @property
+    def contact_point_mm(self) -> np.ndarray:
+        """Contact point [mm], global (CONVENTIONS.md)."""
+        return self.contact_point * 1e3
+
+    @property
+    def spring_length_mm(self) -> float:
+        """Spring length [mm] between its seats."""
+        return self.spring_length * 1e3
+
+
 @dataclass(frozen=True, eq=False)
-class Equilibrium:
+class Equilibrium(_EngineeringUnits):
     """Result of a static solve. SI inside; ``to_dict`` gives mm, N, N*m, deg.
 
     ``converged`` is True only for a converged, stable, non-locked equilibrium of the
@@ -594,7 +626,7 @@ def _reaction_eng(r):
             "moment_Nm": r["moment"].tolist()}
 
 
-class CornerResult:
+class CornerResult(_EngineeringUnits):
     """One corner's view of an :class:`Equilibrium` (SI; ``to_dict`` in mm, N, deg)."""
 
     def __init__(self, eq: Equilibrium, corner):
@@ -1015,9 +1047,14 @@ def _input_vector(inputs: Inputs) -> np.ndarray:
 
 
 def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel=None,
-          warm_start: Equilibrium | None = None, options: SolveOptions | None = None) -> Equilibrium:
+          warm_start: Equilibrium | None = None, options: SolveOptions | None = None,
+          rack_travel_mm: float | None = None, wheel_travel_mm=None) -> Equilibrium:
     """Static equilibrium of ``susp`` under a wheel load, rack travel [m] and (optionally)
     a rig holding the wheel centre ``wheel_travel`` [m] above its design height.
+
+    ``rack_travel_mm`` and ``wheel_travel_mm`` give the same inputs in millimetres (one of
+    each pair). A ``wheel_travel`` of a metre or more is refused as a unit mistake, with the
+    millimetre keyword suggested.
 
     The answer is the equilibrium connected to the design state (``docs/solver.md``):
     the inputs are moved on a straight line from the design state to the requested ones
@@ -1038,6 +1075,20 @@ def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel
     """
     from .path import solve_path
 
+    if rack_travel_mm is not None:
+        if rack_travel != 0.0:
+            raise InputError("give rack_travel [m] or rack_travel_mm [mm], not both")
+        rack_travel = float(rack_travel_mm) * 1e-3
+    if wheel_travel_mm is not None:
+        if wheel_travel is not None:
+            raise InputError("give wheel_travel [m] or wheel_travel_mm [mm], not both")
+        wheel_travel = ({k: None if v is None else float(v) * 1e-3 for k, v in wheel_travel_mm.items()}
+                        if isinstance(wheel_travel_mm, dict) else float(wheel_travel_mm) * 1e-3)
+    else:
+        for v in (wheel_travel.values() if isinstance(wheel_travel, dict) else [wheel_travel]):
+            if v is not None and isinstance(v, (int, float)) and abs(v) >= 1.0:
+                raise InputError(f"wheel_travel={v:g} is in metres: {v:g} m is not a suspension's travel (for "
+                                 f"millimetres, use wheel_travel_mm={v:g})")
     opts = options or SolveOptions()
     inputs = make_inputs(susp, load, rack_travel, wheel_travel)
     return solve_path(susp, inputs, warm_start, opts)  # refuses inputs the model cannot take

@@ -273,8 +273,7 @@ class ModelSession:
         load = WheelLoad.from_engineering(fx=i["fx"], fy=i["fy"], fz=i["fz"], mx=i["mx"], my=i["my"], mz=i["mz"],
                                           traction=i["traction"], load_point=self.load_point)
         wt = i["wheel_travel"]
-        return solve(self.suspension(), load=load, rack_travel=i["rack"] * 1e-3,
-                     wheel_travel=None if wt is None else wt * 1e-3)
+        return solve(self.suspension(), load=load, rack_travel_mm=i["rack"], wheel_travel_mm=wt)
 
     def metrics(self) -> list:
         """The compliance metrics (:func:`kcsusp.rig.compliance_metrics`) of the current model
