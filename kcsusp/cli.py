@@ -174,6 +174,18 @@ def _parser() -> argparse.ArgumentParser:
     h.add_argument("-o", "--output", metavar="OUT", default=None, help="output file (default stdout)")
     h.set_defaults(func=_cmd_hardpoints)
 
+    bu = sub.add_parser("bushing", help="convert a bushing: Adams bushing property file (.bus) <-> model file block",
+                        description="Read an Adams-style bushing property file (.bus: [UNITS] and the six curves "
+                                    "[FX_CURVE] ... [TZ_CURVE]) and write a [bushings.NAME] block for a model file "
+                                    "(mm, N, deg, N*mm/rad: the rates at zero deflection, and the curves as tables "
+                                    "unless they are straight lines); or write the bushing NAME of a model file "
+                                    "(.toml) as a .bus file. Directions are the bushing frame's.")
+    bu.add_argument("source", metavar="FILE", help="bushing property file (.bus) or model file (.toml)")
+    bu.add_argument("--name", required=True, help="bushing name: of the block to write, or of the model's bushing")
+    bu.add_argument("--linear", action="store_true", help="rates only, no tables (from a .bus)")
+    bu.add_argument("-o", "--output", metavar="OUT", default=None, help="output file (default stdout)")
+    bu.set_defaults(func=_cmd_bushing)
+
     n = sub.add_parser("new", help="write an annotated starter model file for a template",
                        description="Write an annotated model file for TEMPLATE (five_link, four_link, "
                                    "integral_link, double_wishbone, macpherson, generic) or a shipped model's "
@@ -549,6 +561,35 @@ def _cmd_models(args) -> int:
     width = max(len(r[0]) for r in rows)
     for stem, template, name, path in rows:
         print(f"{stem:<{width}}  {template:<16} {name:<28} {path}")
+    return EXIT_OK
+
+
+def _cmd_bushing(args) -> int:
+    from . import adams_bushing as ab
+
+    src = Path(args.source)
+    kind = src.suffix.lower()
+    if kind == ".bus":
+        text = ab.bushing_toml(ab.read_adams_bushing(src), args.name, tables=False if args.linear else None)
+    elif kind == ".toml":
+        from .spec import load_spec
+
+        spec = load_spec(src, side="left")
+        if args.name not in spec.bushings:
+            raise InputError(f"{src}: no bushing '{args.name}' (bushings: {', '.join(spec.bushings) or 'none'})")
+        b = spec.bushings[args.name]
+        if "radial" in b.tables:
+            raise InputError(f"{src}: bushing '{args.name}' has a radial table, which a .bus file's six curves "
+                             "cannot hold")
+        text = ab.adams_bushing_text(b.k_trans, b.k_rot, curves=b.tables,
+                                     title=f"bushing {args.name} of {src.name}")
+    else:
+        raise InputError(f"{src}: give a .bus or a .toml file (the suffix says which)")
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text)
+        print(f"{PROG}: wrote {args.output}", file=sys.stderr)
     return EXIT_OK
 
 

@@ -73,6 +73,13 @@ EXAMPLES: dict[str, list[tuple[str, str]]] = {
         ("an Adams/Car subsystem's hardpoints as a [hardpoints] block for a model file",
          "kcsusp hardpoints five_link.sub --to toml"),
     ],
+    "bushing": [
+        ("an Adams bushing property file as a [bushings.lower_rear_inner] block (rates and curves)",
+         "kcsusp bushing lower_rear_inner.bus --name lower_rear_inner"),
+        ("only its rates at zero deflection, into a file", "kcsusp bushing mount.bus --name uca_front --linear -o uca_front.toml"),
+        ("a model's bushing written as a .bus property file",
+         "kcsusp bushing models/five_link_stops.toml --name lower_rear_inner -o lower_rear_inner.bus"),
+    ],
     "new": [
         ("an annotated double-wishbone starter file", "kcsusp new double_wishbone --out my_corner.toml"),
         ("a generic-layout starter file on standard output", "kcsusp new generic"),
