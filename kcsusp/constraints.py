@@ -255,6 +255,27 @@ class AxisAlignment(Constraint):
         return [(self.joint_b, z, m), (self.joint_a, z, -m)]
 
 
+class AxisPerpendicular(AxisAlignment):
+    """The cross of a universal (Hooke) joint: the z axis ``e`` of frame 1 (body A) stays
+    perpendicular to the x axis ``n`` of frame 2 (body B): ``phi = n . e`` [-], one row.
+    With a ball joint at the same point it makes a universal joint (two rotations free, the
+    twist about ``e x n`` locked). The multiplier is a moment [N*m] about ``n x e``."""
+
+    size = 1
+
+    def evaluate(self, kin):
+        e, n, _ = self._axes(kin)
+        _, Wa = kin.body(self.joint_a)
+        _, Wb = kin.body(self.joint_b)
+        return np.array([n @ e]), (cross3(n, e) @ (Wb - Wa))[None, :]
+
+    def hessian(self, kin, lam):
+        return super().hessian(kin, np.array([lam[0], 0.0]))
+
+    def wrenches(self, kin, lam):
+        return super().wrenches(kin, np.array([lam[0], 0.0]))
+
+
 class DistanceLink(Constraint):
     """A massless rigid link between a point of body A and a point of body B:
     ``phi = |p2 - p1| - length`` [m]; its multiplier is the link's compression force [N]."""

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .constraints import AxisAlignment, BallJoint, DistanceLink, JointDriver, PointOnLine
+from .constraints import AxisAlignment, AxisPerpendicular, BallJoint, DistanceLink, JointDriver, PointOnLine
 from . import nonlinear_io
 from .conventions import SIDES, contact_point
 from .elements import Bushing, CoilSpring, JointSpring
@@ -441,6 +441,7 @@ def _build(root, mode: str, source, text: str) -> Suspension:
     for tag, cls, (k1, k2) in (("ball", BallJoint, ("frame1", "frame2")),
                                ("point_on_line", PointOnLine, ("point_frame", "line_frame")),
                                ("axis_alignment", AxisAlignment, ("frame1", "frame2")),
+                               ("axis_perpendicular", AxisPerpendicular, ("frame1", "frame2")),
                                ("distance", DistanceLink, ("frame1", "frame2"))):
         for el in extension_elements(root, tag):
             name = attr_str(el, "name", source=source)

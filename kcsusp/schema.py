@@ -323,15 +323,19 @@ ARM = Block("layout.arms", "array", "An A-arm (or platform) pivoting on two poin
 
 JOINT = Block("layout.joints", "array", "A loop-closing joint between two bodies (body1 may be the "
               "chassis).", keys=(
-    Key("type", "choice", "ball, revolute or cylindrical at hardpoint at; distance: a massless link "
-        "from at (on body1) to to (on body2)", default=REQUIRED,
-        choices=("ball", "revolute", "cylindrical", "distance")),
+    Key("type", "choice", "ball, revolute, cylindrical or universal at hardpoint at; distance: a massless "
+        "link from at (on body1) to to (on body2)", default=REQUIRED,
+        choices=("ball", "revolute", "cylindrical", "universal", "distance")),
     Key("body1", "name", "first body", default=REQUIRED),
     Key("body2", "name", "second body", default=REQUIRED),
     Key("at", "name", "hardpoint of the joint (distance: the end on body1)", default=REQUIRED),
     Key("to", "name", "distance link: the end on body2"),
     Key("axis", "names", "revolute / cylindrical: two hardpoints, the axis runs from the first to the "
         "second", size=2),
+    Key("axis1", "vector", "universal: the cross axis fixed in body1, x, y, z (direction only, global axes, "
+        "as given for the left side)", size=3),
+    Key("axis2", "vector", "universal: the cross axis fixed in body2 (its part across axis1 is used; at "
+        "least 10 deg from axis1)", size=3),
     Key("name", "name", "joint name in reports", default_text="<type>_<at>"),
 ))
 

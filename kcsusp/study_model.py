@@ -26,7 +26,7 @@ import threading
 import numpy as np
 import pinocchio as pin
 
-from .constraints import AxisAlignment, BallJoint, DistanceLink, PointOnLine
+from .constraints import AxisAlignment, AxisPerpendicular, BallJoint, DistanceLink, PointOnLine
 from .conventions import mirror_rotation, rotation_zyx
 from .elements import Bushing, CoilSpring, JointSpring
 from .errors import GeometryError, InputError, ModelFileError
@@ -34,7 +34,7 @@ from .variants import _file_rotation, _zyx_angles, parameters
 
 #: element and constraint classes whose geometry lives in frame placements only
 _FRAME_ONLY_ELEMENTS = (Bushing, CoilSpring, JointSpring)
-_FRAME_ONLY_CLOSURES = (BallJoint, PointOnLine, AxisAlignment, DistanceLink)
+_FRAME_ONLY_CLOSURES = (BallJoint, PointOnLine, AxisAlignment, AxisPerpendicular, DistanceLink)
 GEOMETRIC_KINDS = ("hardpoints", "orientation", "wheel")
 
 

@@ -44,7 +44,7 @@ class Arm:
     points: tuple = ()
 
 
-JOINT_TYPES = ("ball", "revolute", "cylindrical", "distance")
+JOINT_TYPES = ("ball", "revolute", "cylindrical", "universal", "distance")
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,8 @@ class Joint:
     to: str | None = None
     axis: tuple | None = None
     name: str | None = None
+    axis1: tuple | None = None
+    axis2: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -217,6 +219,11 @@ def _add_joint(b: UrdfBuilder, spec, j: Joint, k: int):
             raise ModelFileError(f"{where}: body '{body}' is not defined", source=spec.source)
     if j.body1 == j.body2:
         raise ModelFileError(f"{where}: a joint needs two different bodies", source=spec.source)
+    if j.type == "universal":
+        _add_universal(b, spec, j, name, where)
+        return
+    if j.axis1 is not None or j.axis2 is not None:
+        raise ModelFileError(f"{where}: axis1 and axis2 are for a universal joint", source=spec.source)
     if j.type == "distance":
         if not j.to:
             raise ModelFileError(f"{where}: a distance link needs 'to' (its point on body2)", source=spec.source)
@@ -247,6 +254,34 @@ def _add_joint(b: UrdfBuilder, spec, j: Joint, k: int):
         b.extension("point_on_line", name=name, point_frame=f2, line_frame=f1)
     if j.type in ("revolute", "cylindrical"):
         b.extension("axis_alignment", name=f"{name}.axis", frame1=f1, frame2=f2)
+    b.extension("hardpoint", name=j.at, frame=f2)
+
+
+def _add_universal(b: UrdfBuilder, spec, j: Joint, name: str, where: str):
+    """A universal joint closing a loop at ``at``: a ball joint and the cross, ``axis1``
+    fixed in body1 perpendicular to ``axis2`` fixed in body2 (frame 1's z and frame 2's x)."""
+    if j.axis1 is None or j.axis2 is None:
+        raise ModelFileError(f"{where}: a universal joint needs axis1 (on body1) and axis2 (on body2), each "
+                             "[x, y, z]", source=spec.source)
+    if j.axis is not None or j.to is not None:
+        raise ModelFileError(f"{where}: a universal joint takes axis1 and axis2, not axis or to", source=spec.source)
+    flip = np.diag([1.0, float(spec.s), 1.0])  # the file's axes are the left side's
+    a1, a2 = (flip @ np.asarray(a, float) for a in (j.axis1, j.axis2))
+    if not (np.linalg.norm(a1) > 0 and np.linalg.norm(a2) > 0):
+        raise ModelFileError(f"{where}: axis1 and axis2 must not be zero", source=spec.source)
+    a1 = base.unit(a1)
+    a2 = base.unit(a2)
+    c = a2 - (a2 @ a1) * a1
+    if np.linalg.norm(c) < np.sin(base.MIN_CROSS_ANGLE):
+        raise GeometryError(f"{where}: axis2 is within {np.degrees(base.MIN_CROSS_ANGLE):g} deg of axis1; a "
+                            "universal joint's two cross axes are perpendicular", source=spec.source)
+    a2 = base.unit(c)
+    p = spec.hardpoints[j.at]
+    f1, f2 = f"{name}@{j.body1}", f"{name}@{j.body2}"
+    b.add_frame(f1, body=j.body1, position=p, rotation=base.frame_with_z(a1))
+    b.add_frame(f2, body=j.body2, position=p, rotation=np.column_stack([a2, np.cross(a1, a2), a1]))
+    b.extension("ball", name=name, frame1=f1, frame2=f2)
+    b.extension("axis_perpendicular", name=f"{name}.cross", frame1=f1, frame2=f2)
     b.extension("hardpoint", name=j.at, frame=f2)
 
 
@@ -301,7 +336,7 @@ def layout_from_dict(raw: dict, *, source=None) -> Layout:
                 raise ModelFileError(f"[[layout.{what}]] '{item.get('body')}': unknown key(s) {extra} "
                                      f"(known: {', '.join(sorted(fields))})", source=source)
             kw = dict(item)
-            for key in ("points", "axis"):
+            for key in ("points", "axis", "axis1", "axis2"):
                 if key in kw:
                     kw[key] = tuple(kw[key])
             out.append(cls(**kw))
