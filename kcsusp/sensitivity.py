@@ -20,8 +20,12 @@ The partials ``dr/dp``, ``dphi/dp``:
 - hardpoint coordinates, bushing orientation angles and the wheel radius change the model's
   frame placements: those partials are a central difference of the residual at FIXED
   ``q`` and ``lambda`` on the model rebuilt from its hardpoint table with the value moved
-  by +/- ``h`` (two rebuilds per parameter, no re-solve; ``h`` = ``GEOMETRY_STEP`` = 1e-5 m
-  or 1e-5 rad; measured truncation error ~1e-9 relative).
+  by +/- ``h`` and +/- ``h/2``, Richardson-extrapolated (four rebuilds per parameter, no
+  re-solve; ``h`` = ``GEOMETRY_STEP`` = 50 um or 50 urad). A plain central difference is
+  not enough: where a link is held in torsion by a soft bushing the residual bends on a
+  millimetre scale, and its O(h^2) error (1e-6 of a partial at 10 um on the integral link)
+  reaches 2e-5 of a small output derivative after the cancellation in the KKT solve; a
+  smaller step instead drowns the soft torsion mode in the residual's round-off.
 
 Output derivatives ``dO/dp = O_q dq/dp + O_lambda dlam/dp + dO/dp|state``:
 
@@ -29,15 +33,17 @@ Output derivatives ``dO/dp = O_q dq/dp + O_lambda dlam/dp + dO/dp|state``:
   exact (point Jacobians, the toe and camber gradients of the linearisation);
 - bushing deflections, rotations, forces and moments and the chassis reactions: the state
   part is a central difference of the output along ``(dq/dp, dlam/dp)`` (a directional
-  derivative of a smooth function; the step moves no point by more than ``STATE_STEP`` =
-  10 um, rotations counted at 0.3 m), exact to about 1e-8 relative;
+  derivative of a smooth function; steps that move no point by more than ``STATE_STEP`` =
+  0.1 mm and half that, rotations counted at 0.3 m, Richardson-extrapolated), exact to about
+  1e-9 relative (a reaction moment's round-off, ~1e-12 N*m, is what limits the step);
 - the explicit part (a bushing's force on its own rate, a hardpoint's position on its own
   coordinate, the spring force on the rate): exact for rates on geometric outputs (only the
   spring force depends on a rate at fixed state), otherwise a central difference at fixed
-  state on the varied model (rates: +/- 0.1 %; geometry: the rebuilt models);
+  state on the varied model (rates: +/- 0.1 %; stops and tables: +/- 1e-5 relative and half
+  that, extrapolated; geometry: the rebuilt models);
 - compliance metrics (``metrics=True``): rates of the linearised equilibrium; their
   derivative is a central difference of the metric through the exact tangent assembled at
-  the moved state (STATE_STEP) plus one on the varied model at fixed state.
+  the moved state (METRIC_STATE_STEP = 10 um) plus one on the varied model at fixed state.
 
 The tests check every parameter kind and output kind against finite differences of full
 re-solves (relative error <= 1e-5; reaction moments and compliance metrics, whose round-off
@@ -65,9 +71,17 @@ from .variants import (KINDS, Parameter, _AXES, _design_spring_length, model_spe
                        spring_scale_free_length_rate, spring_sizing, variant, with_geometry, with_rates)
 
 RATE_STEP = 1e-3  # relative step of the explicit partials of rates at fixed state
-GEOMETRY_STEP = 1e-5  # [m] or [rad] step of the geometric partials at fixed state
+#: [m] or [rad] step h of the geometric partials at fixed state (h and h/2, extrapolated): a
+#: smaller step drowns in the residual's round-off (1e-12 N of 1e4 N bushing forces), which the
+#: KKT solve amplifies along a link's soft torsion; a larger one in the O(h^4) truncation
+GEOMETRY_STEP = 5e-5
 NONLINEAR_STEP = 1e-5  # relative step of the explicit partials of stop and table parameters
-STATE_STEP = 1e-5  # [m] largest point motion (rotations x 0.3 m) of a directional derivative
+#: [m] largest point motion (rotations x 0.3 m) of an output's directional derivative (steps
+#: tau and tau/2, Richardson-extrapolated): a reaction moment about its mount is a difference
+#: of moments about the origin with ~1e-12 N*m of round-off, so a smaller step drowns in it
+STATE_STEP = 1e-4
+#: [m] the same for the metrics' directional derivative through the tangent (one step)
+METRIC_STATE_STEP = 1e-5
 
 
 # ---------------------------------------------------------------------- outputs
@@ -319,19 +333,27 @@ def _rate_partials(eq, params) -> np.ndarray:
 
 
 def _geometry_partials(eq, params, spec):
-    """Central differences of ``[r; phi]`` at fixed ``(q, lambda)`` on rebuilt models;
-    returns the partials and the +/- models (kept for the output derivatives)."""
+    """Central differences of ``[r; phi]`` at fixed ``(q, lambda)`` on rebuilt models at
+    +/- ``h`` and +/- ``h/2``, Richardson-extrapolated (truncation O(h^4)); returns the
+    partials and, per parameter, the models of both steps (kept for the output derivatives)."""
     H, A = _constraint_rows(eq)
     out = np.zeros((H.shape[0] + A.shape[0], len(params)))
     models = []
     for j, p in enumerate(params):
-        h = GEOMETRY_STEP
-        plus = with_geometry(eq.suspension, spec, p, p.si_value + h)
-        minus = with_geometry(eq.suspension, spec, p, p.si_value - h)
-        _check_same_layout(eq.suspension, plus, p)
-        out[:, j] = (residual(plus, eq) - residual(minus, eq)) / (2 * h)
-        models.append((plus, minus, h))
+        levels = []
+        for h in (GEOMETRY_STEP, GEOMETRY_STEP / 2):
+            plus = with_geometry(eq.suspension, spec, p, p.si_value + h)
+            minus = with_geometry(eq.suspension, spec, p, p.si_value - h)
+            _check_same_layout(eq.suspension, plus, p)
+            levels.append((plus, minus, h))
+        out[:, j] = _richardson([(residual(a, eq) - residual(b, eq)) / (2 * h) for a, b, h in levels])
+        models.append(levels)
     return out, models
+
+
+def _richardson(diffs):
+    """Central differences at steps h and h/2 combined to O(h^4); one step: itself."""
+    return diffs[0] if len(diffs) == 1 else (4.0 * diffs[1] - diffs[0]) / 3.0
 
 
 def _check_same_layout(susp, other, p):
@@ -481,7 +503,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     bounce test (solved with ``wheel_travel``: the rig holds the wheel centre; 0 is the
     reference state). Both are rates of the linearised equilibrium, whose derivatives need the derivative of the tangent along
     ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved
-    state, STATE_STEP, and on the moved model at fixed state, the parameter steps). Each
+    state, METRIC_STATE_STEP, and on the moved model at fixed state, the parameter steps). Each
     derivative holds every other parameter of the model file fixed, the spring's sizing
     quantity included (``Sensitivity.spring_sizing``)."""
     if not isinstance(eq, Equilibrium) or not eq.converged or eq.tangent is None:
@@ -553,23 +575,33 @@ def _moved(eq, dq, dlam, s, **changes):
                   **changes)
 
 
-def _state_step(eq, dq, dlam) -> float:
-    """The step along ``(dq, dlam)`` that moves no point by more than STATE_STEP."""
+def _state_step(eq, dq, dlam, largest=None) -> float:
+    """The step along ``(dq, dlam)`` that moves no point by more than ``largest``
+    (STATE_STEP)."""
     size = float(np.max(np.abs(dq * eq.suspension.coordinate_scale), initial=0.0))
     size = max(size, float(np.max(np.abs(dlam), initial=0.0)) * 1e-9, 1e-300)
-    return STATE_STEP / size
+    return (STATE_STEP if largest is None else largest) / size
 
 
 def _pair(eq, plist, j, models):
-    """The models at ``p_j +/- t`` and ``t`` (SI)."""
+    """``[(model at p_j + t, model at p_j - t, t), ...]`` (SI): one step for a rate (the
+    explicit parts are linear in it), two Richardson steps for a geometric or nonlinear one."""
     if j in models:
         return models[j]
     p = plist[j]
     # a stop's force is not linear in its gap (nor a design-sized table spring's in its
     # factor): a smaller step there; a gap of 0 steps by a fraction of its unit
+    # and bends sharply inside the stop's blend: there two steps, Richardson-extrapolated
     rel = NONLINEAR_STEP if p.kind == "nonlinear" else RATE_STEP
-    t = rel * (p.si_value or p.si_per_unit)
-    return variant(eq.suspension, p, p.si_value + t), variant(eq.suspension, p, p.si_value - t), t
+    t0 = rel * (p.si_value or p.si_per_unit)
+    steps = (t0, t0 / 2) if p.kind == "nonlinear" else (t0,)
+    return [(variant(eq.suspension, p, p.si_value + t), variant(eq.suspension, p, p.si_value - t), t) for t in steps]
+
+
+def _explicit(levels, read):
+    """The explicit derivative ``d read(model) / dp`` at fixed state over the models of
+    :func:`_pair` (Richardson-extrapolated when there are two steps)."""
+    return _richardson([(read(plus) - read(minus)) / (2 * t) for plus, minus, t in levels])
 
 
 def _output_derivatives(eq, base, plist, names, state) -> np.ndarray:
@@ -585,8 +617,11 @@ def _output_derivatives(eq, base, plist, names, state) -> np.ndarray:
     for j, p in enumerate(plist):
         if others:
             tau = _state_step(eq, dq[:, j], dlam[:, j])
-            vp, vm = (evaluate_outputs(_moved(eq, dq[:, j], dlam[:, j], s), other_names) for s in (tau, -tau))
-            D[others, j] += (vp - vm) / (2 * tau)
+            diffs = []
+            for t in (tau, tau / 2):
+                vp, vm = (evaluate_outputs(_moved(eq, dq[:, j], dlam[:, j], s), other_names) for s in (t, -t))
+                diffs.append((vp - vm) / (2 * t))
+            D[others, j] += _richardson(diffs)
         if j in models:  # geometry: every output may depend on it explicitly
             rows, sub = list(range(len(names))), names
         else:  # rates: exact for geometric outputs, differences at fixed state for the others
@@ -594,10 +629,8 @@ def _output_derivatives(eq, base, plist, names, state) -> np.ndarray:
             if not others:
                 continue
             rows, sub = others, other_names
-        plus, minus, t = _pair(eq, plist, j, models)
-        vp = evaluate_outputs(_probe(eq, suspension=plus), sub)
-        vm = evaluate_outputs(_probe(eq, suspension=minus), sub)
-        D[rows, j] += (vp - vm) / (2 * t)
+        D[rows, j] += _explicit(_pair(eq, plist, j, models),
+                                lambda model: evaluate_outputs(_probe(eq, suspension=model), sub))
     return D
 
 
@@ -610,14 +643,12 @@ def _metric_derivatives(eq, plist, names, state, which="compliance") -> np.ndarr
     n_eq = len(eq.multipliers)
     DM = np.zeros((len(names), len(plist)))
     for j in range(len(plist)):
-        tau = _state_step(eq, dq[:, j], np.zeros(0))
+        tau = _state_step(eq, dq[:, j], np.zeros(0), METRIC_STATE_STEP)
         vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
                                               eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]),
                                which, names)[2]
                 for s in (tau, -tau)]
         DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
-        plus, minus, t = _pair(eq, plist, j, models)
-        vals = [_metric_values(_tangent_probe(eq, model, eq.q, eq.multipliers, mu0), which, names)[2]
-                for model in (plus, minus)]
-        DM[:, j] += (vals[0] - vals[1]) / (2 * t)
+        DM[:, j] += _explicit(_pair(eq, plist, j, models), lambda model: _metric_values(
+            _tangent_probe(eq, model, eq.q, eq.multipliers, mu0), which, names)[2])
     return DM

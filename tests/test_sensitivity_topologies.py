@@ -1,0 +1,163 @@
+"""Sensitivities (kcsusp.sensitivity) against finite differences of full re-solves on EVERY
+shipped model (models/*.toml), in both modes and on both sides, for every parameter kind the
+model has (bushing rates, spring rate, orientation angles, hardpoints, wheel radius, the
+nonlinear elements' factors and gaps) and every output (toe, camber, wheel centre, contact
+point, spring, hardpoints, bushing forces, moments, deflections and rotations, chassis
+reactions).
+
+Sampling (deterministic, cheap): per model and mode, one parameter of each kind, the kinds
+split between the two sides (left takes the 1st, 3rd, ... kind, right the 2nd, 4th, ...; the
+side swaps from one mode to the other, so every kind is checked on both sides across the
+modes), the parameter of a kind taken at a position that moves with the model's index, so
+different models check different bushings, directions and hardpoints.
+
+Reference: central differences of re-solved equilibria (solver tolerance 1e-12) of the model
+with the parameter moved by +/- h and +/- h/2, Richardson-extrapolated (truncation O(h^4));
+h = 1 % of a rate or factor, 25 um of a hardpoint, a gap or the wheel radius, 0.4 mrad of an
+angle. The steps are small because outputs bend on a millimetre scale where a link is held in
+torsion by a soft bushing (on the four-link, 0.1 mm steps leave 2e-5 of truncation even after
+the extrapolation, 25 um leave 7e-8); they are large enough that the re-solves' round-off
+(about 1e-13 of the output's scale below) stays below 1e-7 of a checked difference.
+
+Negligible: an entry is checked (relative error <= 1e-5) when the effect of a typical change
+of its parameter (1 % of a rate or factor; 1 mm of a hardpoint, gap or the wheel radius; 1 deg
+of an angle) is at least 1e-6 of its output's scale. The scale is that of the output's
+quantity in this equilibrium, not of the entry itself: forces, the largest force of the
+equilibrium (the load, a reaction, a bushing or spring force); moments, that force times the
+corner's size (the largest hardpoint distance from the wheel centre), since a reaction moment
+about its mount is a difference of moments of that size about the origin and carries their
+round-off; lengths, the corner's size; angles, 1 rad. Below that the effect is under a
+millionth of what the output is made of, and the reference itself loses digits there. Every
+negligible entry must still agree with the reference to 1e-6 of the scale (absolute), so a
+derivative the re-solves call zero cannot come out of the KKT system large.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import kcsusp
+from kcsusp import sensitivity as S
+from kcsusp.solve import SolveOptions, solve
+from tests.conftest import ROOT
+
+MODELS = sorted((ROOT / "models").glob("*.toml"))
+TIGHT = SolveOptions(tolerance=1e-12)
+W = kcsusp.WheelLoad.from_engineering
+TOL = 1e-5  # relative error of a checked entry
+NEGLIGIBLE = 1e-6  # effect of a typical change / output scale below which an entry is not checked
+
+#: the load case of each model: the shipped corners at 4 kN up, 1.5 kN lateral and 0.5 kN
+#: braking; the stop variants where a stop is engaged (bump at 9 kN, rebound under a 1.5 kN
+#: pull on the five-link and the double wishbone)
+LOADS = {"five_link_stops": dict(fz=9000.0), "double_wishbone_stops": dict(fz=-1500.0)}
+#: kinematic mode runs with the rig holding the wheel centre (its multiplier is a reaction)
+#: and the rack moved where there is one; on the stop variants to a travel with a stop engaged
+TRAVEL = {"five_link_stops": 0.075, "double_wishbone_stops": -0.07}
+
+
+def _step(p) -> float:
+    """Finite-difference step h [SI] of the reference."""
+    if p.kind in ("bushings", "spring") or (p.kind == "nonlinear" and not p.name.endswith(".gap")):
+        return 1e-2 * p.si_value
+    return 4e-4 if p.kind == "orientation" else 2.5e-5
+
+
+def _change(p) -> float:
+    """A typical change of a parameter [its unit]."""
+    if p.kind in ("hardpoints", "wheel", "orientation") or p.name.endswith(".gap"):
+        return 1.0
+    return abs(p.value) / 100.0
+
+
+def _scales(eq, outputs, values) -> np.ndarray:
+    """The scale of each output's quantity in this equilibrium [its unit] (module docstring)."""
+    susp = eq.suspension
+    kin = eq.kinematics()
+    size = max(float(np.linalg.norm(kin.oMf[f].translation - eq.wheel_centre)) for f in susp.hardpoints.values())
+    forces = [abs(v) for (_, u), v in zip(outputs, values) if u == "N"]
+    force = max([float(np.abs(eq.inputs.load.force).max())] + forces)
+    scale = {"N": force, "N*m": force * size, "mm": size * 1e3, "deg": np.degrees(1.0)}
+    return np.array([scale[u] for _, u in outputs])
+
+
+def _sample(susp, spec, index: int, side: str, mode: str, engaged=()) -> list:
+    """One parameter per kind, the kinds split between the sides (module docstring); a
+    model with nonlinear elements checks those of its tables and engaged stops (an open
+    stop acts on nothing; the other kinds are its base model's)."""
+    by_kind = {}
+    for p in S.parameters(susp, spec=spec):
+        by_kind.setdefault(p.kind, []).append(p)
+    if "nonlinear" in by_kind:
+        ps = [p for p in by_kind["nonlinear"] if not p.name.startswith("stops.") or p.name.split(".")[1] in engaged]
+        return [ps[(index + (side == "right") + 2 * (mode == "kinematic")) % len(ps)]]
+    kinds = [k for k in S.KINDS if k in by_kind]
+    first = (side == "left") == (mode == "compliant")
+    out = []
+    for k in kinds[0 if first else 1::2]:
+        ps = by_kind[k]
+        out.append(ps[(7 * index + 3 * kinds.index(k) + (side == "right")) % len(ps)])
+    return out
+
+
+def _reference(susp, spec, eq, p, names) -> np.ndarray:
+    def central(h):
+        vals = []
+        for s in (1.0, -1.0):
+            e = solve(S.variant(susp, p, p.si_value + s * h, spec=spec), load=eq.inputs.load,
+                      rack_travel=eq.inputs.rack_travel, wheel_travel=eq.inputs.wheel_travel, options=TIGHT)
+            assert e.converged, (p.name, e.message)
+            assert len(e.active_bounds) == len(eq.active_bounds)
+            vals.append(S.evaluate_outputs(e, names))
+        return (vals[0] - vals[1]) / (2 * h) * p.si_per_unit
+
+    h = _step(p)
+    d1, d2 = central(h), central(h / 2)
+    return (4 * d2 - d1) / 3
+
+
+CASES = [pytest.param(path, mode, side, id=f"{path.stem}-{mode}-{side}")
+         for path in MODELS for mode in ("compliant", "kinematic") for side in ("left", "right")]
+
+
+@pytest.mark.parametrize("path, mode, side", CASES)
+def test_every_shipped_model_matches_resolves(path: Path, mode: str, side: str):
+    index = MODELS.index(path)
+    susp = kcsusp.load_model(path, mode=mode, side=side)
+    spec = S.model_spec(susp)
+    sign = 1.0 if side == "left" else -1.0
+    load = W(**LOADS.get(path.stem, dict(fz=4000.0, fy=sign * 1500.0, fx=-500.0)))
+    travel = rack = None
+    if mode == "kinematic":
+        travel = TRAVEL.get(path.stem, 0.02)
+        rack = 0.003 if susp.rack is not None else 0.0
+    eq = solve(susp, load=load, rack_travel=rack or 0.0, wheel_travel=travel, options=TIGHT)
+    assert eq.converged, eq.message
+    engaged = {s["name"] for s in eq.to_dict().get("stops", []) if s["engaged"]}
+    if path.stem in TRAVEL:  # the stop variants are checked with a stop engaged
+        assert engaged
+    params = _sample(susp, spec, index, side, mode, engaged)
+    assert params
+    sens = S.sensitivity(eq, params=params, spec=spec)
+    names = [n for n, _ in sens.outputs]
+    scale = _scales(eq, sens.outputs, sens.values)
+    checked = 0
+    for j, p in enumerate(params):
+        ref = _reference(susp, spec, eq, p, names)
+        got = sens.derivatives[:, j]
+        big = np.abs(ref) * _change(p) >= NEGLIGIBLE * scale
+        err = np.abs(got - ref)[big] / np.abs(ref)[big]
+        if err.size:
+            i = int(np.argmax(err))
+            assert err[i] <= TOL, (p.name, np.array(names)[big][i], got[big][i], ref[big][i], err[i])
+        small = ~big
+        off = np.abs(got - ref)[small] * _change(p) / scale[small]
+        if off.size:
+            i = int(np.argmax(off))
+            assert off[i] <= NEGLIGIBLE, (p.name, np.array(names)[small][i], got[small][i], ref[small][i])
+        checked += int(big.sum())
+    # something of substance was compared in every case
+    assert checked > 0
