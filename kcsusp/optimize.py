@@ -70,6 +70,8 @@ class OptimisationResult:
     rejected: int
     #: hardpoint name -> its optimised position [m] (this side's global frame), when any moved
     hardpoints: dict = field(default_factory=dict)
+    #: nonlinear parameter name -> its optimised value [SI: a stop's gap in m; factors]
+    nonlinear: dict = field(default_factory=dict)
 
     def targets_table(self):
         import pandas as pd
@@ -124,8 +126,8 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     if any(pat.startswith("hardpoints") for pat in problem.variables.include):
         spec0 = sens_mod.model_spec(base)
     params, groups, x_lo, x_hi = _variables(base, problem.variables, spec0)
-    linear = [params[g[0]].kind == "hardpoints" for g in groups]
-    builder = _Builder(susp_by_mode, spec0, params) if any(linear) else None
+    linear = [_is_offset(params[g[0]]) for g in groups]
+    builder = _Builder(susp_by_mode, spec0, params) if any(p.kind == "hardpoints" for p in params) else None
     targets = problem.targets
     cases = {}
     for i, t in enumerate(targets):
@@ -301,7 +303,7 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
                          f"{accepted[-1] if accepted else 'none'}")
     record(x_best, "final")
     values = rates_at(x_best)
-    rate_params = [(p, v) for p, v in zip(params, values) if p.kind != "hardpoints"]
+    rate_params = [(p, v) for p, v in zip(params, values) if p.kind in ("bushings", "spring")]
     rates = _rates_dict(base, [p for p, _ in rate_params], [v for _, v in rate_params])
     hardpoints = _hardpoints_dict(spec0, params, values) if builder is not None else {}
     elapsed = time.perf_counter() - t0
@@ -314,9 +316,11 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     else:
         message = f"every target met; optimiser: {res.message}"
     final = builder.model(base.mode, values) if builder is not None else with_rates(base, rates)
+    nonlinear = {p.name: v for p, v in zip(params, values) if p.kind == "nonlinear"}
+    final = _with_nonlinear(final, nonlinear)
     return OptimisationResult(converged, message, method, t_rows, v_rows, history,
                               final, rates, elapsed, counters["iterations"],
-                              counters["evaluations"], counters["rejected"], hardpoints)
+                              counters["evaluations"], counters["rejected"], hardpoints, nonlinear)
 
 
 def _target_rows(targets, F0, F_best, units):
@@ -370,7 +374,7 @@ def _metric_names(susp_by_mode, targets) -> set:
 def _variables(susp, v: Variables, spec=None):
     """Parameters, tie groups (lists of parameter indices), bounds per group: log-rates for
     rates, offsets [mm] for hardpoint coordinates (those need the model's ``spec``)."""
-    kinds = ("bushings", "spring") + (("hardpoints",) if spec is not None else ())
+    kinds = ("bushings", "spring", "nonlinear") + (("hardpoints",) if spec is not None else ())
     allp = parameters(susp, kinds=kinds, spec=spec)
     names = [p.name for p in allp]
     chosen = [p for p in allp if any(fnmatch.fnmatchcase(p.name, pat) for pat in v.include)
@@ -379,7 +383,8 @@ def _variables(susp, v: Variables, spec=None):
         if not any(fnmatch.fnmatchcase(n, pat) for n in names):
             raise InputError(f"[variables].include: no variable matches {pat!r} (rates: "
                              "bushings.<name>.k_trans|k_rot.x|y|z, spring.rate; hardpoint coordinates: "
-                             "hardpoints.<name>.x|y|z)")
+                             "hardpoints.<name>.x|y|z; stops and tables: stops.<name>.factor|gap, "
+                             "bushings.<name>.scale_<dir>, spring.scale)")
     if not chosen:
         raise InputError("[variables]: no variable is left to optimise")
     index = {p.name: i for i, p in enumerate(chosen)}
@@ -395,18 +400,20 @@ def _variables(susp, v: Variables, spec=None):
     groups += [[i] for i, p in enumerate(chosen) if p.name not in seen]
     x_lo, x_hi = [], []
     for members in groups:
-        coords = {chosen[m].kind == "hardpoints" for m in members}
+        coords = {_is_offset(chosen[m]) for m in members}
         if len(coords) > 1:
-            raise InputError(f"[variables].tie: group {[chosen[m].name for m in members]} mixes rates and "
-                             "hardpoint coordinates")
+            raise InputError(f"[variables].tie: group {[chosen[m].name for m in members]} mixes factors (rates, "
+                             "table factors) and lengths (hardpoint coordinates, stop gaps)")
         lo, hi = -math.inf, math.inf
         for m in members:
             p = chosen[m]
-            if p.kind == "hardpoints":  # x = offset from the initial coordinate [mm]
+            if _is_offset(p):  # x = offset from the initial coordinate or gap [mm]
                 a, b = v.offset
                 for pat, (alo, ahi) in v.absolute.items():
                     if fnmatch.fnmatchcase(p.name, pat):
                         a, b = alo - p.value, ahi - p.value
+                if p.kind == "nonlinear":  # a gap stays open or closes, never overlaps
+                    a = max(a, -p.value)
             else:
                 a, b = math.log(v.relative[0]), math.log(v.relative[1])
                 for pat, (alo, ahi) in v.absolute.items():
@@ -469,6 +476,30 @@ class _Builder:
         return self._cache[(mode, np.asarray(values, float).tobytes())][1]
 
 
+def _is_offset(p) -> bool:
+    """A variable moved by an offset [mm] (hardpoint coordinates, stop gaps), not a factor."""
+    return p.kind == "hardpoints" or (p.kind == "nonlinear" and p.name.endswith(".gap"))
+
+
+def _is_table_scale(p) -> bool:
+    """A table's ordinate factor: 1 on every model (relative to its own table)."""
+    return p.kind == "nonlinear" and p.name.rsplit(".", 1)[-1].startswith("scale")
+
+
+def _with_nonlinear(susp, values: dict):
+    """``susp`` with the nonlinear parameters ``values`` (name -> SI value: a stop's factor
+    or gap, a table's ordinate factor relative to the file's table) set."""
+    if not values:
+        return susp
+    present = {p.name: p for p in parameters(susp, kinds=("nonlinear",))}
+    for name, v in values.items():
+        if name in present:
+            p = present[name]
+            if (p.si_value if not _is_table_scale(p) else 1.0) != v:
+                susp = sens_mod.variant(susp, p, v)
+    return susp
+
+
 def _hardpoints_dict(spec0, params, values) -> dict:
     out = {}
     for p, v in zip(params, values):
@@ -508,14 +539,18 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
     G = np.zeros((len(targets), len(params)))
     for (mode, _), idx in cases.items():
         base = susp_by_mode[mode]
-        own = [j for j, p in enumerate(params) if mode == "compliant" or p.kind != "bushings"]
+        present = {p.name for p in parameters(base, kinds=("nonlinear",))}
+        own = [j for j, p in enumerate(params) if (mode == "compliant" or p.kind != "bushings")
+               and (p.kind != "nonlinear" or p.name in present)]
         spec = None
         if builder is not None:
             susp = builder.model(mode, values)
             spec = builder.spec_of(mode, values)
         else:
-            rates = _rates_dict(base, [params[j] for j in own], [values[j] for j in own])
+            rated = [j for j in own if params[j].kind in ("bushings", "spring")]
+            rates = _rates_dict(base, [params[j] for j in rated], [values[j] for j in rated])
             susp = with_rates(base, rates)
+        susp = _with_nonlinear(susp, {params[j].name: values[j] for j in own if params[j].kind == "nonlinear"})
         load, rack, travel = _inputs(targets[idx[0]].load)
         eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=solve_options)
         if not eq.converged:
@@ -523,7 +558,7 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         outs = sorted({targets[i].output for i in idx if targets[i].output not in metric_names})
         use_metrics = any(targets[i].output in metric_names for i in idx)
         own_params = [params[j] for j in own]
-        kinds = ("bushings", "spring") + (("hardpoints",) if spec is not None else ())
+        kinds = ("bushings", "spring", "nonlinear") + (("hardpoints",) if spec is not None else ())
         s = sens_mod.sensitivity(eq, params=[p for p in parameters(susp, kinds=kinds, spec=spec)
                                              if p.name in {q.name for q in own_params}],
                                  outputs=outs if outs else [], metrics=use_metrics, spec=spec)
@@ -538,8 +573,11 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
             units[t.output] = s.outputs[r][1]
             F[i] = s.values[r]
             for j in own:
-                # derivatives are per engineering unit; the chain rule wants per SI unit
+                # derivatives are per engineering unit; the chain rule wants per SI unit; a
+                # table factor of the variant is relative to its current value
                 G[i, j] = s.derivatives[r, col[params[j].name]] / params[j].si_per_unit
+                if _is_table_scale(params[j]):
+                    G[i, j] /= values[j]
     return F, G
 
 
@@ -559,11 +597,26 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
     section = None
     done = set()
     fmt = lambda v: f"{v:.9g}"  # noqa: E731
+    tables = _nonlinear_edits(result.nonlinear)
+    stop_index = -1
+    stop_names = [s.get("name", f"{s['kind']}_stop") for s in raw.get("stops", [])]
     for k, line in enumerate(lines):
+        if re.match(r"\s*\[\[\s*stops\s*\]\]\s*(#.*)?$", line):
+            stop_index += 1
+            section = f"stops.{stop_names[stop_index]}"
+            continue
         m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
         if m:
             section = m.group(1).strip()
             continue
+        if section is not None and section in tables:
+            m = re.match(r"(\s*)([A-Za-z_]+)(\s*=\s*)(.*?)(\s*#.*)?$", line)
+            if m and m.group(2) in tables[section]:
+                new = _edited_value(m.group(2), m.group(4), tables[section][m.group(2)], units, section)
+                if new is not None:
+                    lines[k] = f"{m.group(1)}{m.group(2)}{m.group(3)}{new}{m.group(5) or ''}"
+                    done.add((section, m.group(2)))
+                    continue
         if section == "hardpoints" and result.hardpoints:
             m = re.match(r"(\s*)([A-Za-z0-9_]+)(\s*=\s*)(\[[^\]]*\])(.*)$", line)
             if m and m.group(2) in result.hardpoints:
@@ -586,7 +639,12 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
             continue
         lines[k] = f"{m.group(1)}{key}{m.group(3)}{new}{m.group(5)}"
         done.add((section, key))
-    what = "Rates and hardpoints" if result.hardpoints else "Rates"
+    missing = [f"{sec}.{key}" for sec, keys in tables.items() for key in keys if (sec, key) not in done]
+    if missing:
+        raise InputError(f"could not write {', '.join(missing)} into {out_path}: the model file gives them in a "
+                         "layout this writer does not edit (key = value on one line)")
+    what = ", ".join(w for w, on in (("rates", bool(result.rates)), ("hardpoints", bool(result.hardpoints)),
+                                     ("stops and tables", bool(result.nonlinear))) if on).capitalize() or "Rates"
     header = f"# {what} optimised by kcsusp optimize{(': ' + note) if note else ''}"
     out_path.write_text(header + "\n" + "\n".join(lines) + "\n")
     spec = load_spec(out_path, side=result.suspension.side)
@@ -603,7 +661,68 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
         if not ok:
             raise InputError(f"could not write the optimised rates of '{name}' into {out_path}: the model file "
                              "gives them in a layout this writer does not edit (one key = value per line)")
+    if result.nonlinear:
+        _check_nonlinear_written(result, out_path)
     return out_path
+
+
+def _curve_samples(e) -> np.ndarray:
+    """Forces [N] (or moments) of a stop, table bushing or table spring at fixed abscissae."""
+    x = np.linspace(-0.02, 0.05, 29)
+    if hasattr(e, "with_parameters"):  # a stop: factor * F(u), and its gap
+        return np.append([e.factor * e.curve.value(u)[0] for u in x], e.gap)
+    if hasattr(e, "with_scales"):
+        curves = [c for c in e.curves if c is not None] + ([e.radial[1]] if e.radial is not None else [])
+        return np.array([c.value(u)[0] for c in curves for u in x * 0.1])
+    return np.array([e.curve.value(u)[0] for u in x])
+
+
+def _check_nonlinear_written(result, out_path):
+    """The written file's stops and tables, read back, are those of the optimised model."""
+    from .model import load_model
+
+    back = load_model(out_path, mode=result.suspension.mode, side=result.suspension.side)
+    names = {n.split(".")[1] if not n.startswith("spring.") else result.suspension.spring.name
+             for n in result.nonlinear}
+    mine = {e.name: e for e in result.suspension.elements}
+    theirs = {e.name: e for e in back.elements}
+    for name in names:
+        a, b = _curve_samples(mine[name]), _curve_samples(theirs[name]) if name in theirs else None
+        if b is None or a.shape != b.shape or not np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(a).max()):
+            raise InputError(f"could not write the optimised tables of '{name}' into {out_path}: read back, its "
+                             "curve differs (a spacer or helper spring, or a layout this writer does not edit)")
+
+
+def _nonlinear_edits(nonlinear: dict) -> dict:
+    """``{section: {key: ("gap", m) | ("scale", factor)}}`` of the optimised nonlinear
+    parameters: a stop's gap, its table's ordinates times its factor; a bushing table's and
+    a table spring's ordinates times their factors."""
+    out = {}
+    for name, v in nonlinear.items():
+        parts = name.split(".")
+        if parts[0] == "stops":
+            key = "gap" if parts[2] == "gap" else "table"
+            out.setdefault(f"stops.{parts[1]}", {})[key] = ("gap" if key == "gap" else "scale", v)
+        elif parts[0] == "bushings":  # bushings.<name>.scale_<dir>
+            out.setdefault(f"bushings.{parts[1]}", {})["table_" + parts[2][len("scale_"):]] = ("scale", v)
+        elif name == "spring.scale":
+            out.setdefault("spring", {})["table"] = ("scale", v)
+    return out
+
+
+def _edited_value(key, text, edit, units, section):
+    """The new value text of ``key`` (``text`` as the file gives it), or None when the file's
+    value is not a one-line number or table."""
+    what, v = edit
+    try:
+        old = tomllib.loads(f"x = {text}")["x"]
+    except tomllib.TOMLDecodeError:
+        return None
+    if what == "gap":
+        return f"{v / units.length:.12g}" if isinstance(old, (int, float)) else None
+    if not (isinstance(old, list) and all(isinstance(r, list) and len(r) == 2 for r in old)):
+        return None
+    return "[" + ", ".join(f"[{float(a):.12g}, {float(b) * v:.12g}]" for a, b in old) + "]"
 
 
 def plot_history(result: OptimisationResult, path) -> Path:

@@ -56,11 +56,12 @@ class Target:
 
 @dataclass(frozen=True)
 class Variables:
-    """Which rates and hardpoint coordinates move: ``include`` / ``exclude`` patterns over
-    parameter names, bounds (rates: relative factors on the initial value; hardpoint
-    coordinates: an ``offset`` [mm] from the initial value; either: absolute [lo, hi] per
-    pattern in the parameter's unit) and ties (each group of rates moves by one common
-    factor, each group of coordinates by one common offset)."""
+    """Which rates, hardpoint coordinates and nonlinear parameters move: ``include`` /
+    ``exclude`` patterns over parameter names, bounds (rates and factors: relative factors on
+    the initial value; hardpoint coordinates and stop gaps: an ``offset`` [mm] from the
+    initial value, a gap never below 0; any: absolute [lo, hi] per pattern in the
+    parameter's unit) and ties (each group of rates or factors moves by one common factor,
+    each group of coordinates or gaps by one common offset)."""
 
     include: tuple = ("bushings.*.k_trans.*", "bushings.*.k_rot.*")
     exclude: tuple = ()
@@ -170,10 +171,11 @@ def targets_from_dict(raw: dict, *, source: str | None = None) -> Problem:
                                      source=source)
             offset = (lo, hi)
             continue
-        if key.startswith("hardpoints."):
-            if not lo <= hi:
-                raise ModelFileError(f"[variables].bounds.{key} must satisfy lo <= hi, got [{lo}, {hi}]",
-                                     source=source)
+        if key.startswith("hardpoints.") or key.endswith(".gap"):
+            low = 0.0 if key.endswith(".gap") else -math.inf  # a stop's gap [mm] cannot be negative
+            if not low <= lo <= hi:
+                raise ModelFileError(f"[variables].bounds.{key} must satisfy {'0 <= ' if low == 0 else ''}lo <= hi, "
+                                     f"got [{lo}, {hi}]", source=source)
             absolute[key] = (lo, hi)
             continue
         if not 0 < lo <= hi:

@@ -221,5 +221,5 @@ def test_hardpoint_offset_bounds_hold_and_mixed_ties_are_refused(kinematic, comp
     prob = O.targets_from_dict({"target": hardpoint_targets, "variables": {
         "include": ["spring.rate", "hardpoints.tierod_inner.z"],
         "tie": [["spring.rate", "hardpoints.tierod_inner.z"]]}})
-    with pytest.raises(kcsusp.errors.InputError, match="mixes rates and hardpoint coordinates"):
+    with pytest.raises(kcsusp.errors.InputError, match="mixes factors .* and lengths .*hardpoint coordinates"):
         O.optimise({"kinematic": kinematic, "compliant": compliant}, prob)
