@@ -640,6 +640,9 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
         lines[k] = f"{m.group(1)}{key}{m.group(3)}{new}{m.group(5)}"
         done.add((section, key))
     missing = [f"{sec}.{key}" for sec, keys in tables.items() for key in keys if (sec, key) not in done]
+    if "spring.table" in missing and "table" not in raw.get("spring", {}):
+        raise InputError(f"could not write spring.scale into {out_path}: the spring has no table whose ordinates "
+                         "it could scale (a helper spring's curve has no file value for its factor)")
     if missing:
         raise InputError(f"could not write {', '.join(missing)} into {out_path}: the model file gives them in a "
                          "layout this writer does not edit (key = value on one line)")

@@ -43,7 +43,9 @@ Output derivatives ``dO/dp = O_q dq/dp + O_lambda dlam/dp + dO/dp|state``:
   that, extrapolated; geometry: the rebuilt models);
 - compliance metrics (``metrics=True``): rates of the linearised equilibrium; their
   derivative is a central difference of the metric through the exact tangent assembled at
-  the moved state (METRIC_STATE_STEP = 10 um) plus one on the varied model at fixed state.
+  the moved state (METRIC_STATE_STEP = 10 um, and no multiplier moved by more than 1e-5 of
+  the largest) plus one on the varied model at fixed state, both at two steps and
+  Richardson-extrapolated (a metric is not linear in a rate: a compliance is an inverse).
 
 The tests check every parameter kind and output kind against finite differences of full
 re-solves (relative error <= 1e-5; reaction moments and compliance metrics, whose round-off
@@ -575,17 +577,31 @@ def _moved(eq, dq, dlam, s, **changes):
                   **changes)
 
 
-def _state_step(eq, dq, dlam, largest=None) -> float:
-    """The step along ``(dq, dlam)`` that moves no point by more than ``largest``
-    (STATE_STEP)."""
+def _state_step(eq, dq, dlam) -> float:
+    """The step along ``(dq, dlam)`` of the outputs' directional derivative: it moves no
+    point by more than STATE_STEP (the outputs are linear in the multipliers)."""
     size = float(np.max(np.abs(dq * eq.suspension.coordinate_scale), initial=0.0))
     size = max(size, float(np.max(np.abs(dlam), initial=0.0)) * 1e-9, 1e-300)
-    return (STATE_STEP if largest is None else largest) / size
+    return STATE_STEP / size
 
 
-def _pair(eq, plist, j, models):
+def _metric_state_step(eq, dq, dlam) -> float:
+    """The step along ``(dq, dlam)`` of the metrics' directional derivative: it moves no
+    point by more than METRIC_STATE_STEP [m] and no multiplier by more than that fraction of
+    the largest one (at least 1 kN). The tangent, and so every metric, depends on the
+    multipliers too (the constraint rows' curvature times the joint forces), nonlinearly
+    through its inverse; in kinematic mode a hardpoint moves them far more than the state."""
+    size = float(np.max(np.abs(dq * eq.suspension.coordinate_scale), initial=0.0))
+    lam = np.concatenate([np.asarray(eq.multipliers, float), np.asarray(eq.bound_multipliers, float)])
+    lam_ref = max(1e3, float(np.max(np.abs(lam), initial=0.0)))
+    size = max(size, float(np.max(np.abs(dlam), initial=0.0)) / lam_ref, 1e-300)
+    return METRIC_STATE_STEP / size
+
+
+def _pair(eq, plist, j, models, two_steps=False):
     """``[(model at p_j + t, model at p_j - t, t), ...]`` (SI): one step for a rate (the
-    explicit parts are linear in it), two Richardson steps for a geometric or nonlinear one."""
+    outputs' explicit parts are linear in it; ``two_steps`` for the metrics, which are not),
+    two Richardson steps for a geometric or nonlinear one."""
     if j in models:
         return models[j]
     p = plist[j]
@@ -594,7 +610,7 @@ def _pair(eq, plist, j, models):
     # and bends sharply inside the stop's blend: there two steps, Richardson-extrapolated
     rel = NONLINEAR_STEP if p.kind == "nonlinear" else RATE_STEP
     t0 = rel * (p.si_value or p.si_per_unit)
-    steps = (t0, t0 / 2) if p.kind == "nonlinear" else (t0,)
+    steps = (t0, t0 / 2) if p.kind == "nonlinear" or two_steps else (t0,)
     return [(variant(eq.suspension, p, p.si_value + t), variant(eq.suspension, p, p.si_value - t), t) for t in steps]
 
 
@@ -643,12 +659,15 @@ def _metric_derivatives(eq, plist, names, state, which="compliance") -> np.ndarr
     n_eq = len(eq.multipliers)
     DM = np.zeros((len(names), len(plist)))
     for j in range(len(plist)):
-        tau = _state_step(eq, dq[:, j], np.zeros(0), METRIC_STATE_STEP)
-        vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
-                                              eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]),
-                               which, names)[2]
-                for s in (tau, -tau)]
-        DM[:, j] = (vals[0] - vals[1]) / (2 * tau)
-        DM[:, j] += _explicit(_pair(eq, plist, j, models), lambda model: _metric_values(
+        tau = _metric_state_step(eq, dq[:, j], dlam[:, j])
+        diffs = []
+        for t in (tau, tau / 2):  # Richardson-extrapolated, as every part below
+            vals = [_metric_values(_tangent_probe(eq, susp, pin.integrate(susp.model, eq.q, s * dq[:, j]),
+                                                  eq.multipliers + s * dlam[:n_eq, j], mu0 + s * dlam[n_eq:, j]),
+                                   which, names)[2]
+                    for s in (t, -t)]
+            diffs.append((vals[0] - vals[1]) / (2 * t))
+        DM[:, j] = _richardson(diffs)
+        DM[:, j] += _explicit(_pair(eq, plist, j, models, two_steps=True), lambda model: _metric_values(
             _tangent_probe(eq, model, eq.q, eq.multipliers, mu0), which, names)[2])
     return DM

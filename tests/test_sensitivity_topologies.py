@@ -34,6 +34,7 @@ derivative the re-solves call zero cannot come out of the KKT system large.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -160,4 +161,87 @@ def test_every_shipped_model_matches_resolves(path: Path, mode: str, side: str):
             assert off[i] <= NEGLIGIBLE, (p.name, np.array(names)[small][i], got[small][i], ref[small][i])
         checked += int(big.sum())
     # something of substance was compared in every case
+    assert checked > 0
+
+
+#: metric derivatives: checked where the effect of a typical change is at least this share of
+#: the scale of the metric's quantity (the largest metric of the same unit at this point)
+NEGLIGIBLE_METRIC = 1e-4
+METRIC_CASES = [pytest.param(path, mode, id=f"{path.stem}-{mode}")
+                for path in MODELS if path.stem not in TRAVEL  # the stop variants: their base models
+                for mode in ("compliant", "kinematic")]
+
+
+@pytest.mark.parametrize("path, mode", METRIC_CASES)
+def test_compliance_metric_derivatives_match_resolved_metrics_on_every_topology(path: Path, mode: str):
+    """The compliance metrics (lateral, braking, traction and aligning compliance, steer and
+    camber, wheel and ride rate, rack force) at 4 kN: their derivatives against the metrics of
+    re-solved variants (the reference above); one parameter per model and mode, the kind
+    cycling over the models (hardpoints first), of two candidates of that kind the one
+    whose derivatives are larger (two hardpoints when neither moves the metrics). A metric is a rate of the linearised
+    equilibrium, nearly singular where a link is held in torsion by a soft bushing, and its
+    re-solved values carry about 1e-11 of their size in round-off; so negligible here is
+    an effect below 1e-4 of the metric quantity's scale (the largest metric of its unit at
+    this point: a steer metric of a kinematic corner without compliance is a round-off
+    size of its own, next to its camber metric). The scale judgment is per unit because
+    one metric of a kind can vanish by the layout (a kinematic rack has no aligning-torque
+    steer) while the others do not."""
+    from kcsusp.rig import compliance_metrics_at
+
+    index = MODELS.index(path)
+    susp = kcsusp.load_model(path, mode=mode)
+    spec = S.model_spec(susp)
+    eq = solve(susp, load=W(fz=4000.0), options=TIGHT)
+    assert eq.converged, eq.message
+    by_kind = {}
+    for p in S.parameters(susp, spec=spec):
+        by_kind.setdefault(p.kind, []).append(p)
+    # one parameter per case, the kind cycling with the model (a kinematic corner's bushing
+    # orientations act on nothing, as the outputs' check above finds)
+    kinds = [k for k in ("hardpoints",) + S.KINDS if k in by_kind and not (mode == "kinematic" and k == "orientation")]
+    kinds = list(dict.fromkeys(kinds))
+    ps = by_kind[kinds[index % len(kinds)]]
+    # two candidates spread over the kind; the one that moves the metrics more is checked
+    # (a spring seat moved along the spring, or the wheel radius of the sliding pillar,
+    # moves none of them; when neither does, two hardpoints are the candidates)
+    def spread(ps):
+        return list(dict.fromkeys(ps[(5 * index + 2 + k * len(ps) // 2) % len(ps)] for k in range(2)))
+
+    candidates = spread(ps)
+    sens = S.sensitivity(eq, params=candidates, outputs=[], metrics=True, spec=spec)
+    units = [u for _, u in sens.outputs]
+    scale = np.array([max(abs(v) for v, uu in zip(sens.values, units) if uu == u) for u in units])
+    moves = [float(np.max(np.abs(sens.derivatives[:, j]) * _change(p) / scale)) for j, p in enumerate(candidates)]
+    if max(moves) < 10 * NEGLIGIBLE_METRIC and ps is not by_kind["hardpoints"]:
+        # neither does: two hardpoints instead
+        candidates = spread(by_kind["hardpoints"])
+        sens = S.sensitivity(eq, params=candidates, outputs=[], metrics=True, spec=spec)
+        moves = [float(np.max(np.abs(sens.derivatives[:, j]) * _change(p) / scale)) for j, p in enumerate(candidates)]
+    best = int(np.argmax(moves))
+    params = [candidates[best]]
+    sens = dataclasses.replace(sens, parameters=params, derivatives=sens.derivatives[:, [best]])
+
+    def metrics(e):
+        return np.array([m.value for m in compliance_metrics_at(e, mode=mode)[0]])
+
+    checked = 0
+    for j, p in enumerate(params):
+        def central(h):
+            v = [metrics(solve(S.variant(susp, p, p.si_value + s * h, spec=spec), load=eq.inputs.load,
+                               options=TIGHT)) for s in (1.0, -1.0)]
+            return (v[0] - v[1]) / (2 * h) * p.si_per_unit
+
+        h = _step(p)
+        ref = (4 * central(h / 2) - central(h)) / 3
+        got = sens.derivatives[:, j]
+        big = np.abs(ref) * _change(p) >= NEGLIGIBLE_METRIC * scale
+        err = np.abs(got - ref)[big] / np.abs(ref)[big]
+        if err.size:
+            i = int(np.argmax(err))
+            assert err[i] <= TOL, (p.name, np.array(sens.outputs)[big][i], got[big][i], ref[big][i], err[i])
+        off = np.abs(got - ref)[~big] * _change(p) / scale[~big]
+        if off.size:
+            i = int(np.argmax(off))
+            assert off[i] <= NEGLIGIBLE_METRIC, (p.name, np.array(sens.outputs)[~big][i], got[~big][i], ref[~big][i])
+        checked += int(big.sum())
     assert checked > 0
