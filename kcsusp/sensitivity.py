@@ -47,9 +47,9 @@ Output derivatives ``dO/dp = O_q dq/dp + O_lambda dlam/dp + dO/dp|state``:
   the largest) plus one on the varied model at fixed state, both at two steps and
   Richardson-extrapolated (a metric is not linear in a rate: a compliance is an inverse).
 
-The tests check every parameter kind and output kind against finite differences of full
-re-solves (relative error <= 1e-5; reaction moments and compliance metrics, whose round-off
-is larger, 1e-4).
+The tests check every parameter kind and output kind, on every shipped model in both modes
+and on both sides, against finite differences of full re-solves (relative error <= 1e-5 where
+an entry is not negligible; docs/sensitivity.md says how that is judged).
 
 Global axes (ISO 8855: x forward, y left, z up); outputs and parameters in engineering
 units (mm, N, N*m, deg, N/mm, N*mm/rad); derivatives in output unit per parameter unit;

@@ -345,7 +345,7 @@ def main(argv=None):
     rows.append(("sensitivity: 25 rates x compliance metrics", t_sm, f"{len(s.outputs)} metrics (tangent derivative)"))
     t_sall, s = median_time(lambda: sensitivity(eq5), 1)
     rows.append(("sensitivity: all parameters x every output", t_sall,
-                 f"{len(s.parameters)} parameters (geometry: 2 model rebuilds each), {len(s.outputs)} outputs"))
+                 f"{len(s.parameters)} parameters (geometry: 4 model rebuilds each), {len(s.outputs)} outputs"))
     targets = MODEL.parent / "targets" / "five_link_targets.toml"
     problem = optimize.load_targets(targets)
     t_opt, res_o = median_time(lambda: optimize.optimise(comp, problem), 3)
