@@ -90,12 +90,15 @@ def test_gap_bounds_hold_and_a_gap_never_goes_below_zero(stops_model):
     (v,) = res.variables
     assert v["optimised"] == pytest.approx(28.0, abs=1e-6) and v["at_bound"]
     assert not res.converged and "wheel_centre_mm.z" in res.message
+    wide = {"include": ["stops.*.gap"], "bounds": {"offset": [-100.0, 5.0]}}
     params, groups, lo, hi = O._variables(stops_model, O.targets_from_dict(
-        {"target": raw["target"], "variables": {"include": ["stops.*.gap"], "bounds": {"offset": [-100.0, 5.0]}}}).variables)
-    for p, g in zip(params, groups):
-        assert p.value + lo[g[0]] == pytest.approx(0.0)
+        {"target": raw["target"], "variables": wide}).variables)
+    assert {p.name for p in params} == {"stops.bump_stop.gap", "stops.rebound_stop.gap"}
+    for k, members in enumerate(groups):  # the offset's lower end stops at a closed gap
+        assert params[members[0]].value + lo[k] == pytest.approx(0.0)
+    negative = {"include": ["stops.*.gap"], "bounds": {"stops.bump_stop.gap": [-1.0, 5.0]}}
     with pytest.raises(ModelFileError, match="0 <= lo"):
-        O.targets_from_dict({"target": raw["target"], "variables": {"include": ["stops.*.gap"],
-                                                                   "bounds": {"stops.bump_stop.gap": [-1.0, 5.0]}}})
+        O.targets_from_dict({"target": raw["target"], "variables": negative})
     with pytest.raises(InputError, match="stops.<name>.factor"):
-        O.optimise(stops_model, O.targets_from_dict({"target": raw["target"], "variables": {"include": ["stops.*.gapp"]}}))
+        O.optimise(stops_model, O.targets_from_dict({"target": raw["target"],
+                                                     "variables": {"include": ["stops.*.gapp"]}}))

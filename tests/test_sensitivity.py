@@ -31,9 +31,6 @@ from tests.derivative_checks import chart, fd_jacobian
 
 TIGHT = SolveOptions(tolerance=1e-12)
 TOL = 1e-5
-#: reaction moments about their mount are differences of moments about the origin; their
-#: round-off (~1e-9 N*m at 5 kN) limits both the reference and the directional derivative
-TOL_MOMENT = 1e-4
 
 
 def _reference(susp, spec, eq, p, names):
@@ -90,8 +87,7 @@ def _check(model, mode, chosen, *, load, rack=0.0, travel=None):
         effect = np.abs(ref) * _change(p)
         big = effect > np.maximum(1e-2 * rowmax, 1e-6 * (np.abs(sens.values) + 1.0))
         err = np.abs(got - ref)[big] / np.abs(ref)[big]
-        tol = np.array([TOL_MOMENT if ".moment_Nm." in n and n.startswith("chassis_reactions.") else TOL
-                        for n in names])[big]
+        tol = np.full(len(names), TOL)[big]
         if err.size:
             i = int(np.argmax(err / tol))
             worst = max(worst, float(err[i]))
@@ -273,8 +269,8 @@ def test_compliance_metric_derivatives_match_resolved_metrics(compliant):
     """Derivatives of the compliance metrics (lateral force steer and camber, wheel rate,
     braking and traction steer, ...) at the design-load equilibrium, from central differences
     of the exact tangent along dq/dp, against the metrics of re-solved variants. These are
-    rates of a nearly singular linearisation (links held in torsion by 3 N*m/rad), so their
-    round-off is larger than that of the outputs: tolerance 1e-4."""
+    rates of a nearly singular linearisation (links held in torsion by 3 N*m/rad); every
+    part of their derivative is Richardson-extrapolated, so 1e-5 holds as for the outputs."""
     from kcsusp.rig import compliance_metrics_at
 
     spec = S.model_spec(compliant)
@@ -307,7 +303,7 @@ def test_compliance_metric_derivatives_match_resolved_metrics(compliant):
         if big.any():
             checked.append(p.kind)
             err = np.abs(sens.derivatives[big, j] - ref[big]) / np.abs(ref[big])
-            assert err.max() <= 1e-4, (p.name, np.array(names)[big][np.argmax(err)], err.max())
+            assert err.max() <= TOL, (p.name, np.array(names)[big][np.argmax(err)], err.max())
     assert set(checked) == {"bushings", "spring", "hardpoints", "orientation", "wheel"}
 
 
@@ -317,7 +313,7 @@ def test_bounce_metric_derivatives_match_resolved_metrics(mode, compliant):
     rate along the test, roll centre height, steer axis) at the reference state (the rig
     holds the wheel centre at design height), against the same metrics of re-solved
     variants (Richardson-extrapolated central differences). Rates of the linearisation, as
-    the compliance metrics: tolerance 1e-4 where the effect of a typical change is at least
+    the compliance metrics: tolerance 1e-5 where the effect of a typical change is at least
     1 % of the largest one on that metric."""
     susp = compliant if mode == "compliant" else kcsusp.load_model(FIVE_LINK_TOML, mode=mode)
     spec = S.model_spec(susp)
@@ -364,7 +360,7 @@ def test_bounce_metric_derivatives_match_resolved_metrics(mode, compliant):
         if big.any():
             checked.append(p.kind)
             err = np.abs(sens.derivatives[big, j] - ref[big]) / np.abs(ref[big])
-            assert err.max() <= 1e-4, (p.name, np.array(names)[big][np.argmax(err)], err.max())
+            assert err.max() <= TOL, (p.name, np.array(names)[big][np.argmax(err)], err.max())
     assert {"spring", "hardpoints", "wheel"} <= set(checked)
     if mode == "compliant":
         assert {"bushings", "orientation"} <= set(checked)
