@@ -1,8 +1,10 @@
-"""Bushing-rate, spring-rate and hardpoint optimisation against K&C targets, with exact gradients.
+"""Bushing-rate, spring-rate, hardpoint, stop and table optimisation against K&C targets,
+with exact gradients.
 
 Methods (scipy SLSQP, in log-rates ``x = ln(k / k_initial)`` so rates stay positive and
-every variable has the same scale; hardpoint coordinates as offsets ``x`` [mm] from the
-file's value):
+every variable has the same scale, the same for a stop's force factor and a table's ordinate
+factor; hardpoint coordinates and stop gaps as offsets ``x`` [mm] from the file's value, a
+gap never below 0):
 
 - ``goal`` -- Gembicki's goal attainment: minimise ``gamma`` subject to, per target,
   ``|F_i(x) - goal_i| <= w_i gamma`` (two-sided, so a reachable goal is met rather than
@@ -373,7 +375,8 @@ def _metric_names(susp_by_mode, targets) -> set:
 
 def _variables(susp, v: Variables, spec=None):
     """Parameters, tie groups (lists of parameter indices), bounds per group: log-rates for
-    rates, offsets [mm] for hardpoint coordinates (those need the model's ``spec``)."""
+    rates and factors, offsets [mm] for hardpoint coordinates (those need the model's
+    ``spec``) and stop gaps."""
     kinds = ("bushings", "spring", "nonlinear") + (("hardpoints",) if spec is not None else ())
     allp = parameters(susp, kinds=kinds, spec=spec)
     names = [p.name for p in allp]
