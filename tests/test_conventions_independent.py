@@ -532,6 +532,13 @@ def test_steer_axis_ball_joint_line_and_screw_axis(case):
         close(case.value("screw_axis_angle"), math.degrees(math.acos(min(1.0, abs(kl @ k)))), rel=1e-4, floor=2e-6,
               what="screw_axis_angle")
         close(case.value("screw_pitch"), pitch * 1e3, rel=1e-5, floor=1e-5, what="screw_pitch [mm/rad]")
+        if case.name == "dw_front" and case.mode == "kinematic":
+            # spring length held locks both arms: the knuckle turns about the ball-joint line
+            assert math.acos(min(1.0, abs(kl @ k))) < 1e-6
+            for joint in (lo, up):
+                r = ref.hp[joint] - p
+                assert np.linalg.norm(r - (r @ k) * k) < 1e-8  # [m] the joint lies on the screw axis
+            assert abs(pitch) < 1e-8  # [m/rad]
     else:
         close(case.value("steer_axis_pitch"), pitch * 1e3, rel=1e-5, floor=1e-5, what="steer_axis_pitch [mm/rad]")
     for key in AXIS_KEYS:
