@@ -425,7 +425,7 @@ def reference_note(ref: Equilibrium, mode: str) -> str:
     forces = ", ".join(f"{reference_force(ref, c.name if ref.suspension.is_axle else None):.1f} N"
                        for c in ref.suspension.corners)
     return (f"{mode} model at the reference state: wheel centre held at design height by the rig "
-            f"(vertical rig force {forces}), rack centred, no other load")
+            f"(vertical rig force {forces} at the wheel centre), rack centred, no other load")
 
 
 def dead_load(ref: Equilibrium, corner: str | None = None, **kw) -> WheelLoad:
@@ -1067,7 +1067,10 @@ def roll_metrics(axle: Suspension, test: TestResult | None = None, *, mode: str,
         h = -(ys[0] * dfz[0] + ys[1] * dfz[1]) / 2.0
         add("force_roll_centre_height", h * 1e3, "mm", "height above ground where a lateral force on the axle produces "
             "the suspension's jacking moment: -sum(y_i dFz_i) / (2 dFy) for equal lateral forces at both contact points "
-            "with the rig holding both wheel centres; + above ground")
+            "(y_i the contact points', dFz_i the change of the rig force at each wheel centre) with the rig holding "
+            "both wheel centres; + above ground",
+            extra="; equal to the kinematic roll centre for rigid links only at zero toe and camber (the rig force acts "
+            "at the wheel centre, the lateral force on the knuckle-fixed contact point)")
     except (KcsuspError, ValueError) as exc:
         out.append(Metric("force_roll_centre_height", math.nan, "mm", "", "roll", mode, note=str(exc)))
     return out

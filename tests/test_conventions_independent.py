@@ -797,3 +797,166 @@ def test_kc_report_metrics_csv_carries_the_same_numbers(files, cases, tmp_path):
                 close(float(rows.loc[key, col]), m.value, rel=1e-12, floor=1e-12, what=f"metrics.csv {key} {mode}")
                 checked += 1
         assert checked >= 30
+
+
+# ----------------------------------------------------------------------------- the axle (two corners)
+
+class AxleCase:
+    """An axle (left + right corners of one file, one rack) at its reference state."""
+
+    def __init__(self, name, path, mode):
+        import tomllib
+
+        from kcsusp.axle import load_axle
+
+        self.file = tomllib.loads(path.read_text())
+        self.radius = self.file["wheel"]["radius"] * 1e-3
+        self.axle = load_axle(path, mode=mode)
+        self.mode = mode
+        self.ref = rig.reference_state(self.axle)
+        self.F = {c: self.ref.corner(c).rig_force for c in ("left", "right")}
+        w = self.file["wheel"]
+        t, c = math.radians(w["toe"]), math.radians(w["camber"])
+        wc0 = np.array(self.file["hardpoints"]["wheel_centre"]) * 1e-3
+        a0 = np.array([math.cos(c) * math.sin(t), math.cos(c) * math.cos(t), -math.sin(c)])
+        self.track = 2 * cp_of(wc0, a0, self.radius)[1]  # design track, CP to CP [m]
+
+    def state(self, eq):
+        assert eq.converged, eq.message
+        out = {}
+        for side, s in SIDE.items():
+            v = eq.corner(side)
+            a, wc = v.spin_axis, v.wheel_centre
+            out[side] = dict(wc=wc, cp=cp_of(wc, a, self.radius), toe=toe_of(a, s), camber=camber_of(a),
+                             rig=v.rig_force)
+        return out
+
+    def held(self, zl, zr, **kw):
+        return self.state(solve(self.axle, wheel_travel={"left": zl, "right": zr}, warm_start=self.ref, **kw))
+
+    def free(self, fl, fr):
+        """Both corners free under their reference rig forces as dead loads at WC plus the
+        forces ``fl``, ``fr`` (dicts of WheelLoad keys) at the contact points."""
+        loads = {c: WheelLoad.from_engineering(wc_fz=self.F[c], **f) for c, f in (("left", fl), ("right", fr))}
+        return self.state(solve(self.axle, load=loads))
+
+
+@pytest.fixture(scope="module")
+def axles(files):
+    store = {}
+
+    def get(name, mode):
+        if (name, mode) not in store:
+            store[(name, mode)] = AxleCase(name, files[name], mode)
+        return store[(name, mode)]
+    return get
+
+
+@pytest.mark.parametrize("name", ("dw_front", "five_link_rear"))
+@pytest.mark.parametrize("mode", ("kinematic", "compliant"))
+def test_axle_roll_and_two_corner_compliance(axles, cases, name, mode):
+    """Roll (positive: a right-hand turn's, left wheel in bump relative to the body) at
+    constant total vertical load: roll stiffness, each wheel's roll steer (toe) and roll
+    camber, camber to the ground (+1 deg/deg left, -1 right), the axle's roll steer (mean
+    rotation about +z, + out of the turn); parallel / opposed lateral and braking
+    compliance and steer of the left wheel and the axle lateral force steer (+ out of the
+    turn), from +/-0.1 mm and +/-1 N re-solves of the axle. Relative tolerance 1e-5."""
+    ax = axles(name, mode)
+    t = ax.track
+    h = H_TRAVEL
+    # roll: travel +/- (t/2) phi, heave so that the total rig force stays: linear in phi, h
+    ph = h / (0.5 * t)  # rad of roll for 0.1 mm at the wheel
+    r_hi, r_lo = ax.held(0.5 * t * ph, -0.5 * t * ph), ax.held(-0.5 * t * ph, 0.5 * t * ph)
+    z_hi, z_lo = ax.held(h, h), ax.held(-h, -h)
+
+    def d(hi, lo, side, key, step):
+        return (hi[side][key] - lo[side][key]) / (2 * step)
+
+    tot = lambda st: st["left"]["rig"] + st["right"]["rig"]  # noqa: E731
+    heave = -((tot(r_hi) - tot(r_lo)) / (2 * ph)) / ((tot(z_hi) - tot(z_lo)) / (2 * h))  # [m per rad]
+
+    def rate(side, key):  # per rad of roll, heave included
+        return d(r_hi, r_lo, side, key, ph) + heave * d(z_hi, z_lo, side, key, h)
+
+    per_deg = math.pi / 180
+    got = {m.name: m.value for m in rig.roll_metrics(ax.axle, mode=mode, ref=ax.ref,
+                                                        vehicle={"axle": ax.file["vehicle"]["axle"]})}
+    roll_moment = 0.5 * t * (rate("left", "rig") - rate("right", "rig"))
+    close(got["roll_stiffness"], roll_moment * per_deg, rel=1e-5, floor=0, what="roll_stiffness [N*m/deg]")
+    for side, ground in (("left", 1.0), ("right", -1.0)):
+        close(got[f"roll_steer_{side}"], rate(side, "toe") * per_deg, rel=1e-5, floor=1e-7, what=f"roll_steer_{side}")
+        close(got[f"roll_camber_{side}"], rate(side, "camber") * per_deg, rel=1e-5, floor=1e-7,
+              what=f"roll_camber_{side}")
+        close(got[f"roll_camber_ground_{side}"], rate(side, "camber") * per_deg + ground, rel=1e-5, floor=1e-7,
+              what=f"roll_camber_ground_{side}")
+    # rotation about +z: left wheel -toe, right wheel +toe; + out of a right-hand turn = +z
+    close(got["roll_steer"], 0.5 * (-rate("left", "toe") + rate("right", "toe")) * per_deg, rel=1e-5, floor=1e-7,
+          what="roll_steer")
+    # two-corner loads from the reference state, both wheels free
+    comp = {m.name: m.value for m in rig.axle_compliance_metrics(ax.axle, mode=mode, ref=ax.ref,
+                                                                    vehicle={"axle": ax.file["vehicle"]["axle"]})[0]}
+    H = H_FORCE
+    for kind, key, sign_r in (("parallel_lateral", "fy", 1), ("opposed_lateral", "fy", -1),
+                              ("parallel_braking", "fx", 1), ("opposed_braking", "fx", -1)):
+        unit_force = 1.0 if key == "fy" else -1.0  # braking: Fx = -1 kN at the contact point
+        hi = ax.free({key: unit_force * H}, {key: sign_r * unit_force * H})
+        lo = ax.free({key: -unit_force * H}, {key: -sign_r * unit_force * H})
+        i = 1 if key == "fy" else 0
+        close(comp[f"{kind}_compliance"], 1e6 * (hi["left"]["wc"][i] - lo["left"]["wc"][i]) / (2 * H), rel=1e-5,
+              floor=1e-6, what=f"{kind}_compliance [mm/kN]")
+        close(comp[f"{kind}_steer"], 1e3 * d(hi, lo, "left", "toe", H), rel=1e-5, floor=1e-6,
+              what=f"{kind}_steer [deg/kN]")
+        if kind == "parallel_lateral":
+            # +Fy on both wheels: a left-hand turn; out of the turn is about -z
+            about_z = 0.5 * (-d(hi, lo, "left", "toe", H) + d(hi, lo, "right", "toe", H))
+            close(comp["axle_lateral_force_steer"], -1e3 * about_z, rel=1e-5, floor=1e-6,
+                  what="axle_lateral_force_steer [deg/kN]")
+    # the force-based roll centre as defined: -sum(y_i dFz_i) / (2 dFy), rigs holding both
+    # wheel centres, +/-1 N of Fy at both contact points (y_i: the contact points')
+    hi = ax.held(0.0, 0.0, load={c: WheelLoad.from_engineering(fy=H) for c in ("left", "right")})
+    lo = ax.held(0.0, 0.0, load={c: WheelLoad.from_engineering(fy=-H) for c in ("left", "right")})
+    st = ax.state(ax.ref)
+    jack = sum(st[c]["cp"][1] * d(hi, lo, c, "rig", H) for c in ("left", "right"))
+    close(got["force_roll_centre_height"], -1e3 * jack / 2, rel=1e-5, floor=1e-6, what="force_roll_centre_height")
+    if mode == "kinematic":
+        # rigid links, by virtual work: CP_y v_y / v_z,WC with v the velocity of the knuckle-fixed
+        # point at CP (the force's work) and v_z,WC the rig's; the kinematic roll centre takes the
+        # geometric contact point's velocity instead, v_y CP_y / v_z,CP: the two agree only where
+        # CP moves vertically with WC and the knuckle's rotation about the spin axis moves CP
+        # along the heading only (no toe, no camber)
+        corner = cases(name, "left", mode)
+        up, dn = corner.travel(h), corner.travel(-h)
+        w, v0 = twist(dn, up, h)
+        cp = corner.ref.cp
+        v_mat = v0 + np.cross(w, cp)
+        v_wc = (up.wc[2] - dn.wc[2]) / (2 * h)
+        close(got["force_roll_centre_height"], 1e3 * cp[1] * v_mat[1] / v_wc, rel=1e-5, floor=1e-6,
+              what="force_roll_centre_height (virtual work)")
+        kin = corner.value("roll_centre_height")
+        assert abs(got["force_roll_centre_height"] - kin) > 1e-3 * abs(kin)  # toed, cambered: they differ
+
+
+@pytest.mark.parametrize("mode", ("kinematic", "compliant"))
+def test_ackermann_at_lock(axles, mode):
+    """Front axle, rack at each end: steer angles (rotation about +z: left -toe, right
+    +toe), the inner wheel the one that steers more into the turn, the Ackermann outer
+    angle cot d_out = cot d_in + t / L (design track, wheelbase), the error d_out -
+    d_out,Ackermann and the percentage 100 (d_in - d_out) / (d_in - d_out,Ackermann) at the
+    larger inner angle."""
+    ax = axles("dw_front", mode)
+    L = ax.file["vehicle"]["wheelbase"] * 1e-3
+    lim = ax.axle.rack.travel_limit
+    best = None
+    for r in (-lim, lim):
+        st = ax.state(solve(ax.axle, rack_travel=r, wheel_travel={"left": 0.0, "right": 0.0}))
+        dl, dr = -st["left"]["toe"], st["right"]["toe"]
+        d_in, d_out = (dl, dr) if dl + dr >= 0 else (-dr, -dl)
+        ideal = math.degrees(math.atan(1.0 / (1.0 / math.tan(math.radians(d_in)) + ax.track / L)))
+        if best is None or d_in > best[0]:
+            best = (d_in, d_out, ideal)
+    d_in, d_out, ideal = best
+    vehicle = {"wheelbase": L, "axle": "front"}
+    got = {m.name: m.value for m in rig.ackermann_metrics(rig.axle_steer(ax.axle, vehicle, n=3), vehicle, mode=mode)}
+    close(got["ackermann_error_at_lock"], d_out - ideal, rel=1e-7, floor=1e-9, what="ackermann_error_at_lock")
+    close(got["ackermann_at_lock"], 100 * (d_in - d_out) / (d_in - ideal), rel=1e-7, floor=1e-9,
+          what="ackermann_at_lock")
