@@ -826,14 +826,16 @@ def reference_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = 
         add(name, g(key, math.nan), unit, conv, f"steer axis: {which}")
     if bj is None:
         add("steer_axis_pitch", g("steer_axis_pitch_mm_per_rad", math.nan), "mm/rad",
-            "translation along the steer axis per radian of steer (instantaneous screw); + right-handed",
+            "translation along the steer axis per radian of steer (instantaneous screw); + right-handed (a "
+            "mirrored corner has the opposite hand: a right wheel's pitch is minus its mirrored left's)",
             f"steer axis: {which}")
     else:
         for key, name, unit, conv in _STEER_AXIS_METRICS:
             add("screw_" + name, g("screw_" + key, math.nan), unit, conv,
                 "instantaneous screw axis of the knuckle for a rack input, spring lengths held")
         add("screw_pitch", g("screw_pitch_mm_per_rad", math.nan), "mm/rad",
-            "translation along the screw axis per radian of steer; + right-handed",
+            "translation along the screw axis per radian of steer; + right-handed (a mirrored corner has "
+            "the opposite hand: a right wheel's pitch is minus its mirrored left's)",
             "instantaneous screw axis of the knuckle for a rack input, spring lengths held")
         add("screw_axis_angle", g("screw_axis_angle_deg", math.nan), "deg",
             "angle between the screw axis and the ball-joint line (>= 0)", "")

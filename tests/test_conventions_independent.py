@@ -14,10 +14,13 @@ plane is not the x-z plane, each on both sides and in both modes.
 
 Tolerances: every re-solve converges to a relative force residual near 1e-12, so a solved
 pose is good to about 1e-12 m; a central difference with step h has a round-off error near
-1e-12 m / h and a truncation error of O(h^2) times the third derivative. With h = 0.1 mm
-(wheel travel, rack) and h = 10 N / 1 N*m (loads) both are below 1e-6 of the metric, so
-the comparisons use a relative tolerance of 1e-5 (with an absolute floor of 1e-5 in the
-metric's report unit for metrics that vanish); the second derivatives (roll-centre
+1e-12 m / h and a truncation error of O(h^2) times the third derivative. The steps are
++/-0.1 mm of wheel travel (the conventions' check step), +/-0.01 mm of rack and spring free
+length for the screw axis, +/-1 N and +/-0.2 N*m of load; halving them (or going from 100 N
+down to 1 N) shows the O(h^2) error below 1e-6 of each metric. So the comparisons use a
+relative tolerance of 1e-5, with an absolute floor of 1e-5 to 1e-7 in the metric's report
+unit for metrics near zero; exact geometry (a ball-joint line, the wheel-geometry formulas,
+a mirrored value) is compared to 1e-8 or tighter; the second derivatives (roll-centre
 migration, a screw axis's bump caster) are differences of differences and are compared to
 1e-3 relative.
 """
@@ -674,7 +677,7 @@ def test_anti_dive_lift_squat(case):
             m = got[f"{name}:{manoeuvre}"]
             close(m.value, _anti(case, vehicle, manoeuvre), rel=1e-5, floor=1e-6, what=f"{name} ({manoeuvre}, {drive})")
             if drive == case.vehicle["drive"]:
-                assert case.reported[name].value == m.value or name == "anti_lift"
+                assert case.reported[name].value == m.value
 
 
 def test_load_point_option_moving_and_hub_fixed(case):
