@@ -425,7 +425,7 @@ def reference_note(ref: Equilibrium, mode: str) -> str:
     forces = ", ".join(f"{reference_force(ref, c.name if ref.suspension.is_axle else None):.1f} N"
                        for c in ref.suspension.corners)
     return (f"{mode} model at the reference state: wheel centre held at design height by the rig "
-            f"(vertical rig force {forces}), rack centred, no other load")
+            f"(vertical rig force {forces} at the wheel centre), rack centred, no other load")
 
 
 def dead_load(ref: Equilibrium, corner: str | None = None, **kw) -> WheelLoad:
@@ -826,14 +826,16 @@ def reference_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = 
         add(name, g(key, math.nan), unit, conv, f"steer axis: {which}")
     if bj is None:
         add("steer_axis_pitch", g("steer_axis_pitch_mm_per_rad", math.nan), "mm/rad",
-            "translation along the steer axis per radian of steer (instantaneous screw); + right-handed",
+            "translation along the steer axis per radian of steer (instantaneous screw); + right-handed (a "
+            "mirrored corner has the opposite hand: a right wheel's pitch is minus its mirrored left's)",
             f"steer axis: {which}")
     else:
         for key, name, unit, conv in _STEER_AXIS_METRICS:
             add("screw_" + name, g("screw_" + key, math.nan), unit, conv,
                 "instantaneous screw axis of the knuckle for a rack input, spring lengths held")
         add("screw_pitch", g("screw_pitch_mm_per_rad", math.nan), "mm/rad",
-            "translation along the screw axis per radian of steer; + right-handed",
+            "translation along the screw axis per radian of steer; + right-handed (a mirrored corner has "
+            "the opposite hand: a right wheel's pitch is minus its mirrored left's)",
             "instantaneous screw axis of the knuckle for a rack input, spring lengths held")
         add("screw_axis_angle", g("screw_axis_angle_deg", math.nan), "deg",
             "angle between the screw axis and the ball-joint line (>= 0)", "")
@@ -1067,7 +1069,10 @@ def roll_metrics(axle: Suspension, test: TestResult | None = None, *, mode: str,
         h = -(ys[0] * dfz[0] + ys[1] * dfz[1]) / 2.0
         add("force_roll_centre_height", h * 1e3, "mm", "height above ground where a lateral force on the axle produces "
             "the suspension's jacking moment: -sum(y_i dFz_i) / (2 dFy) for equal lateral forces at both contact points "
-            "with the rig holding both wheel centres; + above ground")
+            "(y_i the contact points', dFz_i the change of the rig force at each wheel centre) with the rig holding "
+            "both wheel centres; + above ground",
+            extra="; equal to the kinematic roll centre for rigid links only at zero toe and camber (the rig force acts "
+            "at the wheel centre, the lateral force on the knuckle-fixed contact point)")
     except (KcsuspError, ValueError) as exc:
         out.append(Metric("force_roll_centre_height", math.nan, "mm", "", "roll", mode, note=str(exc)))
     return out
