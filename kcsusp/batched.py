@@ -17,13 +17,55 @@ import pinocchio as pin
 
 from .kinematics import C_SERIES_BELOW
 
-try:  # compiled kernels when numba is there; the numpy code below is the reference
-    from . import _kernels as _K
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    _K = None
-
-#: set False to force the numpy path (tests compare the two)
+#: set False to force the numpy path (tests compare the two; a one-shot solve uses it, see
+#: :func:`numpy_path`)
 USE_KERNELS = True
+
+_LOADED = None  # the compiled kernels module, False without numba, None before the first use
+
+
+def kernels():
+    """The compiled kernels (numba) when they are there and switched on, else None. numba
+    and the cached kernels are loaded on the first call (about half a second), not when
+    kcsusp is imported: a process that never assembles a batch never pays for them."""
+    global _LOADED
+    if not USE_KERNELS:
+        return None
+    if _LOADED is None:
+        try:
+            from . import _kernels as module
+        except ImportError:  # pragma: no cover - numba is a declared dependency
+            module = False
+        _LOADED = module
+    return _LOADED or None
+
+
+class numpy_path:
+    """Context manager: the numpy reference path for the batched groups, the wheel load and
+    the coil spring inside the block (same numbers to round-off; for a single solve it is
+    faster than loading the compiled kernels)."""
+
+    def __enter__(self):
+        global USE_KERNELS
+        self._was = USE_KERNELS
+        USE_KERNELS = False
+        return self
+
+    def __exit__(self, *exc):
+        global USE_KERNELS
+        USE_KERNELS = self._was
+        return False
+
+
+def __getattr__(name):
+    if name == "_K":  # the kernels module (or None without numba), whether switched on or not
+        global USE_KERNELS
+        was, USE_KERNELS = USE_KERNELS, True
+        try:
+            return kernels()
+        finally:
+            USE_KERNELS = was
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 
@@ -92,16 +134,18 @@ class BallJointBatch:
 
     def evaluate(self, kin):
         p1, p2, Ua, Wa, Ub, Wb = self._inputs(kin)
-        if _K is not None and USE_KERNELS:
-            return _K.ball_residual(p1, p2, Ua, Wa, Ub, Wb)
+        K = kernels()
+        if K is not None:
+            return K.ball_residual(p1, p2, Ua, Wa, Ub, Wb)
         J = _point_jac(Ub, Wb, p2) - _point_jac(Ua, Wa, p1)
         return (p2 - p1).reshape(-1), J.reshape(self.size, kin.nv)
 
     def hessian(self, kin, lam):
         p1, p2, Ua, Wa, Ub, Wb = self._inputs(kin)
         f = np.ascontiguousarray(np.asarray(lam, float).reshape(-1, 3))
-        if _K is not None and USE_KERNELS:
-            return _K.ball_hessian(p1, p2, Ua, Wa, Ub, Wb, f, kin.O)
+        K = kernels()
+        if K is not None:
+            return K.ball_hessian(p1, p2, Ua, Wa, Ub, Wb, f, kin.O)
         return _point_hessian_sum(Ub, Wb, p2, f, kin.O) - _point_hessian_sum(Ua, Wa, p1, f, kin.O)
 
 
@@ -151,9 +195,10 @@ class ChassisBushingBatch:
             Mi, Mj = kin.oMf[a], kin.oMf[b]
             Ri[n], Rj[n], pi[n], pj[n] = Mi.rotation, Mj.rotation, Mi.translation, Mj.translation
             theta[n] = pin.log3(Ri[n].T @ Rj[n])
-        if _K is not None and USE_KERNELS:
+        K = kernels()
+        if K is not None:
             Ub, Wb = _columns(kin, self.jb)
-            V, g, H = _K.chassis_bushings(Ri, Rj, pi, pj, theta, self.kt, self.kr, Ub, Wb,
+            V, g, H = K.chassis_bushings(Ri, Rj, pi, pj, theta, self.kt, self.kr, Ub, Wb,
                                           np.ascontiguousarray(kin.O), hessian)
             return V, g, (H if hessian else None)
         d = np.einsum("kji,kj->ki", Ri, pj - pi)  # R_I^T (p_J - p_I)

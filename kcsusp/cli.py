@@ -1,5 +1,5 @@
 """The ``kcsusp`` command line: ``solve``, ``sensitivity``, ``optimize``, ``build``, ``kc``,
-``study``, ``models``, ``new``, ``hardpoints``, ``view``, ``clearance`` and ``app``.
+``study``, ``models``, ``warmup``, ``new``, ``hardpoints``, ``view``, ``clearance`` and ``app``.
 
 Global ISO 8855 frame (x forward, y left, z up). Flags and outputs are in engineering
 units with the unit in the flag's help (mm, N, N*m, deg); loads are total loads at the
@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 from .errors import InputError  # noqa: E402
-from .rig import ALL_TESTS  # noqa: E402  (light: no plotting imports)
+from .kc_names import ALL_TESTS  # noqa: E402  (light: not the rig itself)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -152,6 +152,15 @@ def _parser() -> argparse.ArgumentParser:
                                    "file). Any of them runs as kcsusp kc $(kcsusp models --path NAME).")
     m.add_argument("--path", metavar="NAME", default=None, help="print only the file of the shipped model NAME")
     m.set_defaults(func=_cmd_models)
+
+    w = sub.add_parser("warmup", help="compile the solver's kernels into their disk cache (once per install)",
+                       description="Compile the solver's numba kernels for the argument types it uses and "
+                                   "store them in numba's disk cache, so that the first K&C report, sweep or "
+                                   "study after an install does not wait for the compiler (tens of seconds of CPU, "
+                                   "once; a warm cache loads in about half a second). 'kcsusp solve' does not use the "
+                                   "kernels. Prints each kernel, whether it was compiled or found cached, and "
+                                   "the cache folder.")
+    w.set_defaults(func=_cmd_warmup)
 
     h = sub.add_parser("hardpoints", help="convert a hardpoint table: model file, CSV or Adams/Car .sub",
                        description="Read the hardpoints of a model file (.toml), a CSV table (name,x_mm,y_mm,z_mm) "
@@ -299,8 +308,11 @@ def _version() -> str:
 # ---------------------------------------------------------------------- solve
 
 def _cmd_solve(args) -> int:
-    res = _solve_from_flags(args)
-    d = res.to_dict()
+    from .batched import numpy_path
+
+    with numpy_path():  # one solve: the numpy path is done before numba would have loaded its kernels
+        res = _solve_from_flags(args)
+        d = res.to_dict()
     if args.json:
         print(json.dumps(json_safe(d), indent=2, allow_nan=False))
     else:
@@ -655,6 +667,13 @@ def _cmd_clearance(args) -> int:
         out = Path(args.csv)
         result.table.to_csv(out, index=False)
         print(f"{PROG}: wrote {out}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_warmup(args) -> int:
+    from .warmup import format_status, warm_up
+
+    print(format_status(*warm_up()))
     return EXIT_OK
 
 

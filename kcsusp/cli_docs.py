@@ -66,6 +66,10 @@ EXAMPLES: dict[str, list[tuple[str, str]]] = {
         ("list the shipped sample models (name, template, model name, file)", "kcsusp models"),
         ("the file of one shipped model, to pass to another command", "kcsusp models --path macpherson"),
     ],
+    "warmup": [
+        ("after installing: compile the solver's kernels once (tens of seconds), so that the first "
+         "'kcsusp kc' starts at once", "kcsusp warmup"),
+    ],
     "hardpoints": [
         ("the hardpoints of a model file as a CSV table in mm", "kcsusp hardpoints models/five_link.toml --to csv"),
         ("the same as an Adams/Car-style .sub hardpoint block in metres",

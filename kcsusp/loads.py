@@ -101,7 +101,7 @@ def _kernels():
     """The compiled kernels (numba) when they are there and switched on, else None."""
     from . import batched
 
-    return batched._K if batched.USE_KERNELS else None
+    return batched.kernels()
 
 
 def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):

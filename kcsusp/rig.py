@@ -32,6 +32,7 @@ import numpy as np
 
 from . import metrics as M
 from .errors import InputError, KcsuspError
+from .kc_names import ALL_TESTS, AXLE_TESTS, CORNER_TESTS  # noqa: F401  (defined once, for the command line too)
 from .kinematics import point_jacobian, skew
 from .linearize import Linearization
 from .loads import WheelLoad
@@ -39,9 +40,6 @@ from .model import Suspension
 from .nonlinear_io import stop_columns, travel_columns
 from .solve import CornerResult, Equilibrium, solve
 
-CORNER_TESTS = ("bounce", "steer", "lateral", "braking", "traction", "aligning", "load_cases")
-AXLE_TESTS = ("roll", "axle_steer", "axle_lateral", "axle_braking")
-ALL_TESTS = CORNER_TESTS + AXLE_TESTS
 STEER_TESTS = ("steer", "axle_steer")  # front axles only
 
 ROLL_DEG = (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0)

@@ -25,7 +25,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg as sla
 
 from .constraints import BallJoint, JointDriver, WheelCentreHeight
 from .conventions import camber as camber_of, contact_point, toe as toe_of

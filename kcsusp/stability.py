@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import math
 import numpy as np
-import scipy.linalg as sla
-from scipy.linalg.lapack import dgetrf as _getrf, dpotrf as _potrf, dsytrf as _sytrf, dtrtri as _trtri
+
+from ._lapack import dgetrf as _getrf, dpotrf as _potrf, dsytrf as _sytrf, dtrtri as _trtri, qr_full as _qr_full
 
 from .kinematics import cross3, point_jacobian, skew
 
@@ -75,7 +75,7 @@ class Reduced:
                 self._rank, self._left = 1.0, np.zeros(0)
             else:
                 # A^T = Q R: the singular values of R are those of A; Q's last columns span null(A)
-                Q, R = sla.qr(A.T, mode="full", check_finite=False)
+                Q, R = _qr_full(A.T)
                 _, sv, vt = np.linalg.svd(R[:m], full_matrices=False)
                 # dimensionless (rows [m], rotations scaled by L_REF): a single row that vanishes
                 # at a dead centre counts, as a ratio of singular values would not

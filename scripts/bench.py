@@ -61,13 +61,18 @@ def interleaved(workloads: dict, rounds: int) -> dict:
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-def one_shot_cli(args, rounds: int):
+def one_shot_cli(args, rounds: int, *, numba_cache: str | None = None, prime: bool = True):
     """(median wall time [s], median CPU time [s] of the process and its children, peak
     resident memory [MiB]) of ``python -m kcsusp.cli ARGS`` as a fresh process, run by a
-    small wrapper process that reports its child's resource use."""
+    small wrapper process that reports its child's resource use. Bytecode is written and
+    read (in a folder of its own, filled by one untimed run first), as an installed package
+    has it (``prime``); ``numba_cache``: numba's cache folder for the runs (an empty one: the
+    first run after an install)."""
     import json
+    import os
     import subprocess
     import sys
+    import tempfile
 
     wrapper = ("import json, resource, subprocess, sys, time\n"
                "t = time.perf_counter()\n"
@@ -75,8 +80,14 @@ def one_shot_cli(args, rounds: int):
                "wall = time.perf_counter() - t\n"
                "r = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
                "print(json.dumps([p.returncode, wall, r.ru_utime + r.ru_stime, r.ru_maxrss]))\n")
-    env = dict(__import__("os").environ)
+    env = dict(os.environ)
     env["PYTHONPATH"] = str(MODEL.parents[1]) + (":" + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = os.path.join(tempfile.gettempdir(), "kcsusp-bench-pycache")
+    if numba_cache is not None:
+        env["NUMBA_CACHE_DIR"] = numba_cache
+    elif prime:
+        subprocess.run([sys.executable, "-m", "kcsusp.cli"] + list(args), capture_output=True, env=env)
     walls, cpus, rss = [], [], []
     for _ in range(rounds):
         out = subprocess.run([sys.executable, "-c", wrapper] + list(args), capture_output=True, text=True, env=env,
@@ -123,8 +134,10 @@ def goals(rounds: int, cli_rounds: int):
     }
     t.update(interleaved(suites, max(3, rounds // 5)))
     wall, cpu, _ = one_shot_cli(["solve", str(MODEL), "--json"], cli_rounds)
+    with tempfile.TemporaryDirectory() as empty:
+        wall_first, _, _ = one_shot_cli(["solve", str(MODEL), "--json"], 1, numba_cache=empty)
     with tempfile.TemporaryDirectory() as tmp:
-        _, _, kc_rss = one_shot_cli(["kc", str(MODEL), "--out", str(Path(tmp) / "r"), "--quiet", "--force"], 1)
+        _, _, kc_rss = one_shot_cli(["kc", str(MODEL), "--out", str(Path(tmp) / "r"), "--quiet", "--force"], 1, prime=False)
     ms = 1e3
     rows = [
         ("warm compliant 250 N step", t["warm"] * ms, "ms", "<= 0.3 ms"),
@@ -138,6 +151,7 @@ def goals(rounds: int, cli_rounds: int):
         ("warm 250 N step, axle / corner", t["warm_axle"] / t["warm"], "x", "(axle: two corners)"),
         ("kcsusp solve MODEL --json, one shot (wall)", wall * 1e3, "ms", "<= 500 ms"),
         ("kcsusp solve MODEL --json, one shot (CPU)", cpu * 1e3, "ms", ""),
+        ("  first run, empty numba cache, minus warm (wall)", (wall_first - wall) * 1e3, "ms", "<= 5000 ms"),
         ("kcsusp kc MODEL (all tests, plots), peak RSS", kc_rss, "MiB", "<= 250 MiB"),
     ]
     print(f"\ngoals: five-link corner, thread CPU time, medians of {rounds} interleaved rounds "
