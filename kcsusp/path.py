@@ -69,7 +69,7 @@ class _Path:
         self.preload_ramp = preload_ramp
         self._ends = (_Problem(susp, start), _Problem(susp, target))
         iv0, iv1 = _input_vector(start), _input_vector(target)
-        self._iv0, self._div = iv0, iv1 - iv0
+        self._iv0, self._iv1, self._div = iv0, iv1, iv1 - iv0
         self._floor = np.concatenate([[1e-3]] + [_FLOOR_CORNER] * len(start.loads))
 
     @property
@@ -278,14 +278,16 @@ def _design_pose_instability(susp, prob, q0, lam0, opts) -> Equilibrium | None:
     return res
 
 
-def _on_segment(start: Inputs, target: Inputs, other: Inputs):
+def _on_segment(start: Inputs, target: Inputs, other: Inputs, *, ends=None):
     """``sigma`` in [0, 1] when ``other`` lies on the segment from ``start`` to ``target``
-    (same rig pattern and load points), else None."""
+    (same rig pattern and load points), else None. ``ends``: the input vectors of ``start``
+    and ``target`` when at hand."""
     if tuple(w is None for w in other.wheel_travels) != tuple(w is None for w in target.wheel_travels):
         return None
     if tuple(ld.load_point for ld in other.loads) != tuple(ld.load_point for ld in target.loads):
         return None
-    a, b, w = _input_vector(start), _input_vector(target), _input_vector(other)
+    a, b = ends if ends is not None else (_input_vector(start), _input_vector(target))
+    w = _input_vector(other)
     d = b - a
     scale = max(float(np.max(np.abs(a), initial=0.0)), float(np.max(np.abs(b), initial=0.0)), 1e-3)
     nd = float(d @ d)
@@ -308,13 +310,14 @@ def solve_path(susp, inputs: Inputs, warm_start: Equilibrium | None, opts: Solve
     path = _Path(susp, start, inputs)
     if (warm_start is not None and warm_start.suspension is susp and warm_start.converged
             and len(warm_start.multipliers) == path._ends[1].m):
-        sigma = _on_segment(start, inputs, warm_start.inputs)
+        sigma = _on_segment(start, inputs, warm_start.inputs, ends=(path._iv0, path._iv1))
         if sigma is not None:
             if sigma >= 1.0:  # the warm start's inputs are these: check it, polished, and keep it
                 point = _Point(1.0, warm_start, warm_start._diag, None, path.problem(1.0))
                 res, iters = _polish(path, point, opts)
                 return replace(res, iterations=iters, message="converged (at the warm start)")
-            return _follow(path, sigma, warm_start, opts, origin="the warm start")
+            return _follow(path, sigma, warm_start, opts, origin="the warm start",
+                           behind=_points_behind(path, sigma, warm_start))
     ds = design_state(susp, start, opts)
     if not ds.converged:
         return replace(ds, inputs=inputs, converged=False, last_equilibrium=ds.last_equilibrium or None,
@@ -325,9 +328,11 @@ def solve_path(susp, inputs: Inputs, warm_start: Equilibrium | None, opts: Solve
 
 
 def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOptions, *, origin: str,
-            first=None) -> Equilibrium:
+            first=None, behind=None) -> Equilibrium:
     """Follow ``path`` from ``s0`` (where ``start_eq`` is its equilibrium; or ``first = (q,
-    lambda)``, an exact solution at ``s0``) to 1."""
+    lambda)``, an exact solution at ``s0``) to 1. ``behind``: ``[(s, q, lambda), ...]``,
+    up to two equilibria of this path before ``s0``, nearest first (the points a warm start
+    was reached from along a sweep), for the higher-order predictor of the first steps."""
     susp = path.susp
     data = susp.scratch_data()
     step_m, step_rad = opts.path_step_mm * 1e-3, math.radians(opts.path_step_deg)
@@ -350,14 +355,19 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
         return _stall_result(path, [_Point(s0, eq, diag, _pose(susp, kin), prob)], s0, 0.0,
                              [eq.status], opts, total_iters, 0, origin=origin)
     points = [_Point(s0, eq, diag, _pose_of(eq, kin), prob)]
+    trail = list(behind or ())  # accepted points before the current one, nearest first: (s, q, lambda)
     history = []  # (s, path-mode stiffness, other softest stiffness, rank margin)
     s, ds = s0, 1.0 - s0
     reasons, trust_steps = [], []
     steps = attempts = 0
     tried_trust_region = False
+    kin_start = kin  # the start point's kinematics, still those of ``data``
     while s < 1.0:
         cur = points[-1]
-        kin = susp.kinematics(cur.eq.q, data)
+        if kin_start is not None:
+            kin, kin_start = kin_start, None
+        else:
+            kin = susp.kinematics(cur.eq.q, data)
         tv, tl = _tangent(path, cur.prob, kin, cur.diag)
         if tv is None:
             reasons.append("singular")
@@ -376,9 +386,15 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
             prob_new = path.problem(s_new)
             q_pred = pin.integrate(susp.model, cur.eq.q, (s_new - s) * tv)
             lam_pred = cur.eq.multipliers + (s_new - s) * tl
-            ok, msg, it, diag = _newton(prob_new, _Iterate(q_pred, lam_pred), corrector)
-            total_iters += it.iterations
-            why, new = _accept(path, cur, s_new, prob_new, ok, msg, it, diag, opts, sign0, data)
+            curved = _extrapolated(susp, cur, trail, s_new - s, tv, tl)
+            if curved is not None:  # the step from the curve through the points behind
+                ok, msg, it, diag = _newton(prob_new, _Iterate(*curved), corrector)
+                total_iters += it.iterations
+                why, new = _accept(path, cur, s_new, prob_new, ok, msg, it, diag, opts, sign0, data)
+            if curved is None or new is None:  # the tangent's own (first-order) predictor
+                ok, msg, it, diag = _newton(prob_new, _Iterate(q_pred, lam_pred), corrector)
+                total_iters += it.iterations
+                why, new = _accept(path, cur, s_new, prob_new, ok, msg, it, diag, opts, sign0, data)
             stalling = path.relative_width(s, 0.5 * ds_try) < 0.5 * opts.limit_tolerance or ds_try < 2e-10
             if new is None and why == "newton" and stalling and not tried_trust_region \
                     and _classify(reasons + [why], history) == "no-convergence":
@@ -391,6 +407,7 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
                 if new is not None:
                     trust_steps.append(s_new)
             if new is not None:
+                trail = [(cur.s, cur.eq.q, cur.eq.multipliers)] + trail[:1]
                 points.append(new)
                 points = points[-3:]
                 steps += 1
@@ -411,8 +428,67 @@ def _follow(path: _Path, s0: float, start_eq: Equilibrium | None, opts: SolveOpt
     notes = _trust_notes(trust_steps)
     if notes:
         message += "; " + "; ".join(notes)
-    return replace(polished, iterations=total_iters + iters, message=message, path_steps=steps,
-                   notes=tuple(notes))
+    res = replace(polished, iterations=total_iters + iters, message=message, path_steps=steps,
+                  notes=tuple(notes))
+    if trail and not path.preload_ramp:  # for a warm start from this result: the points before it
+        res._memo["behind"] = [(path.inputs(sb), qb, lb) for sb, qb, lb in trail]
+    return res
+
+
+def _points_behind(path: _Path, sigma: float, warm: Equilibrium):
+    """``[(s, q, lambda), ...]`` on ``path`` of the points the warm start was reached from,
+    nearest first, as long as they lie on this path before the warm start, each before the
+    one in front of it (a sweep's last points); [] when there are none."""
+    out = []
+    front = sigma
+    for inputs, q, lam in warm._memo.get("behind", ()):
+        if len(lam) != len(warm.multipliers):
+            break
+        s_b = _on_segment(path.start, path.target, inputs, ends=(path._iv0, path._iv1))
+        if s_b is None or not s_b < front:
+            break
+        out.append((s_b, q, lam))
+        front = s_b
+    return out
+
+
+#: the step ahead of an extrapolated prediction, at most this many times the step behind
+EXTRAPOLATION_REACH = 3.0
+
+
+def _extrapolated(susp, cur: _Point, trail, h: float, tv, tl):
+    """The predictor on the polynomial ``x(t) = tv t + a t^2 (+ b t^3)`` in the chart at the
+    current point (``x`` the configuration's tangent-space offset from it, ``t`` the path
+    parameter from here) that has the exact tangent ``tv`` here and passes through the one
+    or two accepted points behind (``trail``, nearest first); the multipliers likewise.
+    Along a smooth path its error is of third (fourth) order in the step where the tangent
+    predictor's is of second, so the corrector starts closer (one Newton iteration fewer
+    per sweep point). Returns ``(q, lambda)``, or None without a point behind or when the
+    step would reach further than :data:`EXTRAPOLATION_REACH` times the step behind."""
+    if not trail:
+        return None
+    q0, lam0 = cur.eq.q, cur.eq.multipliers
+    s1, q1, lam1 = trail[0]
+    h1 = cur.s - s1
+    if not h1 > 0.0 or h > EXTRAPOLATION_REACH * h1 or len(lam1) != len(tl):
+        return None
+    e1 = pin.difference(susp.model, q0, q1) + h1 * tv  # x(-h1) minus its tangent part
+    f1 = lam1 - lam0 + h1 * tl
+    if len(trail) > 1 and len(trail[1][2]) == len(tl) and trail[1][0] < s1:
+        s2, q2, lam2 = trail[1]
+        g = cur.s - s2
+        e2 = pin.difference(susp.model, q0, q2) + g * tv
+        f2 = lam2 - lam0 + g * tl
+        # [h1^2, -h1^3; g^2, -g^3] [a; b] = [e1; e2]
+        det = h1 * h1 * g * g * (h1 - g)
+        a, b = (h1 ** 3 * e2 - g ** 3 * e1) / det, (h1 * h1 * e2 - g * g * e1) / det
+        al, bl = (h1 ** 3 * f2 - g ** 3 * f1) / det, (h1 * h1 * f2 - g * g * f1) / det
+        x = h * tv + (h * h) * a + h ** 3 * b
+        lam = lam0 + h * tl + (h * h) * al + h ** 3 * bl
+    else:
+        x = h * tv + (h / h1) ** 2 * e1
+        lam = lam0 + h * tl + (h / h1) ** 2 * f1
+    return pin.integrate(susp.model, q0, x), lam
 
 
 def _trust_notes(trust_steps) -> tuple:
