@@ -142,7 +142,23 @@ class Suspension:
         return pin.neutral(self.model)
 
     def kinematics(self, q, data=None) -> "Kinematics":
-        return Kinematics(self, q, data)
+        """Forward kinematics and Jacobians of ``q``. With ``data`` (the solver's scratch
+        Data): computed in it, and its placements are views of it, valid until the Data is
+        used for another configuration. Without: a snapshot that owns copies of everything
+        it holds (computed in a Data kept for snapshots: a Pinocchio Data of a corner is
+        about 1.4 MB, too much to keep one per result)."""
+        if data is not None:
+            return Kinematics(self, q, data)
+        snap = self._support_cache.get("__snapshot__")
+        if snap is None:
+            import threading
+
+            snap = self._support_cache.setdefault("__snapshot__", (threading.Lock(), self.model.createData()))
+        lock, snap_data = snap
+        with lock:
+            kin = Kinematics(self, q, snap_data)
+            kin._detach()
+        return kin
 
     def scratch_data(self):
         """A Pinocchio Data reused by the solver (creating one costs ~0.1 ms). Not for
@@ -247,6 +263,12 @@ class Kinematics:
         self._slices = {}
         self._views = {}
         self._placements = None
+
+    def _detach(self):
+        """Own copies of the placements instead of views of the Data (which is let go)."""
+        self.oMf = [pin.SE3(m) for m in self.oMf]
+        self.oMi = [pin.SE3(m) for m in self.oMi]
+        self.data = None
 
     def placements(self):
         """World placements of every joint as stacked arrays ``(R [njoints, 3, 3], t
