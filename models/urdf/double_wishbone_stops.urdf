@@ -49,12 +49,12 @@
   <joint name="uca_front_bushing" type="floating">
     <parent link="chassis"/>
     <child link="uca"/>
-    <origin xyz="0.12 0.45 0.18" rpy="0 0 0"/>
+    <origin xyz="0.16 0.45 0.18" rpy="0 0 0"/>
   </joint>
   <joint name="uca_front@chassis_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="uca_front@chassis"/>
-    <origin xyz="0.12 0.45 0.18" rpy="0 0 0"/>
+    <origin xyz="0.16 0.45 0.18" rpy="0 0 0"/>
   </joint>
   <joint name="uca_front_fixed" type="fixed">
     <parent link="uca"/>
@@ -64,17 +64,17 @@
   <joint name="uca_rear@chassis_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="uca_rear@chassis"/>
-    <origin xyz="-0.14 0.46 0.19" rpy="0 0 0"/>
+    <origin xyz="-0.18 0.46 0.19" rpy="0 0 0"/>
   </joint>
   <joint name="uca_rear_fixed" type="fixed">
     <parent link="uca"/>
     <child link="uca_rear"/>
-    <origin xyz="-0.26 0.010000000000000009 0.010000000000000009" rpy="0 0 0"/>
+    <origin xyz="-0.33999999999999997 0.010000000000000009 0.010000000000000009" rpy="0 0 0"/>
   </joint>
   <joint name="uca_outer@uca_fixed" type="fixed">
     <parent link="uca"/>
     <child link="uca_outer@uca"/>
-    <origin xyz="-0.13999999999999999 0.23000000000000004 0.020000000000000018" rpy="0 0 0"/>
+    <origin xyz="-0.18 0.23000000000000004 0.020000000000000018" rpy="0 0 0"/>
   </joint>
   <joint name="uca_outer_fixed" type="fixed">
     <parent link="knuckle"/>
@@ -153,37 +153,37 @@
   <joint name="damper_upper_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="damper_upper"/>
-    <origin xyz="-0.025 0.59 0.34" rpy="0 0 0"/>
+    <origin xyz="-0.02 0.47000000000000003 0.42" rpy="0 0 0"/>
   </joint>
   <joint name="damper_lower_fixed" type="fixed">
     <parent link="lca"/>
     <child link="damper_lower"/>
-    <origin xyz="-0.22 0.27999999999999997 0.0050000000000000044" rpy="0 0 0"/>
+    <origin xyz="-0.22 0.20500000000000002 0.03199999999999999" rpy="0 0 0"/>
   </joint>
   <joint name="spring_upper_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="spring_upper"/>
-    <origin xyz="-0.02 0.6 0.35000000000000003" rpy="0 0 0"/>
+    <origin xyz="-0.02 0.465 0.43" rpy="0 0 0"/>
   </joint>
   <joint name="spring_lower_fixed" type="fixed">
     <parent link="lca"/>
     <child link="spring_lower"/>
-    <origin xyz="-0.22 0.29 0" rpy="0 0 0"/>
+    <origin xyz="-0.22 0.21000000000000002 0.03" rpy="0 0 0"/>
   </joint>
   <kcsusp:model name="double_wishbone_stops" template="double_wishbone" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
   <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.32" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.075"/>
   <kcsusp:mount name="rack" body="rack" point="-0.15 0.38 -0.02"/>
-  <kcsusp:bushing name="uca_front" frame_i="uca_front@chassis" frame_j="uca_front" tree_joint="uca_front_bushing" kinematic="revolute" axis1="-0.9985239844353391 0.03840476863212846 0.03840476863212846" k_trans="800000.0 5000000.0 5000000.0" k_rot="400.0 1500.0 1500.0"/>
-  <kcsusp:bushing name="uca_rear" frame_i="uca_rear@chassis" frame_j="uca_rear" kinematic="none" k_trans="800000.0 5000000.0 5000000.0" k_rot="400.0 1500.0 1500.0"/>
-  <kcsusp:mount name="uca_front" body="uca" point="0.12 0.45 0.18"/>
+  <kcsusp:bushing name="uca_front" frame_i="uca_front@chassis" frame_j="uca_front" tree_joint="uca_front_bushing" kinematic="revolute" axis1="-0.9991360689531966 0.029386354969211693 0.029386354969211693" k_trans="800000.0 5000000.0 5000000.0" k_rot="57.300000000000004 1500.0 1500.0"/>
+  <kcsusp:bushing name="uca_rear" frame_i="uca_rear@chassis" frame_j="uca_rear" kinematic="none" k_trans="800000.0 5000000.0 5000000.0" k_rot="57.300000000000004 1500.0 1500.0"/>
+  <kcsusp:mount name="uca_front" body="uca" point="0.16 0.45 0.18"/>
   <kcsusp:hardpoint name="uca_front" frame="uca_front"/>
   <kcsusp:hardpoint name="uca_rear" frame="uca_rear"/>
   <kcsusp:ball name="uca_outer" frame1="uca_outer@uca" frame2="uca_outer"/>
   <kcsusp:hardpoint name="uca_outer" frame="uca_outer"/>
-  <kcsusp:bushing name="lca_front" frame_i="lca_front@chassis" frame_j="lca_front" tree_joint="lca_front_bushing" kinematic="revolute" axis1="-0.9984411525986356 0.04992205762993169 0.024961028814965844" k_trans="1000000.0 8000000.0 8000000.0" k_rot="600.0 2000.0 2000.0" table_rx="-0.5235987755982988 -480.0 -0.3490658503988659 -260.0 -0.17453292519943295 -110.0 0 0 0.17453292519943295 110.0 0.3490658503988659 260.0 0.5235987755982988 480.0"/>
-  <kcsusp:bushing name="lca_rear" frame_i="lca_rear@chassis" frame_j="lca_rear" kinematic="none" k_trans="800000.0 3000000.0 3000000.0" k_rot="500.0 1500.0 1500.0"/>
+  <kcsusp:bushing name="lca_front" frame_i="lca_front@chassis" frame_j="lca_front" tree_joint="lca_front_bushing" kinematic="revolute" axis1="-0.9984411525986356 0.04992205762993169 0.024961028814965844" k_trans="1000000.0 8000000.0 8000000.0" k_rot="57.300000000000004 2000.0 2000.0" table_rx="-0.5235987755982988 -44.0 -0.3490658503988659 -24.0 -0.17453292519943295 -10.0 0 0 0.17453292519943295 10.0 0.3490658503988659 24.0 0.5235987755982988 44.0"/>
+  <kcsusp:bushing name="lca_rear" frame_i="lca_rear@chassis" frame_j="lca_rear" kinematic="none" k_trans="800000.0 3000000.0 3000000.0" k_rot="57.300000000000004 1500.0 1500.0"/>
   <kcsusp:mount name="lca_front" body="lca" point="0.2 0.35000000000000003 -0.15"/>
   <kcsusp:hardpoint name="lca_front" frame="lca_front"/>
   <kcsusp:hardpoint name="lca_rear" frame="lca_rear"/>
@@ -194,10 +194,10 @@
   <kcsusp:hardpoint name="tierod_outer" frame="tierod_outer"/>
   <kcsusp:hardpoint name="damper_upper" frame="damper_upper"/>
   <kcsusp:hardpoint name="damper_lower" frame="damper_lower"/>
-  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="35000.0" design_load="4000.0" mount="spring_upper"/>
+  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="80000.0" design_load="4000.0" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>
   <kcsusp:hardpoint name="spring_lower" frame="spring_lower"/>
   <kcsusp:damper name="damper" frame1="damper_upper" frame2="damper_lower"/>
-  <kcsusp:stop name="bump_stop" kind="bump" between="spring" frame1="spring_upper" frame2="spring_lower" gap="0.045" blend="0.001" table="0 0 0.005 400.0 0.01 1200.0 0.015 2800.0 0.02 6000.0 0.025 12000.0"/>
-  <kcsusp:stop name="rebound_stop" kind="rebound" between="damper" frame1="damper_upper" frame2="damper_lower" gap="0.05" blend="0.001" table="0 0 0.003 600.0 0.006 1800.0 0.01 5000.0"/>
+  <kcsusp:stop name="bump_stop" kind="bump" between="spring" frame1="spring_upper" frame2="spring_lower" gap="0.035" blend="0.001" table="0 0 0.005 400.0 0.01 1200.0 0.015 2800.0 0.02 6000.0 0.025 12000.0"/>
+  <kcsusp:stop name="rebound_stop" kind="rebound" between="damper" frame1="damper_upper" frame2="damper_lower" gap="0.045" blend="0.001" table="0 0 0.003 600.0 0.006 1800.0 0.01 5000.0"/>
 </robot>

@@ -46,19 +46,19 @@
   <joint name="rack_travel" type="prismatic">
     <parent link="chassis"/>
     <child link="rack"/>
-    <origin xyz="-0.15 0.33 0.02" rpy="0 0 0"/>
+    <origin xyz="-0.27 0.33 0.05" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
     <limit lower="-0.08" upper="0.08" effort="0" velocity="0"/>
   </joint>
   <joint name="upper_front_inner_bushing" type="floating">
     <parent link="chassis"/>
     <child link="upper_front"/>
-    <origin xyz="0.06 0.38 0.23" rpy="0 0 0"/>
+    <origin xyz="0.06 0.38 0.2" rpy="0 0 0"/>
   </joint>
   <joint name="upper_front_inner@chassis_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="upper_front_inner@chassis"/>
-    <origin xyz="0.06 0.38 0.23" rpy="0 0 0"/>
+    <origin xyz="0.06 0.38 0.2" rpy="0 0 0"/>
   </joint>
   <joint name="upper_front_inner_fixed" type="fixed">
     <parent link="upper_front"/>
@@ -68,7 +68,7 @@
   <joint name="upper_front_outer@upper_front_fixed" type="fixed">
     <parent link="upper_front"/>
     <child link="upper_front_outer@upper_front"/>
-    <origin xyz="-0.039999999999999994 0.31000000000000005 -0.03" rpy="0 0 0"/>
+    <origin xyz="-0.039999999999999994 0.31000000000000005 0" rpy="0 0 0"/>
   </joint>
   <joint name="upper_front_outer_fixed" type="fixed">
     <parent link="knuckle"/>
@@ -78,12 +78,12 @@
   <joint name="upper_rear_inner_bushing" type="floating">
     <parent link="chassis"/>
     <child link="upper_rear"/>
-    <origin xyz="-0.18 0.4 0.21" rpy="0 0 0"/>
+    <origin xyz="-0.18 0.4 0.18" rpy="0 0 0"/>
   </joint>
   <joint name="upper_rear_inner@chassis_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="upper_rear_inner@chassis"/>
-    <origin xyz="-0.18 0.4 0.21" rpy="0 0 0"/>
+    <origin xyz="-0.18 0.4 0.18" rpy="0 0 0"/>
   </joint>
   <joint name="upper_rear_inner_fixed" type="fixed">
     <parent link="upper_rear"/>
@@ -93,7 +93,7 @@
   <joint name="upper_rear_outer@upper_rear_fixed" type="fixed">
     <parent link="upper_rear"/>
     <child link="upper_rear_outer@upper_rear"/>
-    <origin xyz="0.15 0.28 -0.01999999999999999" rpy="0 0 0"/>
+    <origin xyz="0.15 0.28 0.010000000000000009" rpy="0 0 0"/>
   </joint>
   <joint name="upper_rear_outer_fixed" type="fixed">
     <parent link="knuckle"/>
@@ -154,14 +154,14 @@
     <parent link="rack"/>
     <child link="tierod_cross"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0.9996349698728536 -0.027017161347914907 0"/>
+    <axis xyz="0.9985422732775083 -0.053975258015000485 0"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="0"/>
   </joint>
   <joint name="tierod_inner_universal_2" type="revolute">
     <parent link="tierod_cross"/>
     <child link="tierod"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="-0.000729660756330243 -0.026997447984219047 -0.9996352361724352"/>
+    <axis xyz="-0.004355740120479913 -0.08058119222887834 -0.9967385309031529"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="0"/>
   </joint>
   <joint name="tierod_inner@rack_fixed" type="fixed">
@@ -177,35 +177,35 @@
   <joint name="tierod_outer@tierod_fixed" type="fixed">
     <parent link="tierod"/>
     <child link="tierod_outer@tierod"/>
-    <origin xyz="0.009999999999999981 0.37000000000000005 -0.01" rpy="0 0 0"/>
+    <origin xyz="0.020000000000000018 0.37000000000000005 -0.030000000000000002" rpy="0 0 0"/>
   </joint>
   <joint name="tierod_outer_fixed" type="fixed">
     <parent link="knuckle"/>
     <child link="tierod_outer"/>
-    <origin xyz="-0.14 -0.04999999999999993 0.01" rpy="0 0 0"/>
+    <origin xyz="-0.25 -0.04999999999999993 0.02" rpy="0 0 0"/>
   </joint>
   <joint name="spring_upper_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="spring_upper"/>
-    <origin xyz="-0.06 0.52 0.42" rpy="0 0 0"/>
+    <origin xyz="-0.16 0.53 0.115" rpy="0 0 0"/>
   </joint>
   <joint name="spring_lower_fixed" type="fixed">
     <parent link="lower_rear"/>
     <child link="spring_lower"/>
-    <origin xyz="0.16799999999999998 0.22199999999999998 -0.03" rpy="0 0 0"/>
+    <origin xyz="0.13999999999999999 0.18500000000000005 -0.039999999999999994" rpy="0 0 0"/>
   </joint>
   <kcsusp:model name="five_link_example" template="five_link" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
   <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.08"/>
-  <kcsusp:mount name="rack" body="rack" point="-0.15 0.33 0.02"/>
-  <kcsusp:bushing name="upper_front_inner" frame_i="upper_front_inner@chassis" frame_j="upper_front_inner" tree_joint="upper_front_inner_bushing" kinematic="universal" axis1="0.9917778666340251 0.12797133763019675 0" axis2="0.012226312914303096 -0.09475392508584903 -0.9954256431061774" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>
-  <kcsusp:mount name="upper_front_inner" body="upper_front" point="0.06 0.38 0.23"/>
+  <kcsusp:mount name="rack" body="rack" point="-0.27 0.33 0.05"/>
+  <kcsusp:bushing name="upper_front_inner" frame_i="upper_front_inner@chassis" frame_j="upper_front_inner" tree_joint="upper_front_inner_bushing" kinematic="universal" axis1="0.9917778666340252 0.12797133763019677 0" axis2="0 0 -1.0" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>
+  <kcsusp:mount name="upper_front_inner" body="upper_front" point="0.06 0.38 0.2"/>
   <kcsusp:hardpoint name="upper_front_inner" frame="upper_front_inner"/>
   <kcsusp:ball name="upper_front_outer" frame1="upper_front_outer@upper_front" frame2="upper_front_outer"/>
   <kcsusp:hardpoint name="upper_front_outer" frame="upper_front_outer"/>
-  <kcsusp:bushing name="upper_rear_inner" frame_i="upper_rear_inner@chassis" frame_j="upper_rear_inner" tree_joint="upper_rear_inner_bushing" kinematic="universal" axis1="0.8814799700287821 -0.47222141251541894 0" axis2="-0.029673648567395815 -0.05539081065913886 -0.9980237134834132" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>
-  <kcsusp:mount name="upper_rear_inner" body="upper_rear" point="-0.18 0.4 0.21"/>
+  <kcsusp:bushing name="upper_rear_inner" frame_i="upper_rear_inner@chassis" frame_j="upper_rear_inner" tree_joint="upper_rear_inner_bushing" kinematic="universal" axis1="0.8814799700287821 -0.4722214125154189 0" axis2="0.014858842832963499 0.027736506621531872 -0.999504827897344" k_trans="2200000.0 2200000.0 250000.0" k_rot="5.5 5.5 5.5"/>
+  <kcsusp:mount name="upper_rear_inner" body="upper_rear" point="-0.18 0.4 0.18"/>
   <kcsusp:hardpoint name="upper_rear_inner" frame="upper_rear_inner"/>
   <kcsusp:ball name="upper_rear_outer" frame1="upper_rear_outer@upper_rear" frame2="upper_rear_outer"/>
   <kcsusp:hardpoint name="upper_rear_outer" frame="upper_rear_outer"/>

@@ -43,19 +43,19 @@
   <joint name="rack_travel" type="prismatic">
     <parent link="chassis"/>
     <child link="rack"/>
-    <origin xyz="-0.18 0.34 0.01" rpy="0 0 0"/>
+    <origin xyz="-0.275 0.34 0.032" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
     <limit lower="-0.06" upper="0.06" effort="0" velocity="0"/>
   </joint>
   <joint name="upper_arm_front_bushing" type="floating">
     <parent link="chassis"/>
     <child link="upper_arm"/>
-    <origin xyz="0.12 0.45 0.23" rpy="0 0 0"/>
+    <origin xyz="0.12 0.45 0.212" rpy="0 0 0"/>
   </joint>
   <joint name="upper_arm_front@chassis_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="upper_arm_front@chassis"/>
-    <origin xyz="0.12 0.45 0.23" rpy="0 0 0"/>
+    <origin xyz="0.12 0.45 0.212" rpy="0 0 0"/>
   </joint>
   <joint name="upper_arm_front_fixed" type="fixed">
     <parent link="upper_arm"/>
@@ -65,17 +65,17 @@
   <joint name="upper_arm_rear@chassis_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="upper_arm_rear@chassis"/>
-    <origin xyz="-0.16 0.46 0.22" rpy="0 0 0"/>
+    <origin xyz="-0.16 0.46 0.202" rpy="0 0 0"/>
   </joint>
   <joint name="upper_arm_rear_fixed" type="fixed">
     <parent link="upper_arm"/>
     <child link="upper_arm_rear"/>
-    <origin xyz="-0.28 0.010000000000000009 -0.010000000000000009" rpy="0 0 0"/>
+    <origin xyz="-0.28 0.010000000000000009 -0.009999999999999981" rpy="0 0 0"/>
   </joint>
   <joint name="upper_arm_outer@upper_arm_fixed" type="fixed">
     <parent link="upper_arm"/>
     <child link="upper_arm_outer@upper_arm"/>
-    <origin xyz="-0.13999999999999999 0.23000000000000004 -0.020000000000000018" rpy="0 0 0"/>
+    <origin xyz="-0.13999999999999999 0.23000000000000004 -0.0020000000000000018" rpy="0 0 0"/>
   </joint>
   <joint name="upper_arm_outer_fixed" type="fixed">
     <parent link="knuckle"/>
@@ -136,14 +136,14 @@
     <parent link="rack"/>
     <child link="tierod_cross"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0.9996249062133608 -0.027386983731872847 0"/>
+    <axis xyz="0.9985021523140876 -0.054712446702141836 0"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="0"/>
   </joint>
   <joint name="tierod_inner_universal_2" type="revolute">
     <parent link="tierod_cross"/>
     <child link="tierod"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="-0.0007497657509042781 -0.027366449908006203 -0.9996251873931306"/>
+    <axis xyz="-0.0047712761003340385 -0.08707578883109612 -0.9961902639173988"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="0"/>
   </joint>
   <joint name="tierod_inner@rack_fixed" type="fixed">
@@ -159,31 +159,31 @@
   <joint name="tierod_outer@tierod_fixed" type="fixed">
     <parent link="tierod"/>
     <child link="tierod_outer@tierod"/>
-    <origin xyz="0.009999999999999981 0.36499999999999994 -0.01" rpy="0 0 0"/>
+    <origin xyz="0.020000000000000018 0.36499999999999994 -0.032" rpy="0 0 0"/>
   </joint>
   <joint name="tierod_outer_fixed" type="fixed">
     <parent link="knuckle"/>
     <child link="tierod_outer"/>
-    <origin xyz="-0.17 -0.05500000000000005 0" rpy="0 0 0"/>
+    <origin xyz="-0.255 -0.05500000000000005 0" rpy="0 0 0"/>
   </joint>
   <joint name="spring_upper_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="spring_upper"/>
-    <origin xyz="-0.07 0.52 0.4" rpy="0 0 0"/>
+    <origin xyz="-0.145 0.53 0.115" rpy="0 0 0"/>
   </joint>
   <joint name="spring_lower_fixed" type="fixed">
     <parent link="lower_rear"/>
     <child link="spring_lower"/>
-    <origin xyz="0.126 0.22199999999999998 -0.03" rpy="0 0 0"/>
+    <origin xyz="0.10500000000000001 0.18500000000000005 -0.039999999999999994" rpy="0 0 0"/>
   </joint>
   <kcsusp:model name="four_link_example" template="four_link" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
   <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.33" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.06"/>
-  <kcsusp:mount name="rack" body="rack" point="-0.18 0.34 0.01"/>
-  <kcsusp:bushing name="upper_arm_front" frame_i="upper_arm_front@chassis" frame_j="upper_arm_front" tree_joint="upper_arm_front_bushing" kinematic="revolute" axis1="-0.9987269250089903 0.03566881875032111 -0.03566881875032111" k_trans="2200000.0 2200000.0 250000.0" k_rot="500.0 500.0 500.0"/>
-  <kcsusp:bushing name="upper_arm_rear" frame_i="upper_arm_rear@chassis" frame_j="upper_arm_rear" kinematic="none" k_trans="2200000.0 2200000.0 250000.0" k_rot="500.0 500.0 500.0"/>
-  <kcsusp:mount name="upper_arm_front" body="upper_arm" point="0.12 0.45 0.23"/>
+  <kcsusp:mount name="rack" body="rack" point="-0.275 0.34 0.032"/>
+  <kcsusp:bushing name="upper_arm_front" frame_i="upper_arm_front@chassis" frame_j="upper_arm_front" tree_joint="upper_arm_front_bushing" kinematic="revolute" axis1="-0.9987269250089903 0.03566881875032111 -0.03566881875032101" k_trans="2200000.0 2200000.0 250000.0" k_rot="57.300000000000004 500.0 500.0"/>
+  <kcsusp:bushing name="upper_arm_rear" frame_i="upper_arm_rear@chassis" frame_j="upper_arm_rear" kinematic="none" k_trans="2200000.0 2200000.0 250000.0" k_rot="57.300000000000004 500.0 500.0"/>
+  <kcsusp:mount name="upper_arm_front" body="upper_arm" point="0.12 0.45 0.212"/>
   <kcsusp:hardpoint name="upper_arm_front" frame="upper_arm_front"/>
   <kcsusp:hardpoint name="upper_arm_rear" frame="upper_arm_rear"/>
   <kcsusp:ball name="upper_arm_outer" frame1="upper_arm_outer@upper_arm" frame2="upper_arm_outer"/>

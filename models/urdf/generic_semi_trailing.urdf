@@ -43,12 +43,12 @@
   <joint name="spring_upper_fixed" type="fixed">
     <parent link="chassis"/>
     <child link="spring_upper"/>
-    <origin xyz="0.08 0.56 0.38" rpy="0 0 0"/>
+    <origin xyz="0.08 0.545 0.38" rpy="0 0 0"/>
   </joint>
   <joint name="spring_lower_fixed" type="fixed">
     <parent link="knuckle"/>
     <child link="spring_lower"/>
-    <origin xyz="-0.3836846620759494 0.2647377572007147 -0.1" rpy="0 0 0.3490658503988659"/>
+    <origin xyz="-0.3785543599260644 0.2506423678889261 -0.1" rpy="0 0 0.3490658503988659"/>
   </joint>
   <kcsusp:model name="semi_trailing_example" template="generic" side="left"/>
   <kcsusp:bushing name="arm_inner" frame_i="arm_inner@chassis" frame_j="arm_inner" tree_joint="arm_inner_bushing" kinematic="revolute" axis1="2.6276303272077783e-05 0.9997241746513501 -0.023485611067903638" k_trans="6000000.0 3000000.0 6000000.0" k_rot="2000.0 300.0 2000.0"/>

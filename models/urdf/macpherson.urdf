@@ -37,7 +37,7 @@
   <joint name="rack_travel" type="prismatic">
     <parent link="chassis"/>
     <child link="rack"/>
-    <origin xyz="-0.14 0.37 0.06" rpy="0 0 0"/>
+    <origin xyz="-0.14 0.37 0.056" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
     <limit lower="-0.075" upper="0.075" effort="0" velocity="0"/>
   </joint>
@@ -80,14 +80,14 @@
     <parent link="rack"/>
     <child link="tierod_cross"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0.9995411791453814 -0.030289126640769153 0"/>
+    <axis xyz="0.9995411791453814 -0.030289126640769156 0"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="0"/>
   </joint>
   <joint name="tierod_inner_universal_2" type="revolute">
     <parent link="tierod_cross"/>
     <child link="tierod"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="-0.0009170106420115169 -0.03026135118638004 -0.9995415997925535"/>
+    <axis xyz="-0.0005503678366677324 -0.018162138610035156 -0.9998349032797136"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="0"/>
   </joint>
   <joint name="tierod_inner@rack_fixed" type="fixed">
@@ -103,7 +103,7 @@
   <joint name="tierod_outer@tierod_fixed" type="fixed">
     <parent link="tierod"/>
     <child link="tierod_outer@tierod"/>
-    <origin xyz="0.010000000000000009 0.33000000000000007 -0.009999999999999995" rpy="0 0 0"/>
+    <origin xyz="0.010000000000000009 0.33000000000000007 -0.005999999999999998" rpy="0 0 0"/>
   </joint>
   <joint name="tierod_outer_fixed" type="fixed">
     <parent link="knuckle"/>
@@ -133,20 +133,20 @@
   <joint name="spring_upper_fixed" type="fixed">
     <parent link="top_mount"/>
     <child link="spring_upper"/>
-    <origin xyz="0.0019999999999999983 0.006000000000000005 -0.04400000000000004" rpy="0 0 0"/>
+    <origin xyz="0.0009999999999999974 0.0030000000000000027 -0.02200000000000002" rpy="0 0 0"/>
   </joint>
   <joint name="spring_lower_fixed" type="fixed">
     <parent link="knuckle"/>
     <child link="spring_lower"/>
-    <origin xyz="-0.019 -0.11699999999999999 0.318" rpy="0 0 0"/>
+    <origin xyz="-0.020399999999999998 -0.12120000000000009 0.3488" rpy="0 0 0"/>
   </joint>
   <kcsusp:model name="macpherson_example" template="macpherson" side="left"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
   <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.315" spin_axis="0 1.0 0" tyre_rate="250000.0"/>
   <kcsusp:rack name="rack" joint="rack_travel" body="rack" travel_limit="0.075"/>
-  <kcsusp:mount name="rack" body="rack" point="-0.14 0.37 0.06"/>
-  <kcsusp:bushing name="lca_front" frame_i="lca_front@chassis" frame_j="lca_front" tree_joint="lca_front_bushing" kinematic="revolute" axis1="-0.9984411525986356 0.04992205762993183 0.024961028814965914" k_trans="1500000.0 9000000.0 9000000.0" k_rot="500.0 2000.0 2000.0"/>
-  <kcsusp:bushing name="lca_rear" frame_i="lca_rear@chassis" frame_j="lca_rear" kinematic="none" k_trans="1000000.0 2500000.0 2500000.0" k_rot="400.0 1500.0 1500.0"/>
+  <kcsusp:mount name="rack" body="rack" point="-0.14 0.37 0.056"/>
+  <kcsusp:bushing name="lca_front" frame_i="lca_front@chassis" frame_j="lca_front" tree_joint="lca_front_bushing" kinematic="revolute" axis1="-0.9984411525986356 0.04992205762993183 0.024961028814965914" k_trans="1500000.0 9000000.0 9000000.0" k_rot="57.300000000000004 2000.0 2000.0"/>
+  <kcsusp:bushing name="lca_rear" frame_i="lca_rear@chassis" frame_j="lca_rear" kinematic="none" k_trans="1000000.0 2500000.0 2500000.0" k_rot="57.300000000000004 1500.0 1500.0"/>
   <kcsusp:mount name="lca_front" body="lca" point="0.15 0.36 -0.14"/>
   <kcsusp:hardpoint name="lca_front" frame="lca_front"/>
   <kcsusp:hardpoint name="lca_rear" frame="lca_rear"/>
