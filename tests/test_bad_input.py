@@ -199,7 +199,7 @@ def test_unknown_keys_suggest_the_nearest(capsys, tmp_path, old, new, words):
     ("design_load = 4000.0", "design_load = -4000.0", ["[spring].design_load must be positive"]),
     ('axle = "rear"', 'axle = "back"', ["[vehicle].axle must be one of front, rear"]),
     ('body = "lower_rear"', 'body = 3', ["[spring].body must be a name"]),
-    ("upper_front_inner = [60.0, 380.0, 230.0]", '"upper front" = [60.0, 380.0, 230.0]',
+    ("upper_front_inner = [60.0, 380.0, 200.0]", '"upper front" = [60.0, 380.0, 200.0]',
      ["'upper front' is not a valid name"]),
 ])
 def test_implausible_values_refused_with_reason(capsys, tmp_path, old, new, words):

@@ -1,5 +1,6 @@
-"""Hardpoint interchange: hand-written Adams/Car subsystem and CSV samples of the shipped
-five-link read to exactly its hardpoints (frame and unit converted as documented), tables
+"""Hardpoint interchange: hand-written Adams/Car subsystem and CSV samples of the five-link
+(in its original layout, tests/data/five_link_original_layout.toml, the geometry the samples
+were written for) read to exactly its hardpoints (frame and unit converted as documented), tables
 round-trip through the writers, and a file whose unit or frame cannot be determined is
 refused."""
 
@@ -11,9 +12,9 @@ import pytest
 from kcsusp import interchange as ic
 from kcsusp.errors import ModelFileError
 
-from conftest import FIVE_LINK_TOML
-
 DATA = Path(__file__).parent / "data" / "interchange"
+# the five-link the samples were written for (the shipped one has since moved its spring and toe link)
+FIVE_LINK_TOML = Path(__file__).parent / "data" / "five_link_original_layout.toml"
 FIVE = ic.model_hardpoints(FIVE_LINK_TOML)
 
 

@@ -15,6 +15,8 @@ from conftest import FIVE_LINK_TOML, FIVE_LINK_URDF
 from urdf_compare import assert_same_model
 
 W = kcsusp.WheelLoad.from_engineering
+# the five-link in its original layout (the shipped one has since moved its spring and toe link)
+ORIGINAL_FIVE_LINK = FIVE_LINK_TOML.parents[1] / "tests" / "data" / "five_link_original_layout.toml"
 
 
 def _variant(tmp_path, edit, name="variant.toml"):
@@ -111,7 +113,7 @@ def test_bad_spring_rate_named(tmp_path):
 
 def test_coincident_points_named(tmp_path):
     p = _variant(tmp_path, lambda t: t.replace("upper_front_outer = [20.0, 690.0, 200.0]",
-                                                "upper_front_outer = [60.0, 380.0, 230.0]"))
+                                                "upper_front_outer = [60.0, 380.0, 200.0]"))
     with pytest.raises(kcsusp.GeometryError, match="link 'upper_front'.*coincide"):
         kcsusp.load_model(p)
 
@@ -178,9 +180,11 @@ def test_unsafe_xml_refused(tmp_path):
         kcsusp.load_model(p)
 
 
-def test_load_without_equilibrium_is_reported(kinematic):
+def test_load_without_equilibrium_is_reported():
     """Fz = 20 kN is past the mechanism's travel: a fold, reported with the last equilibrium,
-    never a converged answer."""
+    never a converged answer. On the five-link in its original layout, whose fold (at 12.5 kN)
+    the bounds below were set for; the shipped layout folds at 8.9 kN."""
+    kinematic = kcsusp.load_model(ORIGINAL_FIVE_LINK, mode="kinematic")
     res = solve(kinematic, load=W(fz=20000.0))
     assert not res.converged
     assert res.status == "fold"
