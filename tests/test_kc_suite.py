@@ -18,6 +18,8 @@ from geometries import PARALLELOGRAM, SWING, SWING_PIVOT_Z_MM
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 FIVE = MODELS / "five_link.toml"
+# the five-link in its original layout (the shipped one has since moved its spring and toe link)
+FIVE_ORIG = Path(__file__).resolve().parent / "data" / "five_link_original_layout.toml"
 W = kcsusp.WheelLoad.from_engineering
 
 
@@ -124,11 +126,12 @@ def test_bounce_gradients_agree_with_sweep(five):
 
 
 @pytest.mark.parametrize("mode", ["kinematic", "compliant"])
-def test_load_sweep_gradients_agree_with_compliance(five, mode):
+def test_load_sweep_gradients_agree_with_compliance(mode):
     """Lateral, braking, traction and aligning sweeps: the slope at zero of toe, camber
     and WC displacement agrees with the compliance-matrix metric (10 N / 1 N*m steps,
-    1e-4 relative)."""
-    susp = five[mode]
+    1e-4 relative; braking 1e-3, its slope taken at 10 N). On the five-link in its original
+    layout, whose braking curvature the 1e-3 was sized for."""
+    susp = kcsusp.load_model(FIVE_ORIG, mode=mode)
     ms = {m.name: m.value for m in rig.compliance_metrics(susp, mode=mode)[0]}
     lat = rig.lateral(susp, values=(-10.0, 0.0, 10.0))
     assert rig.sweep_slope(lat, "toe_deg") * 1e3 == pytest.approx(ms["lateral_force_steer"], rel=1e-4, abs=1e-9)
