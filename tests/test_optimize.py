@@ -89,10 +89,12 @@ def test_conflicting_targets_are_reported_with_by_how_much(compliant):
     assert misses == pytest.approx([-0.004, 0.004], abs=1e-6)
 
 
-def test_a_variant_that_folds_is_rejected_never_used(compliant):
+def test_a_variant_that_folds_is_rejected_never_used():
     """A wheel-centre goal that pulls the spring rate toward variants with no equilibrium
     under 6 kN (past the mechanism's travel): those trial variants are rejected and recorded,
-    every iterate is a converged equilibrium, and the goal that lies short of the fold is met."""
+    every iterate is a converged equilibrium, and the goal that lies short of the fold is met.
+    On the five-link in its original layout, whose fold the 250 mm goal was set against."""
+    compliant = kcsusp.load_model(ROOT / "tests" / "data" / "five_link_original_layout.toml", mode="compliant")
     raw = {"target": [{"output": "wheel_centre_mm.z", "goal": 250.0, "weight": 1.0, "load": {"fz": 6000.0}}],
            "variables": {"include": ["spring.rate"], "bounds": {"relative": [0.02, 2.0]}}}
     quick = SolveOptions(limit_tolerance=2e-2, max_iterations=25)  # a fold is bracketed after a few halvings

@@ -213,9 +213,11 @@ def test_sweep_direction_does_not_change_answers(compliant):
         _pose_close(a, b)
 
 
-def test_warm_start_from_the_far_side_of_a_fold(compliant):
+def test_warm_start_from_the_far_side_of_a_fold():
     """A rig-held equilibrium past the fold (rig force ~0 at +314 mm) used as a warm start for
-    a load below the limit gives the cold answer, not a false fold."""
+    a load below the limit gives the cold answer, not a false fold. On the five-link in its
+    original layout, where that fold and rig pose were found."""
+    compliant = kcsusp.load_model(ROOT / "tests" / "data" / "five_link_original_layout.toml", mode="compliant")
     rig = solve(compliant, load=W(fz=10359.59), wheel_travel=0.31407)
     cold = solve(compliant, load=W(fz=10359.59))
     warm = solve(compliant, load=W(fz=10359.59), warm_start=rig)
