@@ -571,8 +571,20 @@ def _classify(reasons, history) -> str:
     if _ratio(history, 1) < 0.3:
         return "fold"
     if "unstable" in reasons or _ratio(history, 3) < 0.3:
-        return "unstable"
+        # the motion losing its stiffness is the path's own (the stiffness along the tangent
+        # is the softest one: with one free motion always): the load's turning point, a fold
+        return "fold" if _softest_is_the_path(history) else "unstable"
     return "no-convergence"
+
+
+def _softest_is_the_path(history, rel: float = 0.05) -> bool:
+    """True when, at the last point, the stiffness along the path tangent is within ``rel``
+    of the softest reduced stiffness (the Rayleigh quotient of the tangent equals the lowest
+    eigenvalue only along its eigenvector), both positive."""
+    if not history:
+        return False
+    k_path, k_min = history[-1][2], history[-1][3]
+    return bool(np.isfinite(k_path) and np.isfinite(k_min) and 0.0 < k_min and k_path <= (1.0 + rel) * k_min)
 
 
 def _stall_result(path, points, s, ds_fail, reasons, opts, total_iters, steps, *, origin, history=(),

@@ -7,6 +7,7 @@ rate split by contributor."""
 import copy
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -23,10 +24,15 @@ from kcsusp.solve import solve
 from kcsusp.targets import targets_from_dict
 
 FIVE = model_path("five_link")
+# the report's targets, their pass/fail pattern and the moved hardpoint were set on the
+# five-link's original layout (the shipped one has since moved its spring, toe link and
+# upper inner points): the report fixture runs on that copy
+FIVE_ORIG = Path(__file__).resolve().parent / "data" / "five_link_original_layout.toml"
+ORIG = "five_link_original_layout"
 
 TARGETS = """
 [[target]]
-output = "bump_steer"          # compliant: -24.4 deg/m on the shipped five-link
+output = "bump_steer"          # compliant: -24.4 deg/m on the original layout
 band = [-30.0, -20.0]
 [[target]]
 output = "lateral_force_steer" # compliant: -0.103 deg/kN
@@ -51,15 +57,15 @@ weight = 0.1
 def report(tmp_path_factory):
     d = tmp_path_factory.mktemp("page")
     moved = d / "moved.toml"
-    text = FIVE.read_text()
+    text = FIVE_ORIG.read_text()
     text = text.replace("tierod_inner      = [-150.0, 330.0, 20.0]", "tierod_inner      = [-149.0, 332.0, 17.0]")
-    text = text.replace('name = "five_link_example"', 'name = "five_link_moved"')
-    assert "[-149.0, 332.0, 17.0]" in text
+    text = text.replace(f'name = "{ORIG}"', 'name = "five_link_moved"')
+    assert "[-149.0, 332.0, 17.0]" in text and 'name = "five_link_moved"' in text
     moved.write_text(text)
     tfile = d / "targets.toml"
     tfile.write_text(TARGETS)
     out = d / "report"
-    results = kc.run_kc([FIVE, moved], out, tests=("bounce", "lateral", "braking", "traction", "aligning", "roll"),
+    results = kc.run_kc([FIVE_ORIG, moved], out, tests=("bounce", "lateral", "braking", "traction", "aligning", "roll"),
                          quiet=True, targets=tfile)
     return out, results
 
@@ -67,18 +73,18 @@ def report(tmp_path_factory):
 def test_input_tables_match_the_file(report):
     out, _ = report
     hp = pd.read_csv(out / "inputs" / "hardpoints.csv")
-    wc = hp[(hp.model == "five_link_example") & (hp.hardpoint == "wheel_centre")].iloc[0]
+    wc = hp[(hp.model == ORIG) & (hp.hardpoint == "wheel_centre")].iloc[0]
     assert (wc.x_mm, wc.y_mm, wc.z_mm) == (0.0, 750.0, 0.0)
     b = pd.read_csv(out / "inputs" / "bushings.csv").set_index(["model", "bushing"])
-    row = b.loc[("five_link_example", "lower_rear_inner")]
+    row = b.loc[(ORIG, "lower_rear_inner")]
     assert (row.k_x_N_per_mm, row.k_y_N_per_mm, row.k_z_N_per_mm) == (3200.0, 420.0, 250.0)
     assert (row.k_rx_Nmm_per_rad, row.k_ry_Nmm_per_rad, row.k_rz_Nmm_per_rad) == (16000.0, 3000.0, 3000.0)
     assert row.orientation_z_deg == row.orientation_y_deg == row.orientation_x_deg == 0.0
     sp = pd.read_csv(out / "inputs" / "springs.csv").set_index(["model", "element"])
-    assert sp.loc[("five_link_example", "spring"), "rate"] == "90.0"
-    assert float(sp.loc[("five_link_example", "anti_roll_bar"), "rate"]) == 400000.0  # N*mm/rad as written
+    assert sp.loc[(ORIG, "spring"), "rate"] == "90.0"
+    assert float(sp.loc[(ORIG, "anti_roll_bar"), "rate"]) == 400000.0  # N*mm/rad as written
     veh = pd.read_csv(out / "inputs" / "vehicle.csv").set_index(["model", "key"])
-    assert float(veh.loc[("five_link_example", "wheelbase"), "value"]) == 2800.0
+    assert float(veh.loc[(ORIG, "wheelbase"), "value"]) == 2800.0
     w = pd.read_csv(out / "inputs" / "wheel.csv").iloc[0]
     assert (w.radius_mm, w.tyre_rate_N_per_mm) == (330.0, 250.0)
 
@@ -96,9 +102,9 @@ def test_reference_state_is_the_bounce_point_at_design_height(report):
     """Kinematic mode: the rig force at design height is the file's design load (4000 N)."""
     out, results = report
     ref = pd.read_csv(out / "inputs" / "reference_state.csv").set_index(["model", "mode"])
-    assert ref.loc[("five_link_example", "kinematic"), "vertical_load_N"] == pytest.approx(4000.0, rel=1e-9)
-    assert ref.loc[("five_link_example", "kinematic"), "wc_z_mm"] == pytest.approx(0.0, abs=1e-9)
-    comp = ref.loc[("five_link_example", "compliant"), "vertical_load_N"]
+    assert ref.loc[(ORIG, "kinematic"), "vertical_load_N"] == pytest.approx(4000.0, rel=1e-9)
+    assert ref.loc[(ORIG, "kinematic"), "wc_z_mm"] == pytest.approx(0.0, abs=1e-9)
+    comp = ref.loc[(ORIG, "compliant"), "vertical_load_N"]
     assert 3000.0 < comp < 5000.0  # what the bushings make of the design load
 
 
@@ -112,7 +118,7 @@ def test_targets_pass_and_fail(report):
     out, results = report
     m = pd.read_csv(out / "metrics.csv")
     row = lambda name, mode: m[(m.metric == name) & (m["mode"] == mode)].iloc[0]  # noqa: E731
-    for model in ("five_link_example", "five_link_moved"):
+    for model in (ORIG, "five_link_moved"):
         bs = row("bump_steer", "compliant")
         assert (-30.0 <= bs[f"value:{model}"] <= -20.0) == bool(bs[f"pass:{model}"])
         assert bool(bs[f"pass:{model}"])  # -24.4 deg/m: inside
@@ -123,9 +129,9 @@ def test_targets_pass_and_fail(report):
         assert pd.isna(row("bump_steer", "kinematic")[f"pass:{model}"])  # no target there
     # the load target is evaluated as the optimiser does: the equilibrium under 5 kN
     toe = m[(m.metric == "toe_deg") & (m.test == "targets")].iloc[0]
-    eq = solve(kcsusp.load_model(FIVE, mode="compliant"), load=WheelLoad.from_engineering(fz=5000.0))
-    assert toe["value:five_link_example"] == pytest.approx(eq.to_dict()["toe_deg"], abs=1e-9)
-    assert not bool(toe["pass:five_link_example"])  # -0.938 vs -0.925 +/- 1e-4
+    eq = solve(kcsusp.load_model(FIVE_ORIG, mode="compliant"), load=WheelLoad.from_engineering(fz=5000.0))
+    assert toe[f"value:{ORIG}"] == pytest.approx(eq.to_dict()["toe_deg"], abs=1e-9)
+    assert not bool(toe[f"pass:{ORIG}"])  # -0.938 vs -0.925 +/- 1e-4
     summary = (out / "summary.txt").read_text()
     assert "targets: 5 on 2 model(s): 4 of 10 not met" in summary  # lateral force steer and toe, on both
     html = (out / "report.html").read_text()
@@ -223,7 +229,7 @@ def test_plot_style_colour_model_style_mode_legend_outside(report):
         by_model.setdefault(model, set()).add(ln.get_color())
         assert ln.get_linestyle() == ("-" if mode == "compliant" else "--")
     assert len(by_model) == 2 and all(len(c) == 1 for c in by_model.values())
-    assert by_model["five_link_example"] != by_model["five_link_moved"]
+    assert by_model[ORIG] != by_model["five_link_moved"]
     assert all(a.get_legend() is None for a in fig.axes) and len(fig.legends) == 1
     fig.canvas.draw()
     leg = fig.legends[0].get_window_extent()
@@ -307,7 +313,7 @@ def test_wheel_rate_parts_in_the_report(report):
     for mode in ("kinematic", "compliant"):
         parts = m[(m["mode"] == mode) & m.metric.str.startswith("wheel_rate_part.")]
         rate = m[(m["mode"] == mode) & (m.metric == "wheel_rate")].iloc[0]
-        for model in ("five_link_example", "five_link_moved"):
+        for model in (ORIG, "five_link_moved"):
             assert parts[f"value:{model}"].sum() == pytest.approx(rate[f"value:{model}"], rel=1e-9)
     assert "Wheel rate by contributor" in (out / "report.html").read_text()
 

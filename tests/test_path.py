@@ -349,3 +349,19 @@ def test_shipped_models_bump_limit_is_sharp(model, mode):
     above = solve(susp, load=W(fz=limit * 1.002))
     assert above.status == far.status
     assert above.limit["inputs"].loads[0].force[2] == pytest.approx(limit, rel=1e-3)
+
+
+def test_a_falling_stiffness_along_the_path_itself_is_a_fold():
+    """The stop's verdict from the last points' indicators (s, 1/|tangent|, stiffness along the
+    tangent, softest stiffness, rank margin): the softest stiffness falling while it is the
+    stiffness along the path (the path's own motion, as in a corner with one free motion) is
+    the load's turning point, a fold, even where 1/|tangent| has not yet fallen below 0.3 of
+    its largest value; the softest stiffness falling while the path stays stiff is another
+    motion losing its stiffness, unstable."""
+    from kcsusp.path import _classify
+
+    own = [(0.80, 0.40, 157.0, 157.0, 0.013), (0.99, 0.26, 92.0, 92.0, 0.013), (0.996, 0.126, 44.5, 44.5, 0.013)]
+    assert _classify(["newton"], own) == "fold"
+    other = [(0.80, 0.40, 157.0, 150.0, 0.013), (0.99, 0.39, 150.0, 60.0, 0.013), (0.996, 0.38, 148.0, 30.0, 0.013)]
+    assert _classify(["newton"], other) == "unstable"
+    assert _classify(["unstable"], [(0.5, 0.4, 100.0, 2.0, 0.01)]) == "unstable"

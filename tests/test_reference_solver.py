@@ -4,8 +4,13 @@ These check the REFERENCE itself (its bushing wrench, its balance equations, its
 length, its agreement with the thesis's linear force balance), so that it can then be
 trusted to check kcsusp.  It shares no code with kcsusp.
 
-Plausible magnitudes (models/five_link.toml, load at the moving contact point; WC
-displacement from design [mm] as (dx, dy, dz), toe / camber [deg]):
+The model is the five-link in its original layout (tests/data/five_link_original_layout.toml:
+the shipped models/five_link.toml's rates, its spring seat on the lower rear link's axis), on
+which the magnitudes below and the seat edits were recorded; tests/test_force_balance.py
+checks kcsusp against this reference on the shipped layout.
+
+Plausible magnitudes (load at the moving contact point; WC displacement from design [mm] as
+(dx, dy, dz), toe / camber [deg]):
 
     Fz = 4000 N (design load)  kinematic ( 0.0000,   0.0000,   0.0000)  0.0000 / 0.0000
                                compliant ( 0.7712,   0.7862,   7.0055) -0.2816 / -0.0870
@@ -34,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from reference import force_balance as fb  # noqa: E402
 
-MODEL = Path(__file__).resolve().parents[1] / "models" / "five_link.toml"
+MODEL = Path(__file__).resolve().parent / "data" / "five_link_original_layout.toml"
 WC0 = np.array([0.0, 750.0, 0.0])
 
 LOAD_CASES = {

@@ -81,9 +81,12 @@ def test_stop_parameters_match_resolves_rebound_stop_engaged_double_wishbone():
 def test_table_spring_factor_matches_resolves_with_its_sizing_held(tmp_path, sizing):
     """``spring.scale`` of a progressive table spring: with a design load the free length
     follows the factor so the spring force at the design length stays; with a free length
-    the free length stays. Either way its derivatives match re-solves."""
+    the free length stays. Either way its derivatives match re-solves. On the five-link's
+    original layout, whose spring length the table and the free length were sized for."""
     path = tmp_path / "prog.toml"
-    text = (MODELS / "five_link.toml").read_text()
+    # the table and the 700 mm free length were sized on the five-link's original layout
+    # (a 538 mm design spring length; the shipped one has a short 235 mm spring)
+    text = (ROOT / "tests" / "data" / "five_link_original_layout.toml").read_text()
     assert SPRING in text
     path.write_text(text.replace(SPRING, "table = [[0.0, 0.0], [30.0, 2400.0], [60.0, 5400.0], [90.0, 9500.0], "
                                          f"[150.0, 20000.0]]\n{sizing}"))

@@ -10,7 +10,9 @@ Every ``models/*.toml``, in kinematic and in compliant mode:
   because the spring's seat rides on the knuckle (a strut, a semi-trailing arm, a sliding
   pillar);
 - the design wheel rate (d rig force / d wheel-centre height at design, from the tangent)
-  lies in the range the file's header states on its line ``design wheel rate: A to B N/mm``.
+  lies in the range the file's header states on its line ``design wheel rate: A to B N/mm``;
+  except for peer data kept as published (``PEER_DATA``: a replica of another tool's model for
+  a peer comparison, whose rates are that tool's), which is checked for contact only.
 
 The contact threshold is the clearance module's own (distance <= 0); the models are laid out
 with at least 7 mm everywhere, so a geometry slip of a few mm fails here, round-off never does.
@@ -31,6 +33,9 @@ from kcsusp.solve import sweep_wheel_travel
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = sorted((ROOT / "models").glob("*.toml"))
+#: replicas of another tool's model, rates kept as published (their headers say so)
+PEER_DATA = {"double_wishbone_chrono"}
+RATED = [p for p in MODELS if p.stem not in PEER_DATA]
 TRAVELS_M = [t * 1e-3 for t in range(-60, 61, 10)]  # the +/-60 mm envelope, every 10 mm
 MODES = ("kinematic", "compliant")
 RANGE = re.compile(r"design wheel rate:\s*([0-9.]+)\s*to\s*([0-9.]+)\s*N/mm")
@@ -48,8 +53,12 @@ def _stated_range(path: Path) -> tuple[float, float]:
 
 def test_every_shipped_model_is_checked():
     assert len(MODELS) >= 10
-    for p in MODELS:
+    assert PEER_DATA <= {p.stem for p in MODELS}
+    for p in RATED:
         _stated_range(p)
+    for p in MODELS:
+        if p.stem in PEER_DATA:
+            assert "kept as published" in p.read_text(), f"{p.name}: peer data without the header saying so"
 
 
 @pytest.mark.parametrize("mode", MODES)
@@ -82,7 +91,7 @@ def test_tyre_clears_spring(path, mode):
 
 
 @pytest.mark.parametrize("mode", MODES)
-@pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
+@pytest.mark.parametrize("path", RATED, ids=[p.stem for p in RATED])
 def test_design_wheel_rate_in_stated_range(path, mode):
     lo, hi = _stated_range(path)
     susp = kcsusp.load_model(path, mode=mode)

@@ -65,11 +65,13 @@ metric = "lateral_force_steer"
 band = [-0.11, 0.0]
 """
 
-#: three spring-seat positions: the nominal one, unstable ones, and one on the upper seat
+#: three spring-seat positions: the nominal one, unstable ones, and one on the upper seat, of
+#: the five-link in its original layout (the seat levels are its spring_lower and spring_upper)
+FIVE_LINK_ORIGINAL = ROOT / "tests" / "data" / "five_link_original_layout.toml"
 FAILING = f"""
 [study]
 name = "failing"
-model = "{FIVE_LINK.as_posix()}"
+model = "{FIVE_LINK_ORIGINAL.as_posix()}"
 chunk = 2
 
 [sampler]
