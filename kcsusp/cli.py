@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 from .errors import InputError  # noqa: E402
-from .rig import ALL_TESTS  # noqa: E402  (light: no plotting imports)
+from .rig import ALL_TESTS, OPTIONAL_TESTS  # noqa: E402  (light: no plotting imports)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -121,7 +121,8 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("model", metavar="MODEL", nargs="*", default=None,
                    help="hardpoint files (.toml) or .urdf (default: the shipped five_link.toml, see 'kcsusp models')")
     k.add_argument("--tests", metavar="LIST", default=",".join(ALL_TESTS),
-                   help=f"comma-separated tests (default all: {','.join(ALL_TESTS)})")
+                   help=f"comma-separated tests (default all: {','.join(ALL_TESTS)}; also, when named: "
+                        f"{','.join(OPTIONAL_TESTS)}, the toe-link adjustment sweep of a rear axle)")
     k.add_argument("--out", metavar="DIR", default="kc_report", help="output folder (default ./kc_report)")
     k.add_argument("--quiet", action="store_true", help="no progress bar")
     k.add_argument("--no-plots", action="store_true", help="tables and metrics only")
@@ -131,6 +132,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="largest lateral force each way [N] (default 0.8 x the design wheel load)")
     k.add_argument("--braking", type=float, default=None, metavar="N",
                    help="largest braking force [N] (default 0.8 x the design wheel load)")
+    k.add_argument("--toe-link", type=float, default=None, metavar="MM",
+                   help="toe-link mount travel each way [mm] for --tests toe_link (default 5, at most the "
+                        "[rack] travel_limit)")
     k.add_argument("--load", default=None, metavar="KEY=N,...",
                    help="take the compliance metrics at the free equilibrium under this total load (fx, fy, fz [N] "
                         "at the contact point, mx, my, mz [N*m], traction [N]; e.g. fz=3500) instead of the "
@@ -169,6 +173,18 @@ def _parser() -> argparse.ArgumentParser:
                    help="length unit of a CSV input whose header says name,x,y,z without one")
     h.add_argument("-o", "--output", metavar="OUT", default=None, help="output file (default stdout)")
     h.set_defaults(func=_cmd_hardpoints)
+
+    bu = sub.add_parser("bushing", help="convert a bushing: Adams bushing property file (.bus) <-> model file block",
+                        description="Read an Adams-style bushing property file (.bus: [UNITS] and the six curves "
+                                    "[FX_CURVE] ... [TZ_CURVE]) and write a [bushings.NAME] block for a model file "
+                                    "(mm, N, deg, N*mm/rad: the rates at zero deflection, and the curves as tables "
+                                    "unless they are straight lines); or write the bushing NAME of a model file "
+                                    "(.toml) as a .bus file. Directions are the bushing frame's.")
+    bu.add_argument("source", metavar="FILE", help="bushing property file (.bus) or model file (.toml)")
+    bu.add_argument("--name", required=True, help="bushing name: of the block to write, or of the model's bushing")
+    bu.add_argument("--linear", action="store_true", help="rates only, no tables (from a .bus)")
+    bu.add_argument("-o", "--output", metavar="OUT", default=None, help="output file (default stdout)")
+    bu.set_defaults(func=_cmd_bushing)
 
     n = sub.add_parser("new", help="write an annotated starter model file for a template",
                        description="Write an annotated model file for TEMPLATE (five_link, four_link, "
@@ -286,8 +302,7 @@ def _solve_from_flags(args):
     susp = load_model(args.model, mode=args.mode, side=args.side)
     load = WheelLoad.from_engineering(fx=args.fx, fy=args.fy, fz=args.fz, mx=args.mx, my=args.my, mz=args.mz,
                                       traction=args.traction, load_point=args.load_point)
-    return solve(susp, load=load, rack_travel=args.rack * 1e-3,
-                 wheel_travel=None if args.wheel_travel is None else args.wheel_travel * 1e-3)
+    return solve(susp, load=load, rack_travel_mm=args.rack, wheel_travel_mm=args.wheel_travel)
 
 
 def _version() -> str:
@@ -470,12 +485,14 @@ def _cmd_kc(args) -> int:
 
     models = [Path(m) for m in args.model] if args.model else [default_model_path()]
     tests = tuple(t.strip() for t in args.tests.split(",") if t.strip())
-    unknown = [t for t in tests if t not in ALL_TESTS]
+    unknown = [t for t in tests if t not in ALL_TESTS + OPTIONAL_TESTS]
     if unknown:
-        raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} (known: {', '.join(ALL_TESTS)})")
+        raise InputError(f"--tests: unknown test(s) {', '.join(unknown)} "
+                         f"(known: {', '.join(ALL_TESTS + OPTIONAL_TESTS)})")
     out = Path(args.out)
     results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force,
-                     travel=args.travel, lateral=args.lateral, braking=args.braking, load=args.load,
+                     travel=args.travel, lateral=args.lateral, braking=args.braking, toe_link=args.toe_link,
+                     load=args.load,
                      targets=args.targets, delta=args.delta)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
@@ -544,6 +561,35 @@ def _cmd_models(args) -> int:
     width = max(len(r[0]) for r in rows)
     for stem, template, name, path in rows:
         print(f"{stem:<{width}}  {template:<16} {name:<28} {path}")
+    return EXIT_OK
+
+
+def _cmd_bushing(args) -> int:
+    from . import adams_bushing as ab
+
+    src = Path(args.source)
+    kind = src.suffix.lower()
+    if kind == ".bus":
+        text = ab.bushing_toml(ab.read_adams_bushing(src), args.name, tables=False if args.linear else None)
+    elif kind == ".toml":
+        from .spec import load_spec
+
+        spec = load_spec(src, side="left")
+        if args.name not in spec.bushings:
+            raise InputError(f"{src}: no bushing '{args.name}' (bushings: {', '.join(spec.bushings) or 'none'})")
+        b = spec.bushings[args.name]
+        if "radial" in b.tables:
+            raise InputError(f"{src}: bushing '{args.name}' has a radial table, which a .bus file's six curves "
+                             "cannot hold")
+        text = ab.adams_bushing_text(b.k_trans, b.k_rot, curves=b.tables,
+                                     title=f"bushing {args.name} of {src.name}")
+    else:
+        raise InputError(f"{src}: give a .bus or a .toml file (the suffix says which)")
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text)
+        print(f"{PROG}: wrote {args.output}", file=sys.stderr)
     return EXIT_OK
 
 
