@@ -20,14 +20,20 @@ from pathlib import Path
 FIVE = Path(__file__).resolve().parents[1] / "models" / "five_link.toml"
 RAW = read_toml(FIVE)
 INNER, OUTER, POINT = "lower_rear_inner", "lower_rear_outer", "spring_lower"
-OFF_AXIS = np.array([0.0, 0.0, 30.0])  # mm: the spring seat moved off the link's axis
+OFF_AXIS = np.array([0.0, 0.0, 30.0])  # mm: the spring seat moved (further) off the link's axis
 
 
-def _raw(axis=None, off=None, side="left"):
+def _raw(axis=None, off=None, side="left", on_axis=False):
+    """The shipped five-link's table, optionally with the universal joint's first axis, the
+    spring seat put on the lower rear link's axis (60 % from its inner end; the shipped seat
+    is 15 mm below it) and the seat moved by ``off`` [mm]."""
     r = copy.deepcopy(RAW)
     r["model"]["side"] = side
     if axis is not None:
         r["universal_joints"] = {INNER: list(axis)}
+    if on_axis:
+        hp = r["hardpoints"]
+        hp[POINT] = list(np.add(hp[INNER], 0.6 * np.subtract(hp[OUTER], hp[INNER])))
     if off is not None:
         r["hardpoints"][POINT] = list(np.add(r["hardpoints"][POINT], off))
     return r
@@ -77,9 +83,9 @@ def test_an_off_axis_point_follows_the_universal_joint(axis, side):
 
 
 def test_a_point_on_the_link_axis_does_not_depend_on_the_axes_and_an_off_axis_one_does():
-    on = [_solve(_raw(axis=a))[1].hardpoints()[POINT] for a in (None, (0, 0, 1), (1, 0, 0))]
+    on = [_solve(_raw(axis=a, on_axis=True))[1].hardpoints()[POINT] for a in (None, (0, 0, 1), (1, 0, 0))]
     assert max(np.linalg.norm(p - on[0]) for p in on) < 1e-12
-    off = [_solve(_raw(axis=a, off=OFF_AXIS))[1].hardpoints()[POINT] for a in (None, (0, 0, 1))]
+    off = [_solve(_raw(axis=a, on_axis=True, off=OFF_AXIS))[1].hardpoints()[POINT] for a in (None, (0, 0, 1))]
     assert np.linalg.norm(off[1] - off[0]) > 1e-7
 
 
