@@ -57,7 +57,8 @@ NEGLIGIBLE = 1e-6  # effect of a typical change / output scale below which an en
 LOADS = {"five_link_stops": dict(fz=9000.0), "double_wishbone_stops": dict(fz=-1500.0)}
 #: kinematic mode runs with the rig holding the wheel centre (its multiplier is a reaction)
 #: and the rack moved where there is one; on the stop variants to a travel with a stop engaged
-TRAVEL = {"five_link_stops": 0.075, "double_wishbone_stops": -0.07}
+#: (the double wishbone's rebound stop engages between -80 and -90 mm: 0.5 kN at -90 mm)
+TRAVEL = {"five_link_stops": 0.075, "double_wishbone_stops": -0.095}
 
 
 def _step(p) -> float:
