@@ -79,6 +79,27 @@ class Mount:
     point: np.ndarray
 
 
+
+class _SnapshotData:
+    """The Data that snapshots are computed in, with its lock. Copied or pickled (a result
+    sent to another process, ``copy.deepcopy`` of a report), it starts afresh: a new lock,
+    and a Data made on first use."""
+
+    __slots__ = ("lock", "data")
+
+    def __init__(self):
+        import threading
+
+        self.lock = threading.Lock()
+        self.data = None
+
+    def __getstate__(self):
+        return {"fresh": True}  # not None: copy and pickle then call __setstate__
+
+    def __setstate__(self, state):
+        self.__init__()
+
+
 @dataclass(frozen=True, eq=False)
 class Suspension:
     """One suspension corner, immutable. Algorithms take ``(suspension, state, ...)``."""
@@ -151,12 +172,11 @@ class Suspension:
             return Kinematics(self, q, data)
         snap = self._support_cache.get("__snapshot__")
         if snap is None:
-            import threading
-
-            snap = self._support_cache.setdefault("__snapshot__", (threading.Lock(), self.model.createData()))
-        lock, snap_data = snap
-        with lock:
-            kin = Kinematics(self, q, snap_data)
+            snap = self._support_cache.setdefault("__snapshot__", _SnapshotData())
+        with snap.lock:
+            if snap.data is None:
+                snap.data = self.model.createData()
+            kin = Kinematics(self, q, snap.data)
             kin._detach()
         return kin
 

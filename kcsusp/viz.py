@@ -770,7 +770,15 @@ def headless_screenshot(page, png, *, size=(1024, 768), budget_ms: int = 5000, c
     is used with ``budget_ms`` of virtual time, tried twice. A throwaway profile keeps the run
     independent of any user profile. Raises :class:`~kcsusp.errors.InputError` when Chromium
     is missing or fails."""
-    page, png = Path(page).resolve(), Path(png)
+    return headless_screenshots([(page, png)], size=size, budget_ms=budget_ms, chromium=chromium,
+                                timeout_s=timeout_s)[0]
+
+
+def headless_screenshots(shots, *, size=(1024, 768), budget_ms: int = 5000, chromium: str = CHROMIUM,
+                         timeout_s: float = 120.0) -> list:
+    """:func:`headless_screenshot` of several ``(page, png)`` pairs, in one browser when
+    Playwright drives it. Returns the PNG paths."""
+    shots = [(Path(page).resolve(), Path(png)) for page, png in shots]
     if not Path(chromium).exists():
         raise InputError(f"no Chromium at {chromium} (Debian: apt-get install chromium)")
     try:
@@ -778,27 +786,32 @@ def headless_screenshot(page, png, *, size=(1024, 768), budget_ms: int = 5000, c
     except ImportError:
         sync_playwright = None
     if sync_playwright is not None:
-        _screenshot_playwright(sync_playwright, page, png, size, budget_ms, chromium, timeout_s)
+        _screenshot_playwright(sync_playwright, shots, size, budget_ms, chromium, timeout_s)
     else:
-        _screenshot_cli(page, png, size, budget_ms, chromium, timeout_s)
-    if not png.exists():
-        raise InputError(f"headless Chromium wrote no screenshot of {page}")
-    return png
+        for page, png in shots:
+            _screenshot_cli(page, png, size, budget_ms, chromium, timeout_s)
+    for page, png in shots:
+        if not png.exists():
+            raise InputError(f"headless Chromium wrote no screenshot of {page}")
+    return [png for _, png in shots]
 
 
-def _screenshot_playwright(sync_playwright, page, png, size, budget_ms, chromium, timeout_s):
+def _screenshot_playwright(sync_playwright, shots, size, budget_ms, chromium, timeout_s):
+    page = shots[0][0]
     try:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(chromium), timeout=timeout_s * 1e3,
                                          args=["--no-sandbox", "--disable-gpu", "--disable-quic"])
             try:
-                tab = browser.new_page(viewport={"width": int(size[0]), "height": int(size[1])})
-                tab.set_default_timeout(timeout_s * 1e3)
-                tab.goto(page.as_uri(), wait_until="load")
-                if tab.query_selector("script") is not None:  # a scripted page (the viewer) draws on a canvas
-                    tab.wait_for_selector("canvas")
-                tab.wait_for_timeout(min(int(budget_ms), 1500))
-                tab.screenshot(path=str(png))
+                for page, png in shots:
+                    tab = browser.new_page(viewport={"width": int(size[0]), "height": int(size[1])})
+                    tab.set_default_timeout(timeout_s * 1e3)
+                    tab.goto(page.as_uri(), wait_until="load")
+                    if tab.query_selector("script") is not None:  # a scripted page (the viewer) draws on a canvas
+                        tab.wait_for_selector("canvas")
+                    tab.wait_for_timeout(min(int(budget_ms), 1500))
+                    tab.screenshot(path=str(png))
+                    tab.close()
             finally:
                 browser.close()
     except Exception as exc:  # Playwright's own errors (timeouts, launch failures) carry the reason

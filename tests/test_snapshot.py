@@ -35,3 +35,23 @@ def test_snapshot_survives_later_solves_and_equals_its_own_data():
                   load=kcsusp.WheelLoad.from_engineering(fz=5000.0, fy=2500.0))
     assert abs(eq.toe - again.toe) < 1e-12 and abs(eq.camber - again.camber) < 1e-12
     assert isinstance(kin.oMf[0], pin.SE3)
+
+
+def test_a_suspension_with_its_snapshot_data_copies_and_pickles():
+    """A result (and its suspension) can be deep-copied or pickled after snapshots were taken:
+    the copy gets a fresh lock and Data, and its snapshots equal the original's."""
+    import copy
+    import pickle
+
+    import kcsusp
+    from kcsusp.solve import solve
+
+    susp = kcsusp.load_model(FIVE_LINK_TOML, mode="compliant")
+    res = solve(susp, load=kcsusp.WheelLoad.from_engineering(fz=4500.0))
+    q = res.q
+    a = susp.kinematics(q)
+    for other in (copy.deepcopy(susp), pickle.loads(pickle.dumps(susp))):
+        b = other.kinematics(q)
+        for f in susp.hardpoints.values():
+            assert np.array_equal(a.oMf[f].translation, b.oMf[f].translation)
+    assert copy.deepcopy(res).toe == res.toe

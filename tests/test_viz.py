@@ -192,8 +192,12 @@ def test_exported_html_renders_in_headless_chromium(tmp_path, bounce_html):
     empty.write_text(Visualizer(window=viz._OfflineWindow()).static_html())
     blank = tmp_path / "blank.html"
     blank.write_text("<html><body></body></html>")
-    shots = {name: _screenshot(p, tmp_path / f"{name}.png")
-             for name, p in (("scene", page), ("empty", empty), ("blank", blank))}
+    from PIL import Image
+
+    names = ("scene", "empty", "blank")
+    pngs = viz.headless_screenshots([(p, tmp_path / f"{n}.png") for n, p in zip(names, (page, empty, blank))],
+                                    size=(1024, 768), budget_ms=5000)
+    shots = {n: np.asarray(Image.open(png).convert("RGB")).astype(float) for n, png in zip(names, pngs)}
     scene, background = shots["scene"], shots["empty"]
     assert shots["blank"].var() < 1.0
     assert scene.shape == (768, 1024, 3)
