@@ -579,6 +579,16 @@ def _cmd_models(args) -> int:
     return EXIT_OK
 
 
+def _write_output(text: str, output) -> int:
+    """Write a command's text to the file ``output``, or to standard output when None."""
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        Path(output).write_text(text)
+        print(f"{PROG}: wrote {output}", file=sys.stderr)
+    return EXIT_OK
+
+
 def _cmd_bushing(args) -> int:
     from . import adams_bushing as ab
 
@@ -600,12 +610,7 @@ def _cmd_bushing(args) -> int:
                                      title=f"bushing {args.name} of {src.name}")
     else:
         raise InputError(f"{src}: give a .bus or a .toml file (the suffix says which)")
-    if args.output is None:
-        sys.stdout.write(text)
-    else:
-        Path(args.output).write_text(text)
-        print(f"{PROG}: wrote {args.output}", file=sys.stderr)
-    return EXIT_OK
+    return _write_output(text, args.output)
 
 
 def _cmd_hardpoints(args) -> int:
@@ -628,12 +633,7 @@ def _cmd_hardpoints(args) -> int:
         text = ic.adams_sub_text(points, length_unit=unit, title=f"hardpoints of {src.name}")
     else:
         text = ic.hardpoints_toml(points, length_unit=args.length_unit)
-    if args.output is None:
-        sys.stdout.write(text)
-    else:
-        Path(args.output).write_text(text)
-        print(f"{PROG}: wrote {args.output}", file=sys.stderr)
-    return EXIT_OK
+    return _write_output(text, args.output)
 
 
 def _cmd_new(args) -> int:

@@ -529,7 +529,7 @@ def toe_link_metrics(susp: Suspension, *, mode: str, ref: Equilibrium | None = N
         dv = lin.rack_response()
         note = "exact, from the tangent at the reference state (wheel centre at design height)"
         rates = [math.degrees(g @ (lin.E[3:] @ dv)) * 1e-3 for g in (lin.toe_gradient(), lin.camber_gradient())]
-    except (KeyError, ValueError, InputError):
+    except InputError:  # no 'rack' row: the mount is held by a stiffness
         note = "no rigidly driven toe-link mount (a compliant [rack] has no travel input)"
         rates = [math.nan, math.nan]
     return [Metric("toe_link_toe_rate", rates[0], "deg/mm",
