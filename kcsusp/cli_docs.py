@@ -43,9 +43,9 @@ EXAMPLES: dict[str, list[tuple[str, str]]] = {
     ],
     "optimize": [
         ("tune the bushing rates of the five-link corner to its toe, camber and wheel-centre targets",
-         "kcsusp optimize models/five_link.toml models/targets/five_link_targets.toml --out optimised"),
+         "kcsusp optimize models/five_link.toml models/five_link_targets.toml --out optimised"),
         ("the same as weighted least squares, without the convergence plot, as JSON",
-         "kcsusp optimize models/five_link.toml models/targets/five_link_targets.toml --method lsq "
+         "kcsusp optimize models/five_link.toml models/five_link_targets.toml --method lsq "
          "--no-plots --json --out optimised_lsq"),
     ],
     "build": [

@@ -2,7 +2,8 @@
 
 The sample models are one set of files: the repository's ``models/`` folder, installed
 as the package data ``kcsusp/models/`` (``pyproject.toml`` maps the one onto the other),
-so a checkout and an installed wheel find the same files.
+so a checkout and an installed wheel find the same files. Targets files for the optimiser
+(``<model>_targets.toml``) sit beside the models; :func:`model_files` tells them apart.
 """
 
 from __future__ import annotations
@@ -32,10 +33,42 @@ def models_dir() -> Path | None:
     return None
 
 
+def is_targets_file(path) -> bool:
+    """Whether the ``.toml`` file ``path`` is a targets file (:mod:`kcsusp.targets`) rather
+    than a model file: its top level has ``[[target]]`` entries and no ``[model]`` block.
+    A file that does not parse as TOML counts as a model file, so that loading it as one
+    names its error."""
+    import tomllib
+
+    try:
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return False
+    return isinstance(raw.get("target"), list) and "model" not in raw
+
+
+def model_files(folder=None) -> list:
+    """The model files of ``folder`` (default: the shipped models' folder), sorted: its
+    ``*.toml`` files except the targets files that sit beside them (:func:`is_targets_file`).
+    Every listing of the shipped models goes through here."""
+    folder = models_dir() if folder is None else Path(folder)
+    if folder is None:
+        return []
+    return [p for p in sorted(folder.glob("*.toml")) if not is_targets_file(p)]
+
+
+def targets_files(folder=None) -> list:
+    """The targets files beside the model files of ``folder`` (default: the shipped
+    models' folder), sorted."""
+    folder = models_dir() if folder is None else Path(folder)
+    if folder is None:
+        return []
+    return [p for p in sorted(folder.glob("*.toml")) if is_targets_file(p)]
+
+
 def shipped_models() -> dict:
     """Shipped model name (file stem) -> path of its hardpoint file."""
-    folder = models_dir()
-    return {} if folder is None else {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    return {p.stem: p for p in model_files()}
 
 
 def model_path(name: str = DEFAULT_MODEL) -> Path:

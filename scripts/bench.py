@@ -234,10 +234,11 @@ def fuzz(n: int, seed: int = 20261216, only: list[str] | None = None):
     thread's CPU time, so that figures from a run sharing the machine stay comparable.
     ``only``: model stems to run (default: all)."""
     from kcsusp import path as P
+    from kcsusp.shipped import model_files
 
     rng = np.random.default_rng(seed)
     W = kcsusp.WheelLoad.from_engineering
-    models = sorted((MODEL.parent).glob("*.toml"))
+    models = model_files(MODEL.parent)
     if only:
         models = [m for m in models if m.stem in only]
     print(f"\nrandom loads: {n} per model and mode (Fx, Fy +-4 kN, Fz -2..12 kN, Mz +-300 N*m, traction "
@@ -360,7 +361,7 @@ def main(argv=None):
     t_sall, s = median_time(lambda: sensitivity(eq5), 1)
     rows.append(("sensitivity: all parameters x every output", t_sall,
                  f"{len(s.parameters)} parameters (geometry: 4 model rebuilds each), {len(s.outputs)} outputs"))
-    targets = MODEL.parent / "targets" / "five_link_targets.toml"
+    targets = MODEL.parent / "five_link_targets.toml"
     problem = optimize.load_targets(targets)
     t_opt, res_o = median_time(lambda: optimize.optimise(comp, problem), 3)
     rows.append(("optimise 24 rates to 5 targets (goal attainment)", t_opt,

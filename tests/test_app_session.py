@@ -136,7 +136,7 @@ def test_targets_are_evaluated_as_the_solver_gives_them(session):
     from kcsusp.app import jobs
     from kcsusp.shipped import models_dir
 
-    problem = jobs.parse_targets((models_dir() / "targets" / "five_link_targets.toml").read_text())
+    problem = jobs.parse_targets((models_dir() / "five_link_targets.toml").read_text())
     rows = {r["output"]: r for r in jobs.evaluate_targets(session, problem)}
     eq = solve(session.suspension("compliant"), load=WheelLoad.from_engineering(fz=5000.0))
     assert rows["toe_deg"]["value"] == pytest.approx(math.degrees(eq.toe), abs=1e-12)

@@ -9,10 +9,11 @@ import pytest
 
 import kcsusp
 import kcsusp.solve as S
+from kcsusp.shipped import model_files
 
 from derivative_checks import random_state
 
-MODELS = sorted((Path(__file__).resolve().parents[1] / "models").glob("*.toml"))
+MODELS = model_files(Path(__file__).resolve().parents[1] / "models")
 
 
 @pytest.mark.parametrize("mode", ["kinematic", "compliant"])

@@ -215,12 +215,11 @@ def test_bodies_from_frames_for_every_template():
     with n distinct points has n - 1 segments (a tree), the knuckle a star from the wheel
     centre; a double wishbone's A-arms are their two arms (the front-rear pivot line, the
     longest side, is not a segment)."""
-    import glob
-
     import kcsusp
     from kcsusp.bodies import KNUCKLE, MOVING, suspension_bodies
+    from kcsusp.shipped import model_files
 
-    for path in sorted(glob.glob(str(FIVE_LINK_TOML.parent / "*.toml"))):
+    for path in model_files(FIVE_LINK_TOML.parent):
         susp = kcsusp.load_model(path, mode="kinematic")
         for body in suspension_bodies(susp).values():
             n = len(body.point_frames)

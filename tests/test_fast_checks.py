@@ -19,11 +19,11 @@ import scipy.linalg as sla
 
 import kcsusp
 from kcsusp import stability as S
-from kcsusp.shipped import models_dir
+from kcsusp.shipped import model_files
 
 
 def _models():
-    return sorted(models_dir().glob("*.toml"))[:4]
+    return model_files()[:4]
 
 
 def test_kkt_inertia_counts_negative_eigenvalues():

@@ -16,10 +16,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from kcsusp.cli import main
+from kcsusp.shipped import model_files
 
 from conftest import ROOT
 
-MODELS = sorted((ROOT / "models").glob("*.toml"))
+MODELS = model_files(ROOT / "models")
 RAW = {p.name: tomllib.loads(p.read_text()) for p in MODELS}
 
 junk = st.one_of(

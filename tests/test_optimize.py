@@ -128,7 +128,7 @@ def test_cli_optimize_on_the_shipped_targets_writes_a_model_kc_accepts(tmp_path,
     ``kcsusp solve`` and ``kcsusp kc`` accept, reproducing the achieved values."""
     from kcsusp.cli import main
 
-    targets = ROOT / "models" / "targets" / "five_link_targets.toml"
+    targets = ROOT / "models" / "five_link_targets.toml"
     code = main(["optimize", str(FIVE_LINK_TOML), str(targets), "--out", str(tmp_path), "--json"])
     d = json.loads(capsys.readouterr().out)
     assert code == 0 and d["converged"], d["message"]
@@ -225,3 +225,38 @@ def test_hardpoint_offset_bounds_hold_and_mixed_ties_are_refused(kinematic, comp
         "tie": [["spring.rate", "hardpoints.tierod_inner.z"]]}})
     with pytest.raises(kcsusp.errors.InputError, match="mixes factors .* and lengths .*hardpoint coordinates"):
         O.optimise({"kinematic": kinematic, "compliant": compliant}, prob)
+
+
+def test_a_targets_file_beside_the_models_is_told_apart_and_used(tmp_path, capsys):
+    """The shipped targets file sits in models/ beside the model files: it is a targets
+    file (``[[target]]``, no ``[model]``) and no listing of the models holds it, whatever its
+    name; a file that does not parse stays a model file (loading it names its error);
+    ``kcsusp kc MODEL --targets`` reads it from there."""
+    import shutil
+
+    from kcsusp.cli import main
+    from kcsusp.shipped import is_targets_file, model_files, shipped_models, targets_files
+
+    shipped = ROOT / "models" / "five_link_targets.toml"
+    assert is_targets_file(shipped) and not is_targets_file(FIVE_LINK_TOML)
+    assert shipped not in model_files(ROOT / "models") and FIVE_LINK_TOML in model_files(ROOT / "models")
+    assert targets_files(ROOT / "models") == [shipped]
+    assert "five_link_targets" not in shipped_models()
+    assert main(["models"]) == 0
+    assert "five_link_targets" not in capsys.readouterr().out
+    folder = tmp_path / "models"
+    folder.mkdir()
+    shutil.copy(FIVE_LINK_TOML, folder / "a.toml")
+    shutil.copy(shipped, folder / "goals.toml")  # the rule reads the content, not the name
+    (folder / "broken.toml").write_text("[[target]\n")
+    (folder / "b_targets.toml").write_text((folder / "a.toml").read_text())  # a model, whatever its name
+    assert [p.name for p in model_files(folder)] == ["a.toml", "b_targets.toml", "broken.toml"]
+    assert [p.name for p in targets_files(folder)] == ["goals.toml"]
+    out = tmp_path / "kc"
+    assert main(["kc", str(FIVE_LINK_TOML), "--targets", str(shipped), "--tests", "bounce", "--no-plots",
+                 "--quiet", "--out", str(out)]) == 0
+    import pandas as pd
+
+    m = pd.read_csv(out / "metrics.csv")
+    rows = m[m.test == "targets"]
+    assert sorted(rows.metric) == sorted(OUTPUTS)

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT
+from kcsusp.shipped import model_files
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +67,7 @@ def test_installed_wheel_runs_the_default_model(wheel, tmp_path):
     listing = run("models")
     assert listing.returncode == 0, listing.stderr
     assert str(target / "kcsusp" / "models" / "five_link.toml") in listing.stdout
-    assert len(listing.stdout.strip().splitlines()) == len(list((ROOT / "models").glob("*.toml")))
+    assert len(listing.stdout.strip().splitlines()) == len(model_files(ROOT / "models"))
     report = run("kc", "--tests", "bounce", "--no-plots", "--quiet", "--out", "r")
     assert report.returncode == 0, report.stderr
     assert str(target / "kcsusp" / "models" / "five_link.toml") in report.stdout

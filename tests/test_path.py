@@ -11,6 +11,7 @@ import pytest
 
 import kcsusp
 from kcsusp.solve import SolveOptions, solve
+from kcsusp.shipped import model_files
 
 from conftest import FIVE_LINK_TOML, ROOT
 
@@ -325,7 +326,7 @@ def test_trust_region_fallback_when_newton_fails(kinematic, monkeypatch):
     _pose_close(res, ref)
 
 
-SHIPPED = sorted((ROOT / "models").glob("*.toml"))
+SHIPPED = model_files(ROOT / "models")
 
 
 @pytest.mark.parametrize("model", SHIPPED, ids=[p.stem for p in SHIPPED])

@@ -14,12 +14,13 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 import kcsusp
 from kcsusp import path as P
 from kcsusp.solve import solve
+from kcsusp.shipped import model_files
 
 from balance import assert_balanced
 from conftest import ROOT
 
 W = kcsusp.WheelLoad.from_engineering
-MODELS = sorted((ROOT / "models").glob("*.toml"))
+MODELS = model_files(ROOT / "models")
 _CACHE = {}
 FLAGGED = ("fold", "lock-up", "unstable", "no-convergence")
 

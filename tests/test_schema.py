@@ -9,7 +9,7 @@ import pytest
 
 from kcsusp import schema
 from kcsusp.cli import main
-from kcsusp.shipped import STARTERS, shipped_models, starter_text
+from kcsusp.shipped import STARTERS, model_files, shipped_models, starter_text
 from kcsusp.topologies import TEMPLATES
 
 from conftest import ROOT
@@ -73,6 +73,6 @@ def test_new_refuses_to_overwrite(capsys, tmp_path):
 def test_models_lists_every_shipped_file(capsys):
     assert main(["models"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert [l.split()[0] for l in lines] == sorted(p.stem for p in (ROOT / "models").glob("*.toml"))
+    assert [l.split()[0] for l in lines] == [p.stem for p in model_files(ROOT / "models")]
     assert main(["models", "--path", "macpherson"]) == 0
     assert capsys.readouterr().out.strip() == str(ROOT / "models" / "macpherson.toml")

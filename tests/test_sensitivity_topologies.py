@@ -43,9 +43,10 @@ import pytest
 import kcsusp
 from kcsusp import sensitivity as S
 from kcsusp.solve import SolveOptions, solve
+from kcsusp.shipped import model_files
 from tests.conftest import ROOT
 
-MODELS = sorted((ROOT / "models").glob("*.toml"))
+MODELS = model_files(ROOT / "models")
 TIGHT = SolveOptions(tolerance=1e-12)
 W = kcsusp.WheelLoad.from_engineering
 TOL = 1e-5  # relative error of a checked entry

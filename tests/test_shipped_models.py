@@ -30,9 +30,10 @@ import kcsusp
 from kcsusp import rig
 from kcsusp.clearance import SPRING, TYRE, collision_bodies, pair_distances, sweep
 from kcsusp.solve import sweep_wheel_travel
+from kcsusp.shipped import model_files
 
 ROOT = Path(__file__).resolve().parents[1]
-MODELS = sorted((ROOT / "models").glob("*.toml"))
+MODELS = model_files(ROOT / "models")
 #: replicas of another tool's model, rates kept as published (their headers say so)
 PEER_DATA = {"double_wishbone_chrono"}
 RATED = [p for p in MODELS if p.stem not in PEER_DATA]

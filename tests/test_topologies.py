@@ -11,6 +11,7 @@ import pytest
 import kcsusp
 from kcsusp.linearize import Linearization
 from kcsusp.model import design_constraint_jacobian, mobility
+from kcsusp.shipped import model_files
 from kcsusp.solve import solve, sweep_wheel_travel
 
 from geometries import PARALLELOGRAM
@@ -226,7 +227,7 @@ def test_shipped_urdfs_equal_regeneration():
     from kcsusp.topologies import build_urdf
     from urdf_compare import assert_same_model
 
-    names = sorted(p.stem for p in MODELS.glob("*.toml"))
+    names = [p.stem for p in model_files(MODELS)]
     assert names == sorted(p.stem for p in (MODELS / "urdf").glob("*.urdf"))
     for name in names:
         assert_same_model((MODELS / "urdf" / f"{name}.urdf").read_text(),

@@ -760,7 +760,7 @@ class Page:
 
         folder = models_dir()
         stem = self.session.path.stem if self.session.path else ""
-        cand = folder / "targets" / f"{stem}_targets.toml" if folder else None
+        cand = folder / f"{stem}_targets.toml" if folder else None
         if cand is not None and cand.is_file():
             self.targets_text.value = cand.read_text()
         elif not self.targets_text.value:
