@@ -3,8 +3,8 @@ with exact gradients.
 
 Methods (scipy SLSQP, in log-rates ``x = ln(k / k_initial)`` so rates stay positive and
 every variable has the same scale, the same for a stop's force factor and a table's ordinate
-factor; hardpoint coordinates and stop gaps as offsets ``x`` [mm] from the file's value, a
-gap never below 0):
+factor; hardpoint coordinates, stop gaps and the wheel radius as offsets ``x`` [mm] from the
+file's value, a gap never below 0; bushing orientation angles as offsets ``x`` [deg]):
 
 - ``goal`` -- Gembicki's goal attainment: minimise ``gamma`` subject to, per target,
   ``|F_i(x) - goal_i| <= w_i gamma`` (two-sided, so a reachable goal is met rather than
@@ -23,8 +23,9 @@ last accepted iterate inside a box of half the distance to the rejected point (a
 widened again when a run ends on its edge), so the optimiser backs off the fold.
 
 Variants are the file's :class:`~kcsusp.model.Suspension` with new rates
-(:func:`kcsusp.sensitivity.with_rates`): the file is read once. With hardpoint variables
-each iterate's model is rebuilt from the file's hardpoint spec with the moved points and
+(:func:`kcsusp.sensitivity.with_rates`): the file is read once. With geometric variables
+(hardpoint coordinates, bushing orientation angles, the wheel radius) each iterate's model is
+rebuilt from the file's hardpoint spec with the moved points, turned bushings, new radius and
 the new rates (:class:`_Builder`).
 """
 
@@ -42,13 +43,18 @@ from pathlib import Path
 import numpy as np
 
 from . import sensitivity as sens_mod
-from .conventions import MIRROR
+from .conventions import MIRROR, mirror_rotation, rotation_zyx
 from .errors import InputError
 from .loads import WheelLoad
 from .targets import LOAD_KEYS, Problem, Target, Variables, load_targets, targets_from_dict  # noqa: F401
-from .variants import parameters, with_rates
+from .variants import _file_rotation, _zyx_angles, parameters, with_rates
 
 METHODS = ("goal", "lsq")
+#: parameter kinds that move the frames the model is built from (each iterate rebuilds it)
+GEOMETRIC = ("hardpoints", "orientation", "wheel")
+#: [deg] the range of each ZYX orientation angle's bounds: yaw and roll within a turn, pitch
+#: short of +/-90 deg, where the ZYX angles of a frame stop being unique
+ANGLE_LIMITS = {"z": (-180.0, 180.0), "y": (-89.0, 89.0), "x": (-180.0, 180.0)}
 
 
 # ---------------------------------------------------------------------- result
@@ -74,6 +80,11 @@ class OptimisationResult:
     hardpoints: dict = field(default_factory=dict)
     #: nonlinear parameter name -> its optimised value [SI: a stop's gap in m; factors]
     nonlinear: dict = field(default_factory=dict)
+    #: bushing name -> its optimised frame rotation (bushing frame -> global, this side),
+    #: when any of its orientation angles is a variable
+    orientations: dict = field(default_factory=dict)
+    #: [m] the optimised wheel radius, when it is a variable
+    wheel_radius: float | None = None
 
     def targets_table(self):
         import pandas as pd
@@ -124,12 +135,10 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     if missing:
         raise InputError(f"targets need the model in {', '.join(sorted(missing))} mode")
     base = susp_by_mode.get("compliant") or next(iter(susp_by_mode.values()))
-    spec0 = None
-    if any(pat.startswith("hardpoints") for pat in problem.variables.include):
-        spec0 = sens_mod.model_spec(base)
+    spec0 = sens_mod.model_spec(base) if _geometric_kinds(problem.variables.include) else None
     params, groups, x_lo, x_hi = _variables(base, problem.variables, spec0)
     linear = [_is_offset(params[g[0]]) for g in groups]
-    builder = _Builder(susp_by_mode, spec0, params) if any(p.kind == "hardpoints" for p in params) else None
+    builder = _Builder(susp_by_mode, spec0, params) if any(p.kind in GEOMETRIC for p in params) else None
     targets = problem.targets
     cases = {}
     for i, t in enumerate(targets):
@@ -143,11 +152,13 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     units = {}
 
     def rates_at(x):
-        """Parameter values [SI] at ``x``: rates k0 exp(x_g), coordinates c0 + x_g mm."""
+        """Parameter values [SI] at ``x``: rates k0 exp(x_g), offsets (coordinates, gaps,
+        the wheel radius [mm], angles [deg]) c0 + x_g in the parameter's unit."""
         values = [p.si_value for p in params]
         for g, members in enumerate(groups):
             for m in members:
-                values[m] = params[m].si_value + 1e-3 * x[g] if linear[g] else params[m].si_value * math.exp(x[g])
+                p = params[m]
+                values[m] = p.si_value + p.si_per_unit * x[g] if linear[g] else p.si_value * math.exp(x[g])
         return values
 
     def evaluate(x):
@@ -160,8 +171,9 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
             F, G = _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units, solve_options,
                              builder)
             # chain rule to the group variables: log-rates dF/dx_g = sum_members dF/dk * k,
-            # coordinate offsets [mm] dF/dx_g = sum_members dF/dc * 1e-3
-            Gx = (np.column_stack([G[:, m] @ (np.full(len(m), 1e-3) if linear[g] else np.asarray(values)[m])
+            # offsets [mm, deg] dF/dx_g = sum_members dF/dc * (SI per unit)
+            per_unit = np.array([p.si_per_unit for p in params])
+            Gx = (np.column_stack([G[:, m] @ (per_unit[m] if linear[g] else np.asarray(values)[m])
                                    for g, m in enumerate(groups)]) if groups else np.zeros((len(F), 0)))
             out = (True, F, Gx)
         except _Rejected as exc:
@@ -308,6 +320,12 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     rate_params = [(p, v) for p, v in zip(params, values) if p.kind in ("bushings", "spring")]
     rates = _rates_dict(base, [p for p, _ in rate_params], [v for _, v in rate_params])
     hardpoints = _hardpoints_dict(spec0, params, values) if builder is not None else {}
+    orientations, wheel_radius = {}, None
+    if builder is not None:
+        final_spec = builder.spec(values)
+        orientations = {p.target[0]: final_spec.bushings[p.target[0]].rotation for p in params
+                        if p.kind == "orientation"}
+        wheel_radius = final_spec.wheel.radius if any(p.kind == "wheel" for p in params) else None
     elapsed = time.perf_counter() - t0
     t_rows, unmet = _target_rows(targets, F0, F_best, units)
     v_rows = _variable_rows(params, groups, values, x_best, x_lo, x_hi, linear)
@@ -322,7 +340,8 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
     final = _with_nonlinear(final, nonlinear)
     return OptimisationResult(converged, message, method, t_rows, v_rows, history,
                               final, rates, elapsed, counters["iterations"],
-                              counters["evaluations"], counters["rejected"], hardpoints, nonlinear)
+                              counters["evaluations"], counters["rejected"], hardpoints, nonlinear,
+                              orientations, wheel_radius)
 
 
 def _target_rows(targets, F0, F_best, units):
@@ -373,12 +392,30 @@ def _metric_names(susp_by_mode, targets) -> set:
     return names
 
 
+def _geometric_kinds(include) -> tuple:
+    """The geometric parameter kinds the ``include`` patterns name: hardpoint coordinates
+    (``hardpoints.*``), bushing orientation angles (a pattern naming ``orientation_zyx``) and
+    the wheel radius (``wheel.*``). A pattern such as ``bushings.<name>.*`` means that
+    bushing's rates and table factors, not its orientation."""
+    kinds = []
+    if any(pat.startswith("hardpoints") for pat in include):
+        kinds.append("hardpoints")
+    if any("orientation" in pat for pat in include):
+        kinds.append("orientation")
+    if any(pat.startswith("wheel") for pat in include):
+        kinds.append("wheel")
+    return tuple(kinds)
+
+
 def _variables(susp, v: Variables, spec=None):
     """Parameters, tie groups (lists of parameter indices), bounds per group: log-rates for
-    rates and factors, offsets [mm] for hardpoint coordinates (those need the model's
-    ``spec``) and stop gaps."""
-    kinds = ("bushings", "spring", "nonlinear") + (("hardpoints",) if spec is not None else ())
-    allp = parameters(susp, kinds=kinds, spec=spec)
+    rates and factors, offsets [mm] for hardpoint coordinates, stop gaps and the wheel
+    radius, offsets [deg] for orientation angles (the geometric ones need the model's
+    ``spec``, read from its file when not given)."""
+    geometric = _geometric_kinds(v.include)
+    if geometric and spec is None:
+        spec = sens_mod.model_spec(susp)
+    allp = parameters(susp, kinds=("bushings", "spring", "nonlinear") + geometric, spec=spec)
     names = [p.name for p in allp]
     chosen = [p for p in allp if any(fnmatch.fnmatchcase(p.name, pat) for pat in v.include)
               and not any(fnmatch.fnmatchcase(p.name, pat) for pat in v.exclude)]
@@ -386,8 +423,9 @@ def _variables(susp, v: Variables, spec=None):
         if not any(fnmatch.fnmatchcase(n, pat) for n in names):
             raise InputError(f"[variables].include: no variable matches {pat!r} (rates: "
                              "bushings.<name>.k_trans|k_rot.x|y|z, spring.rate; hardpoint coordinates: "
-                             "hardpoints.<name>.x|y|z; stops and tables: stops.<name>.factor|gap, "
-                             "bushings.<name>.scale_<dir>, spring.scale)")
+                             "hardpoints.<name>.x|y|z; bushing orientation angles: "
+                             "bushings.<name>.orientation_zyx.z|y|x; wheel.radius; stops and tables: "
+                             "stops.<name>.factor|gap, bushings.<name>.scale_<dir>, spring.scale)")
     if not chosen:
         raise InputError("[variables]: no variable is left to optimise")
     index = {p.name: i for i, p in enumerate(chosen)}
@@ -407,14 +445,14 @@ def _variables(susp, v: Variables, spec=None):
         if len(coords) > 1:
             raise InputError(f"[variables].tie: group {[chosen[m].name for m in members]} mixes factors (rates, "
                              "table factors) and lengths (hardpoint coordinates, stop gaps)")
+        if coords == {True} and len({chosen[m].unit for m in members}) > 1:
+            raise InputError(f"[variables].tie: group {[chosen[m].name for m in members]} mixes angles [deg] "
+                             "and lengths [mm]: a tie moves its members by one common offset")
         lo, hi = -math.inf, math.inf
         for m in members:
             p = chosen[m]
-            if _is_offset(p):  # x = offset from the initial coordinate or gap [mm]
-                a, b = v.offset
-                for pat, (alo, ahi) in v.absolute.items():
-                    if fnmatch.fnmatchcase(p.name, pat):
-                        a, b = alo - p.value, ahi - p.value
+            if _is_offset(p):  # x = offset from the initial coordinate, gap, radius [mm] or angle [deg]
+                a, b = _offset_bounds(p, v)
                 if p.kind == "nonlinear":  # a gap stays open or closes, never overlaps
                     a = max(a, -p.value)
             else:
@@ -434,19 +472,26 @@ def _variables(susp, v: Variables, spec=None):
 
 
 class _Builder:
-    """Models of the file with moved hardpoints and new rates, rebuilt from its hardpoint
-    spec (one build per mode and parameter vector; the last ones kept)."""
+    """Models of the file with moved hardpoints, turned bushings, a new wheel radius and new
+    rates, rebuilt from its hardpoint spec (one build per mode and parameter vector; the
+    last ones kept)."""
 
     def __init__(self, susp_by_mode, spec0, params):
         self.susp_by_mode, self.spec0, self.params = susp_by_mode, spec0, params
         self._cache = {}
 
     def spec(self, values):
-        """The spec with every variable at ``values`` [SI]."""
+        """The spec with every variable at ``values`` [SI; angles in rad]."""
         s0 = self.spec0
-        hp, bushings, spring = dict(s0.hardpoints), dict(s0.bushings), s0.spring
+        hp, bushings, spring, wheel = dict(s0.hardpoints), dict(s0.bushings), s0.spring, s0.wheel
+        angles = {}  # bushing -> its ZYX angles [rad] as the file gives them (left side)
         for p, v in zip(self.params, values):
-            if p.kind == "hardpoints":
+            if p.kind == "orientation":
+                name, i = p.target
+                angles.setdefault(name, _zyx_angles(_file_rotation(s0.bushings[name].rotation, s0.side)))[i] = v
+            elif p.kind == "wheel":
+                wheel = dataclasses.replace(wheel, radius=v)
+            elif p.kind == "hardpoints":
                 name, i = p.target
                 c = np.array(hp[name], float)
                 c[i] = v
@@ -459,7 +504,10 @@ class _Builder:
                 bushings[name] = dataclasses.replace(b, **{what: k})
             elif p.kind == "spring":
                 spring = dataclasses.replace(spring, rate=v)
-        return dataclasses.replace(s0, hardpoints=hp, bushings=bushings, spring=spring)
+        for name, a in angles.items():
+            R = rotation_zyx(a)
+            bushings[name] = dataclasses.replace(bushings[name], rotation=mirror_rotation(R) if s0.side == "right" else R)
+        return dataclasses.replace(s0, hardpoints=hp, bushings=bushings, spring=spring, wheel=wheel)
 
     def model(self, mode, values):
         from .model import suspension_from_urdf
@@ -479,9 +527,39 @@ class _Builder:
         return self._cache[(mode, np.asarray(values, float).tobytes())][1]
 
 
+def _offset_bounds(p, v: Variables) -> tuple:
+    """``(lo, hi)`` of the offset [the parameter's unit] of an offset variable: the absolute
+    bound of the last pattern that names it, else the hardpoint offset ``bounds.offset``
+    [mm] of a coordinate or gap. An orientation angle [deg] and the wheel radius [mm] need an
+    absolute bound (a relative factor on an angle of 0 deg, or on a radius, is no bound);
+    an angle's bound lies inside :data:`ANGLE_LIMITS`."""
+    bound = None
+    for pat, b in v.absolute.items():
+        if fnmatch.fnmatchcase(p.name, pat):
+            bound = b
+    if bound is None:
+        if p.kind in ("orientation", "wheel"):
+            raise InputError(f"[variables].bounds: {p.name} needs an absolute bound in {p.unit}, e.g. "
+                             f"\"{p.name}\" = [{p.value - 5.0:g}, {p.value + 5.0:g}] (relative bounds and the "
+                             "hardpoint offset do not apply to " + ("an angle)" if p.kind == "orientation"
+                                                                    else "the wheel radius)"))
+        return v.offset
+    lo, hi = bound
+    if p.kind == "orientation":
+        amin, amax = ANGLE_LIMITS[p.name[-1]]
+        if lo < amin or hi > amax:
+            raise InputError(f"[variables].bounds: {p.name} = [{lo:g}, {hi:g}] deg must lie within "
+                             f"[{amin:g}, {amax:g}] deg" + (" (the ZYX angles of a frame are not unique at a pitch "
+                                                            "of +/-90 deg)" if p.name.endswith(".y") else ""))
+    if p.kind == "wheel" and lo <= 0:
+        raise InputError(f"[variables].bounds: {p.name} = [{lo:g}, {hi:g}] mm must be positive")
+    return lo - p.value, hi - p.value
+
+
 def _is_offset(p) -> bool:
-    """A variable moved by an offset [mm] (hardpoint coordinates, stop gaps), not a factor."""
-    return p.kind == "hardpoints" or (p.kind == "nonlinear" and p.name.endswith(".gap"))
+    """A variable moved by an offset [mm or deg] (hardpoint coordinates, stop gaps, the
+    wheel radius, orientation angles), not a factor."""
+    return p.kind in GEOMETRIC or (p.kind == "nonlinear" and p.name.endswith(".gap"))
 
 
 def _is_table_scale(p) -> bool:
@@ -543,7 +621,8 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
     for (mode, _), idx in cases.items():
         base = susp_by_mode[mode]
         present = {p.name for p in parameters(base, kinds=("nonlinear",))}
-        own = [j for j, p in enumerate(params) if (mode == "compliant" or p.kind != "bushings")
+        # a kinematic model's bushings are rigid joints: their rates and orientations do not act
+        own = [j for j, p in enumerate(params) if (mode == "compliant" or p.kind not in ("bushings", "orientation"))
                and (p.kind != "nonlinear" or p.name in present)]
         spec = None
         if builder is not None:
@@ -561,7 +640,7 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         outs = sorted({targets[i].output for i in idx if targets[i].output not in metric_names})
         use_metrics = any(targets[i].output in metric_names for i in idx)
         own_params = [params[j] for j in own]
-        kinds = ("bushings", "spring", "nonlinear") + (("hardpoints",) if spec is not None else ())
+        kinds = ("bushings", "spring", "nonlinear") + (GEOMETRIC if spec is not None else ())
         s = sens_mod.sensitivity(eq, params=[p for p in parameters(susp, kinds=kinds, spec=spec)
                                              if p.name in {q.name for q in own_params}],
                                  outputs=outs if outs else [], metrics=use_metrics, spec=spec)
@@ -587,8 +666,11 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
 # ---------------------------------------------------------------------- writing
 
 def write_model(result: OptimisationResult, model_path, out_path, *, note: str = "") -> Path:
-    """The model's hardpoint file with the optimised rates written in (the file's own units,
-    comments kept), checked by reading it back."""
+    """The model's hardpoint file with the optimised rates, hardpoints, orientations, wheel
+    radius, stops and tables written in (the file's own units, comments kept), checked by
+    reading it back. A bushing's orientation is written in the form its file gives it:
+    ``orientation_zyx`` angles (added when the file leaves them at their default), or the
+    ``z_axis`` and ``x_axis`` of its frame when the file gives ``z_axis``."""
     from .spec import load_spec
     from .units import UnitSystem
 
@@ -603,6 +685,8 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
     tables = _nonlinear_edits(result.nonlinear)
     stop_index = -1
     stop_names = [s.get("name", f"{s['kind']}_stop") for s in raw.get("stops", [])]
+    vectors = _orientation_edits(result, raw, units)  # section -> {key: value text}
+    headers = {}  # section -> index of its header line
     for k, line in enumerate(lines):
         if re.match(r"\s*\[\[\s*stops\s*\]\]\s*(#.*)?$", line):
             stop_index += 1
@@ -611,7 +695,20 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
         m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
         if m:
             section = m.group(1).strip()
+            headers.setdefault(section, k)
             continue
+        if section in vectors:
+            m = re.match(r"(\s*)(orientation_zyx|z_axis|x_axis)(\s*=\s*)(\[[^\]]*\])(.*)$", line)
+            if m and m.group(2) in vectors[section]:
+                lines[k] = f"{m.group(1)}{m.group(2)}{m.group(3)}{vectors[section][m.group(2)]}{m.group(5)}"
+                done.add((section, m.group(2)))
+                continue
+        if section == "wheel" and result.wheel_radius is not None:
+            m = re.match(r"(\s*)(radius)(\s*=\s*)([-+0-9.eE_]+)(.*)$", line)
+            if m:
+                lines[k] = f"{m.group(1)}radius{m.group(3)}{result.wheel_radius / units.length:.12g}{m.group(5)}"
+                done.add(("wheel", "radius"))
+                continue
         if section is not None and section in tables:
             m = re.match(r"(\s*)([A-Za-z_]+)(\s*=\s*)(.*?)(\s*#.*)?$", line)
             if m and m.group(2) in tables[section]:
@@ -642,7 +739,17 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
             continue
         lines[k] = f"{m.group(1)}{key}{m.group(3)}{new}{m.group(5)}"
         done.add((section, key))
+    # an orientation key the file leaves at its default (orientation_zyx, or x_axis beside a
+    # z_axis) goes in right under its bushing's header
+    for sec in sorted(vectors, key=lambda sec: -headers.get(sec, -1)):
+        absent = [key for key in vectors[sec] if (sec, key) not in done and key != "z_axis"]
+        if sec in headers and absent:
+            lines[headers[sec] + 1:headers[sec] + 1] = [f"{key} = {vectors[sec][key]}" for key in absent]
+            done.update((sec, key) for key in absent)
     missing = [f"{sec}.{key}" for sec, keys in tables.items() for key in keys if (sec, key) not in done]
+    missing += [f"{sec}.{key}" for sec, keys in vectors.items() for key in keys if (sec, key) not in done]
+    if result.wheel_radius is not None and ("wheel", "radius") not in done:
+        missing.append("wheel.radius")
     if "spring.table" in missing and "table" not in raw.get("spring", {}):
         raise InputError(f"could not write spring.scale into {out_path}: the spring has no table whose ordinates "
                          "it could scale (a helper spring's curve has no file value for its factor)")
@@ -650,6 +757,8 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
         raise InputError(f"could not write {', '.join(missing)} into {out_path}: the model file gives them in a "
                          "layout this writer does not edit (key = value on one line)")
     what = ", ".join(w for w, on in (("rates", bool(result.rates)), ("hardpoints", bool(result.hardpoints)),
+                                     ("bushing orientations", bool(result.orientations)),
+                                     ("wheel radius", result.wheel_radius is not None),
                                      ("stops and tables", bool(result.nonlinear))) if on).capitalize() or "Rates"
     header = f"# {what} optimised by kcsusp optimize{(': ' + note) if note else ''}"
     out_path.write_text(header + "\n" + "\n".join(lines) + "\n")
@@ -658,6 +767,14 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
         if name not in spec.hardpoints or not np.allclose(spec.hardpoints[name], c, rtol=0, atol=1e-9):
             raise InputError(f"could not write the optimised hardpoint '{name}' into {out_path}: the model file "
                              "gives it in a layout this writer does not edit (name = [x, y, z] on one line)")
+    for name, R in result.orientations.items():
+        b = spec.bushings.get(name)
+        if b is None or not np.allclose(b.rotation, R, rtol=0, atol=1e-10):
+            raise InputError(f"could not write the optimised orientation of bushing '{name}' into {out_path}: the "
+                             "model file gives it in a layout this writer does not edit (one key = [a, b, c] per line)")
+    if result.wheel_radius is not None and not math.isclose(spec.wheel.radius, result.wheel_radius, rel_tol=1e-10):
+        raise InputError(f"could not write the optimised wheel radius into {out_path}: the model file gives it in a "
+                         "layout this writer does not edit (radius = value on one line)")
     for name, r in result.rates.items():
         if name == "spring":
             ok = math.isclose(spec.spring.rate, r, rel_tol=1e-5)
@@ -670,6 +787,22 @@ def write_model(result: OptimisationResult, model_path, out_path, *, note: str =
     if result.nonlinear:
         _check_nonlinear_written(result, out_path)
     return out_path
+
+
+def _orientation_edits(result, raw, units) -> dict:
+    """``{"bushings.<name>": {key: value text}}`` of the optimised orientations, in the form
+    the file gives each (left side, the file's angle unit): ZYX angles, or the frame's z and
+    x axes when the file gives ``z_axis``."""
+    out = {}
+    vec = lambda v: "[" + ", ".join(f"{float(c) + 0.0:.12g}" for c in v) + "]"  # noqa: E731 (+0.0: no "-0")
+    for name, R in result.orientations.items():
+        R = _file_rotation(np.asarray(R, float), result.suspension.side)
+        given = raw.get("bushings", {}).get(name, {})
+        if "z_axis" in given:
+            out[f"bushings.{name}"] = {"z_axis": vec(R[:, 2]), "x_axis": vec(R[:, 0])}
+        else:
+            out[f"bushings.{name}"] = {"orientation_zyx": vec(_zyx_angles(R) / units.angle)}
+    return out
 
 
 def _curve_samples(e) -> np.ndarray:

@@ -2,7 +2,8 @@
 
 Every field is documented in docs/sensitivity.md. Loads in N and N*m at the contact point
 (traction at the wheel centre), rack and wheel travel in mm; goals, weights, bands and
-tolerances in the output's unit; absolute bounds in the rate's unit (N/mm, N*mm/rad).
+tolerances in the output's unit; absolute bounds in the parameter's unit (N/mm, N*mm/rad;
+mm for hardpoint coordinates, stop gaps and the wheel radius; deg for orientation angles).
 """
 
 from __future__ import annotations
@@ -56,12 +57,13 @@ class Target:
 
 @dataclass(frozen=True)
 class Variables:
-    """Which rates, hardpoint coordinates and nonlinear parameters move: ``include`` /
-    ``exclude`` patterns over parameter names, bounds (rates and factors: relative factors on
-    the initial value; hardpoint coordinates and stop gaps: an ``offset`` [mm] from the
-    initial value, a gap never below 0; any: absolute [lo, hi] per pattern in the
-    parameter's unit) and ties (each group of rates or factors moves by one common factor,
-    each group of coordinates or gaps by one common offset)."""
+    """Which rates, hardpoint coordinates, orientation angles, the wheel radius and nonlinear
+    parameters move: ``include`` / ``exclude`` patterns over parameter names, bounds (rates
+    and factors: relative factors on the initial value; hardpoint coordinates and stop gaps:
+    an ``offset`` [mm] from the initial value, a gap never below 0; orientation angles [deg]
+    and the wheel radius [mm]: an absolute bound only; any: absolute [lo, hi] per pattern in
+    the parameter's unit) and ties (each group of rates or factors moves by one common
+    factor, each group of coordinates, gaps or angles by one common offset)."""
 
     include: tuple = ("bushings.*.k_trans.*", "bushings.*.k_rot.*")
     exclude: tuple = ()
@@ -170,6 +172,12 @@ def targets_from_dict(raw: dict, *, source: str | None = None) -> Problem:
                 raise ModelFileError(f"[variables].bounds.offset [mm] must satisfy lo <= 0 <= hi, got [{lo}, {hi}]",
                                      source=source)
             offset = (lo, hi)
+            continue
+        if "orientation_zyx" in key:  # an angle [deg]: any sign (its range is checked per angle)
+            if not lo <= hi:
+                raise ModelFileError(f"[variables].bounds.{key} must satisfy lo <= hi, got [{lo}, {hi}]",
+                                     source=source)
+            absolute[key] = (lo, hi)
             continue
         if key.startswith("hardpoints.") or key.endswith(".gap"):
             low = 0.0 if key.endswith(".gap") else -math.inf  # a stop's gap [mm] cannot be negative
