@@ -86,14 +86,15 @@ def _parser() -> argparse.ArgumentParser:
                     help="print one JSON object: outputs, parameters, derivatives[i][j], normalised[i][j]")
     se.set_defaults(func=_cmd_sensitivity)
 
-    op = sub.add_parser("optimize", help="tune bushing and spring rates, hardpoints, stops and tables to K&C targets "
-                                         "(goal attainment)",
-                        description="Optimise the bushing and spring rates (and hardpoint coordinates, stop gaps and "
+    op = sub.add_parser("optimize", help="tune bushing and spring rates, hardpoints, bushing orientations, the wheel "
+                                         "radius, stops and tables to K&C targets (goal attainment)",
+                        description="Optimise the bushing and spring rates (and hardpoint coordinates, bushing "
+                                    "orientation angles, the wheel radius, stop gaps and "
                                     "factors and table factors, when the targets file includes them) of a hardpoint "
                                     "file to meet the "
                                     "targets of a TOML file (see docs/sensitivity.md): Gembicki goal attainment "
                                     "(default) or weighted least squares, SLSQP in log-rates and log-factors (mm "
-                                    "offsets for coordinates and gaps) with exact "
+                                    "offsets for coordinates, gaps and the radius, deg offsets for angles) with exact "
                                     "gradients; every iterate a converged equilibrium. Writes the target and "
                                     "variable tables, the convergence history and the optimised model (hardpoint "
                                     "file and URDF) to --out. Exit 0 every target met, 2 not all met, 1 bad input.")

@@ -624,15 +624,24 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         # a kinematic model's bushings are rigid joints: their rates and orientations do not act
         own = [j for j, p in enumerate(params) if (mode == "compliant" or p.kind not in ("bushings", "orientation"))
                and (p.kind != "nonlinear" or p.name in present)]
-        spec = None
+        spec = rebuild = None
+        nonlinear = {params[j].name: values[j] for j in own if params[j].kind == "nonlinear"}
         if builder is not None:
             susp = builder.model(mode, values)
             spec = builder.spec_of(mode, values)
+            index = {p.name: j for j, p in enumerate(params)}
+
+            def rebuild(p, v, mode=mode, nonlinear=nonlinear):
+                """This iterate's variant (rates, geometry, stops and tables) with the
+                geometric parameter ``p`` at ``v`` [SI]: the geometric partials' models."""
+                moved = list(values)
+                moved[index[p.name]] = v
+                return _with_nonlinear(builder.model(mode, moved), nonlinear)
         else:
             rated = [j for j in own if params[j].kind in ("bushings", "spring")]
             rates = _rates_dict(base, [params[j] for j in rated], [values[j] for j in rated])
             susp = with_rates(base, rates)
-        susp = _with_nonlinear(susp, {params[j].name: values[j] for j in own if params[j].kind == "nonlinear"})
+        susp = _with_nonlinear(susp, nonlinear)
         load, rack, travel = _inputs(targets[idx[0]].load)
         eq = solve(susp, load=load, rack_travel=rack, wheel_travel=travel, options=solve_options)
         if not eq.converged:
@@ -643,7 +652,7 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
         kinds = ("bushings", "spring", "nonlinear") + (GEOMETRIC if spec is not None else ())
         s = sens_mod.sensitivity(eq, params=[p for p in parameters(susp, kinds=kinds, spec=spec)
                                              if p.name in {q.name for q in own_params}],
-                                 outputs=outs if outs else [], metrics=use_metrics, spec=spec)
+                                 outputs=outs if outs else [], metrics=use_metrics, spec=spec, rebuild=rebuild)
         names = [nm for nm, _ in s.outputs]
         col = {p.name: k for k, p in enumerate(s.parameters)}
         for i in idx:

@@ -334,23 +334,41 @@ def _rate_partials(eq, params) -> np.ndarray:
     return out
 
 
-def _geometry_partials(eq, params, spec):
+def _geometry_partials(eq, params, spec, rebuild=None):
     """Central differences of ``[r; phi]`` at fixed ``(q, lambda)`` on rebuilt models at
     +/- ``h`` and +/- ``h/2``, Richardson-extrapolated (truncation O(h^4)); returns the
-    partials and, per parameter, the models of both steps (kept for the output derivatives)."""
+    partials and, per parameter, the models of both steps (kept for the output derivatives).
+    ``rebuild(p, value_si)``: the model with ``p`` at ``value_si`` (default: rebuilt from
+    ``spec``)."""
+    if rebuild is None:
+        rebuild = lambda p, v: with_geometry(eq.suspension, spec, p, v)  # noqa: E731
+        _check_spec_is_the_model(eq, rebuild(params[0], params[0].si_value)) if params else None
     H, A = _constraint_rows(eq)
     out = np.zeros((H.shape[0] + A.shape[0], len(params)))
     models = []
     for j, p in enumerate(params):
         levels = []
         for h in (GEOMETRY_STEP, GEOMETRY_STEP / 2):
-            plus = with_geometry(eq.suspension, spec, p, p.si_value + h)
-            minus = with_geometry(eq.suspension, spec, p, p.si_value - h)
+            plus = rebuild(p, p.si_value + h)
+            minus = rebuild(p, p.si_value - h)
             _check_same_layout(eq.suspension, plus, p)
             levels.append((plus, minus, h))
         out[:, j] = _richardson([(residual(a, eq) - residual(b, eq)) / (2 * h) for a, b, h in levels])
         models.append(levels)
     return out, models
+
+
+def _check_spec_is_the_model(eq, rebuilt):
+    """The model rebuilt from the hardpoint table at the parameters' own values must be the
+    equilibrium's model (same residual at its state, to round-off): a variant with other
+    rates, stops or tables than its file (``with_rates``, ``variant``) would otherwise have
+    its geometric partials taken on the file's model."""
+    r0, r1 = residual(eq.suspension, eq), residual(rebuilt, eq)
+    scale = max(1.0, float(np.max(np.abs(eq.multipliers), initial=0.0)))
+    if rebuilt.model.nv != eq.suspension.model.nv or float(np.max(np.abs(r1 - r0), initial=0.0)) > 1e-8 * scale:
+        raise InputError(f"model '{eq.suspension.name}' differs from its hardpoint table in more than the geometry "
+                         "(other rates, stops or tables): hardpoint, orientation and wheel-radius sensitivities "
+                         "need its own spec (spec=), or a model loaded from the file")
 
 
 def _richardson(diffs):
@@ -491,7 +509,8 @@ def _tangent_probe(eq, susp, q, lam, mu):
     return _probe(eq, suspension=susp, q=q, multipliers=lam, bound_multipliers=tuple(mu), tangent=(H, J))
 
 
-def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metrics: bool | str = False) -> Sensitivity:
+def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metrics: bool | str = False,
+                rebuild=None) -> Sensitivity:
     """Derivatives of the outputs of the converged equilibrium ``eq`` w.r.t. its model's
     parameters, from the KKT system of ``eq`` (no re-solve).
 
@@ -507,7 +526,13 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     ``dq/dp``; that is a central difference of the exact tangent (assembled at the moved
     state, METRIC_STATE_STEP, and on the moved model at fixed state, the parameter steps). Each
     derivative holds every other parameter of the model file fixed, the spring's sizing
-    quantity included (``Sensitivity.spring_sizing``)."""
+    quantity included (``Sensitivity.spring_sizing``).
+
+    ``rebuild(parameter, value_si)``: the model with one geometric parameter (hardpoint
+    coordinate, orientation angle, wheel radius) set to ``value_si`` [m, rad]; by default it
+    is rebuilt from ``spec`` (the model file's hardpoint table), which holds the file's
+    rates, stops and tables: a caller whose model differs from its spec in more than that
+    (the optimiser's stop gaps and table factors) passes the builder of its own variants."""
     if not isinstance(eq, Equilibrium) or not eq.converged or eq.tangent is None:
         raise InputError("sensitivities need a converged equilibrium"
                          + (f": {eq.message}" if isinstance(eq, Equilibrium) else ""))
@@ -531,7 +556,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     outs = select_outputs(base, outputs) if outputs != [] else []
     names = [n for n, _ in outs]
     values = evaluate_outputs(base, names) if names else np.zeros(0)
-    state = _state_derivatives(eq, base, plist, spec)
+    state = _state_derivatives(eq, base, plist, spec, rebuild)
     D = _output_derivatives(eq, base, plist, names, state)
     if which is not None:
         m_names, m_units, m_values = _metric_values(base, which)
@@ -543,7 +568,7 @@ def sensitivity(eq: Equilibrium, *, params=KINDS, outputs=None, spec=None, metri
     return Sensitivity(eq, outs, values, plist, D, dq, dlam_all[:len(eq.multipliers)], spring_sizing(susp))
 
 
-def _state_derivatives(eq, base, plist, spec):
+def _state_derivatives(eq, base, plist, spec, rebuild=None):
     """``(dq/dp [nv, n], dlambda/dp [m, n] incl. active stops, {j: (model+, model-, step)})``
     from one solve of the KKT system; the rebuilt models of geometric parameters are kept
     for the output derivatives."""
@@ -557,7 +582,7 @@ def _state_derivatives(eq, base, plist, spec):
         rhs[:, rates] = _rate_partials(base, [plist[j] for j in rates])
     models = {}
     if geo:
-        part, mods = _geometry_partials(eq, [plist[j] for j in geo], spec)
+        part, mods = _geometry_partials(eq, [plist[j] for j in geo], spec, rebuild)
         rhs[:, geo] = part
         models = dict(zip(geo, mods))
     K = np.zeros((nv + m, nv + m))

@@ -102,3 +102,32 @@ def test_gap_bounds_hold_and_a_gap_never_goes_below_zero(stops_model):
     with pytest.raises(InputError, match="stops.<name>.factor"):
         O.optimise(stops_model, O.targets_from_dict({"target": raw["target"],
                                                      "variables": {"include": ["stops.*.gapp"]}}))
+
+
+def test_hardpoint_gradients_hold_the_iterates_stop_gap(stops_model):
+    """With a hardpoint coordinate and a stop gap both variables, the coordinate's gradient
+    is taken on this iterate's variant (its gap, not the file's): at a gap of 24 mm (file:
+    30) under 9 kN, the bump stop engaged, the optimiser's gradient matches central
+    differences of its own target values (steps of 1 um of both; the differences'
+    truncation and round-off are ~1e-6 relative, the file's-gap gradient was 28 % off)."""
+    raw = {"target": [{"output": o, "goal": 0.0, "weight": 1.0, "load": {"fz": 9000.0}}
+                      for o in ("wheel_centre_mm.z", "toe_deg")],
+           "variables": {"include": ["hardpoints.spring_lower.z", "stops.bump_stop.gap"]}}
+    prob = O.targets_from_dict(raw)
+    spec = S.model_spec(stops_model)
+    params, *_ = O._variables(stops_model, prob.variables, spec)
+    builder = O._Builder({"compliant": stops_model}, spec, params)
+    cases = {prob.targets[0].case(): [0, 1]}
+
+    def evaluate(values):
+        return O._evaluate({"compliant": stops_model}, params, values, prob.targets, cases, set(), {}, None, builder)
+
+    values = [p.si_value if p.kind != "nonlinear" else 24e-3 for p in params]
+    F, G = evaluate(values)
+    for j in range(len(params)):
+        h = 1e-6
+        up, down = list(values), list(values)
+        up[j] += h
+        down[j] -= h
+        fd = (evaluate(up)[0] - evaluate(down)[0]) / (2 * h)
+        assert G[:, j] == pytest.approx(fd, rel=1e-4), params[j].name

@@ -110,3 +110,21 @@ def test_table_spring_factor_matches_resolves_with_its_sizing_held(tmp_path, siz
         assert f1 == pytest.approx(f0, rel=1e-9)
     else:
         assert scaled.spring.free_length == susp.spring.free_length and f1 == pytest.approx(1.2 * f0, rel=1e-12)
+
+
+def test_geometric_sensitivities_refuse_a_variant_that_is_not_its_hardpoint_table():
+    """Hardpoint (orientation, wheel-radius) partials are taken on models rebuilt from the
+    model file's hardpoint table; on a variant with another stop gap or spring rate than its
+    file they would be the file's model's, so they are refused with a message; on the
+    file's own model they are not."""
+    from kcsusp.errors import InputError
+
+    susp = kcsusp.load_model(MODELS / "five_link_stops.toml", mode="compliant")
+    spec = S.model_spec(susp)
+    (hp,) = [p for p in S.parameters(susp, kinds=("hardpoints",), spec=spec) if p.name == "hardpoints.spring_lower.z"]
+    gap = next(p for p in S.parameters(susp, kinds=("nonlinear",)) if p.name == "stops.bump_stop.gap")
+    load = W(fz=9000.0)
+    S.sensitivity(solve(susp, load=load), params=[hp], outputs=["toe_deg"], spec=spec)
+    for variant in (S.variant(susp, gap, 24e-3), S.with_rates(susp, {"spring": 80e3})):
+        with pytest.raises(InputError, match="differs from its hardpoint table"):
+            S.sensitivity(solve(variant, load=load), params=[hp], outputs=["toe_deg"], spec=spec)
