@@ -312,9 +312,17 @@ def _solve_from_flags(args):
     from .solve import solve
 
     susp = load_model(args.model, mode=args.mode, side=args.side)
+    print_model_warnings(susp.warnings)
     load = WheelLoad.from_engineering(fx=args.fx, fy=args.fy, fz=args.fz, mx=args.mx, my=args.my, mz=args.mz,
                                       traction=args.traction, load_point=args.load_point)
     return solve(susp, load=load, rack_travel_mm=args.rack, wheel_travel_mm=args.wheel_travel)
+
+
+def print_model_warnings(warnings) -> None:
+    """The model-level warnings (:attr:`kcsusp.Suspension.warnings`) on stderr, one
+    ``kcsusp: warning: ...`` line each."""
+    for w in warnings:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
 
 
 def _version() -> str:
@@ -372,7 +380,8 @@ def _cmd_sensitivity(args) -> int:
         paths = write_report(sens, args.out, top=args.top, plots=not args.no_plots)
         print(f"{PROG}: wrote {len(paths)} files to {Path(args.out).resolve()}", file=sys.stderr)
     if args.json:
-        print(json.dumps(json_safe(sens.to_dict()), allow_nan=False))
+        print(json.dumps(json_safe({**sens.to_dict(), "model_warnings": list(res.suspension.warnings)}),
+                         allow_nan=False))
     else:
         print(f"{len(sens.outputs)} outputs x {len(sens.parameters)} parameters of {res.suspension.name} "
               f"({res.suspension.mode} mode) in {elapsed:.2f} s; spring: {sens.spring_sizing}")
@@ -486,6 +495,13 @@ def _cmd_build(args) -> int:
     from .topologies import build_urdf
 
     urdf = build_urdf(load_spec(args.spec, side=args.side))
+    from .errors import KcsuspError
+    from .model import suspension_from_urdf
+
+    try:  # the model-level warnings of what was built; a model that cannot load says so when it is used
+        print_model_warnings(suspension_from_urdf(urdf, mode="kinematic", source=str(args.spec)).warnings)
+    except KcsuspError:
+        pass
     if args.output is None:
         sys.stdout.write(urdf if urdf.endswith("\n") else urdf + "\n")
     else:
@@ -509,6 +525,8 @@ def _cmd_kc(args) -> int:
                      travel=args.travel, lateral=args.lateral, braking=args.braking, toe_link=args.toe_link,
                      load=args.load,
                      targets=args.targets, delta=args.delta)
+    for r in results:
+        print_model_warnings(f"{r.model}: {w}" for w in r.model_warnings)
     n_failed = sum(len(r.failed_points()) for r in results)
     note = f" ({n_failed} points did not converge: see summary.txt)" if n_failed else ""
     print(f"K&C report of {', '.join(str(m) for m in models)} written to {out.resolve()}{note}")

@@ -117,7 +117,7 @@ def _run_model(path, *, tests=rig.ALL_TESTS, progress=None, ranges=None, load=No
 
                 axle = load_axle(path, mode=mode)
         if result is None:
-            result = rig.KCResult(corner.name, "")
+            result = rig.KCResult(corner.name, "", model_warnings=list(corner.warnings))
             parts = []
             if axle is None and any(t in rig.AXLE_TESTS for t in tests):
                 result.notes.append("axle tests skipped: the axle is built from a hardpoint (.toml) file")
@@ -431,6 +431,10 @@ def summary_text(results, mdf, tables, suite_seconds, plot_seconds, target_rows=
     lines.append(f"points with warnings: {sum(len(v) for v in warned.values())}")
     for (model, name, what), ws in warned.items():
         lines.append(f"  {model} {name}: {len(ws)} point(s): {ws[0]}")
+    lines.append(f"model warnings: {sum(len(r.model_warnings) for r in results)}")
+    for r in results:
+        for w in r.model_warnings:
+            lines.append(f"  warning ({r.model}): {w}")
     for r in results:
         for note in r.notes:
             lines.append(f"note ({r.model}): {note}")

@@ -122,6 +122,8 @@ class Suspension:
     body_names: dict  # joint id -> body name
     source: str | None = None
     urdf: str = field(default="", repr=False)
+    #: model-level warnings, one line each (kcsusp.model_checks), filled at load
+    warnings: list = field(default_factory=list, repr=False, compare=False)
     _support_cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -400,7 +402,9 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
         resolved = sp.with_free_length(L0)
         elements = [resolved if e is sp else e for e in elements]
         corners.append(Corner(corner.name, corner.side, corner.wheel, resolved, fz))
-    return _replace(susp, elements=tuple(elements), corners=tuple(corners))
+    from .model_checks import model_warnings
+
+    return _replace(susp, elements=tuple(elements), corners=tuple(corners), warnings=model_warnings(kin_susp))
 
 
 def _replace(susp, **changes):

@@ -143,6 +143,8 @@ class KCResult:
     metrics: list = field(default_factory=list)
     compliance: dict = field(default_factory=dict)  # mode -> 6x6 (or 12x12) array, SI
     notes: list = field(default_factory=list)
+    #: the model's own warnings (kcsusp.Suspension.warnings), one line each
+    model_warnings: list = field(default_factory=list)
 
     def metrics_dataframe(self):
         import pandas as pd

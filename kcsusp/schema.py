@@ -154,7 +154,9 @@ WHEEL = Block("wheel", "table", "The wheel on the knuckle, its centre at hardpoi
 SPRING = Block("spring", "table", "The coil spring between hardpoint spring_upper (on the chassis, or "
                "[layout].spring_upper_body) and hardpoint spring_lower (on body).", required=True,
                one_of=("design_load", "free_length", "preload"), keys=(
-    Key("body", "name", "the moving body spring_lower is on (e.g. lower_rear, lca, knuckle)", default=REQUIRED),
+    Key("body", "name", "the moving body spring_lower is on (e.g. lower_rear, lca, knuckle); a spring_lower "
+        "farther from this body's points (the convex hull of its other hardpoints and the axes of its sliding "
+        "joints) than a quarter of the body's size is a model warning", default=REQUIRED),
     Key("rate", "number", "spring rate along its axis (give rate or table)", unit="stiffness", positive=True),
     Key("table", "table", "progressive spring: [length, force] rows of the compression force against the "
         "compression from the free length, from [0, 0], instead of rate (docs/nonlinear.md)"),
@@ -692,6 +694,17 @@ def reference_markdown() -> str:
              "`_`, at most 64 characters. The hardpoints of one corner must lie within "
              f"{MAX_SPAN:g} m of each other and more than {MIN_SPAN * 1e3:g} mm apart in total: a span "
              "outside that is almost always a length unit that does not match the numbers.", "",
+             "Some implausible values are warnings, not errors: the model loads, and each warning is one "
+             "line naming the element, the number and why, in `Suspension.warnings`, as `kcsusp: "
+             "warning: ...` on stderr of `kcsusp solve`, `sensitivity`, `build` and `kc`, as "
+             "`model_warnings` in their JSON and in the K&C summary. Today one: a spring seat off its "
+             "body. `spring_lower` must lie on the body `[spring].body` names: within a quarter of the "
+             "body's size (its largest distance between two of its points) of the convex hull of the "
+             "body's other hardpoints (its joints and bushings, a knuckle's wheel centre, damper and "
+             "extra points), or of the axis of a sliding joint on it (a strut, a pillar). Seat pans sit "
+             "off their body's joints by design (15 mm below the five-link's lower rear link, 81 mm below "
+             "the semi-trailing arm's pivots and wheel centre), so the tolerance is relative; a seat "
+             "farther off is on another body or mistyped.", "",
              "## Units", ""]
     lines += ["| quantity | units |", "|---|---|"]
     for k in UNITS.keys:

@@ -575,6 +575,7 @@ class Equilibrium(_EngineeringUnits):
         if susp.is_axle:
             d["corners"] = {v.corner.name: v.to_dict() for v in views}
         d["warnings"] = self.warnings
+        d["model_warnings"] = list(susp.warnings)
         d["residuals"] = {"force_N": self.force_residual, "constraint_mm": self.constraint_residual * 1e3,
                           "scaled": self.residual}
         margin = self.stiffness_margin

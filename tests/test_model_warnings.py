@@ -1,0 +1,157 @@
+"""Model-level warnings (``Suspension.warnings``) and the spring-seat check: a seat off the
+body it is declared on warns with its distance and the body's nearest point, the distance is
+the true one (checked against the segment distance of a two-point link computed here), the
+tolerance sits where kcsusp.model_checks says, no shipped model or starter warns, and the
+command line and the JSON carry the warnings apart from a result's own ``warnings``."""
+
+import json
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import kcsusp
+from kcsusp import model_checks
+from kcsusp.cli import main
+from kcsusp.model import suspension_from_urdf
+from kcsusp.shipped import STARTERS, starter_text
+from kcsusp.spec import spec_from_dict
+from kcsusp.topologies import build_urdf
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+FIVE = MODELS / "five_link.toml"
+SEAT = re.compile(r"spring 'spring': its lower seat is ([0-9.]+) mm from its body '(\w+)' "
+                  r"\(nearest point '(\w+)', ([0-9.]+) mm away")
+
+
+def _raw(path=FIVE) -> dict:
+    return tomllib.loads(Path(path).read_text())
+
+
+def _built(raw, mode="kinematic"):
+    return suspension_from_urdf(build_urdf(spec_from_dict(raw, source="edited.toml")), mode=mode)
+
+
+def _segment_distance(x, a, b) -> float:
+    d = b - a
+    t = min(1.0, max(0.0, float((x - a) @ d / (d @ d))))
+    return float(np.linalg.norm(a + t * d - x))
+
+
+def _lower_rear(raw):
+    hp = {k: np.array(v, float) for k, v in raw["hardpoints"].items()}
+    return hp["lower_rear_inner"], hp["lower_rear_outer"], hp["spring_lower"]
+
+
+def _off_link(raw, distance_mm):
+    """The five-link file with its seat moved to ``distance_mm`` from its link's axis, at the
+    same place along it, straight down as far as the axis allows (the link runs across)."""
+    a, b, x = _lower_rear(raw)
+    e = (b - a) / np.linalg.norm(b - a)
+    foot = a + ((x - a) @ e) * e
+    n = np.array([0.0, 0.0, -1.0]) - (-e[2]) * e
+    n /= np.linalg.norm(n)
+    raw["hardpoints"]["spring_lower"] = (foot + distance_mm * n).tolist()
+    return raw
+
+
+def test_a_seat_far_off_its_link_warns_with_its_true_distance():
+    raw = _off_link(_raw(), 180.0)
+    susp = _built(raw)
+    assert len(susp.warnings) == 1, susp.warnings
+    m = SEAT.search(susp.warnings[0])
+    assert m, susp.warnings[0]
+    a, b, x = _lower_rear(raw)
+    # a two-point link's hull is the segment between its ends: the distance computed here
+    assert float(m.group(1)) == pytest.approx(_segment_distance(x, a, b), abs=0.05)  # printed to 0.1 mm
+    assert float(m.group(1)) == pytest.approx(180.0, abs=0.05)
+    assert m.group(2) == "lower_rear"
+    assert m.group(3) == "lower_rear_outer"  # the nearer end
+    assert float(m.group(4)) == pytest.approx(min(np.linalg.norm(x - a), np.linalg.norm(x - b)), abs=0.05)
+    assert "[spring].body" in susp.warnings[0] and "\n" not in susp.warnings[0]
+    # the same warning in either mode: it is a property of the file, not of the mode
+    assert _built(raw, mode="compliant").warnings == susp.warnings
+
+
+def test_the_tolerance_is_a_quarter_of_the_body_size():
+    a, b, _ = _lower_rear(_raw())
+    tol_mm = model_checks.SEAT_TOLERANCE_FRACTION * np.linalg.norm(b - a)  # [mm]: the link's two ends
+    assert _built(_off_link(_raw(), tol_mm - 3.0)).warnings == []
+    warned = _built(_off_link(_raw(), tol_mm + 3.0)).warnings
+    assert len(warned) == 1 and f"more than {tol_mm:.0f} mm" in warned[0]
+    # a seat pan 30 mm off the link's axis (the shipped one is 15 mm below it) is on the link
+    assert _built(_off_link(_raw(), 30.0)).warnings == []
+
+
+def test_a_seat_declared_on_the_wrong_body_warns():
+    raw = _raw(MODELS / "double_wishbone.toml")
+    raw["spring"]["body"] = "uca"
+    w = _built(raw).warnings
+    assert len(w) == 1 and SEAT.search(w[0]).group(2) == "uca"
+
+
+def test_hull_distance_of_a_triangle_and_a_tetrahedron():
+    tri = np.array([[0.0, 0, 0], [1.0, 0, 0], [0.0, 1, 0]])
+    assert model_checks.hull_distance([0.2, 0.2, 0.3], tri) == pytest.approx(0.3, abs=1e-9)  # above the face
+    assert model_checks.hull_distance([-1.0, -1.0, 0.0], tri) == pytest.approx(np.sqrt(2), abs=1e-9)  # a vertex
+    assert model_checks.hull_distance([0.5, -0.4, 0.0], tri) == pytest.approx(0.4, abs=1e-9)  # an edge
+    tet = np.vstack([tri, [0.0, 0, 1]])
+    assert model_checks.hull_distance([0.1, 0.1, 0.1], tet) == pytest.approx(0.0, abs=1e-9)  # inside
+
+
+@pytest.mark.parametrize("path", sorted(MODELS.glob("*.toml")) + sorted((MODELS / "urdf").glob("*.urdf")),
+                         ids=lambda p: p.name)
+def test_no_shipped_model_warns(path):
+    assert kcsusp.load_model(path, mode="compliant").warnings == []
+
+
+def test_no_starter_or_axle_warns():
+    from kcsusp.axle import load_axle
+
+    for template in STARTERS:
+        assert _built(tomllib.loads(starter_text(template))).warnings == [], template
+    assert load_axle(FIVE, mode="kinematic").warnings == []
+
+
+@pytest.fixture
+def off_seat_file(tmp_path):
+    text = FIVE.read_text()
+    raw = _off_link(_raw(), 180.0)
+    new = "[" + ", ".join(f"{v:.6f}" for v in raw["hardpoints"]["spring_lower"]) + "]"
+    text, n = re.subn(r"^spring_lower\s*=\s*\[[^\]]*\]", f"spring_lower = {new}", text, flags=re.M)
+    assert n == 1
+    path = tmp_path / "off_seat.toml"
+    path.write_text(text)
+    return path
+
+
+def test_cli_solve_and_build_print_model_warnings(off_seat_file, capsys, tmp_path):
+    code = main(["solve", str(off_seat_file), "--fz", "4000", "--mode", "kinematic", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    d = json.loads(out)
+    assert len(d["model_warnings"]) == 1 and SEAT.search(d["model_warnings"][0])
+    assert d["warnings"] == []  # the result's own warnings stay apart
+    assert err.count("kcsusp: warning: spring 'spring': its lower seat") == 1
+    assert main(["solve", str(off_seat_file), "--fz", "4000", "--mode", "kinematic"]) == 0
+    assert "kcsusp: warning: spring 'spring'" in capsys.readouterr().err
+    assert main(["build", str(off_seat_file), "-o", str(tmp_path / "x.urdf")]) == 0
+    assert "kcsusp: warning: spring 'spring'" in capsys.readouterr().err
+    assert main(["solve", str(FIVE), "--fz", "4000", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["model_warnings"] == [] and "warning" not in err
+
+
+def test_kc_summary_lists_model_warnings(off_seat_file, tmp_path, capsys, monkeypatch):
+    import kcsusp.rig as rig
+
+    monkeypatch.setattr(rig, "LOAD_CASES", {"Fz4000": dict(fz=4000.0)})
+    out = tmp_path / "r"
+    assert main(["kc", str(off_seat_file), "--out", str(out), "--tests", "load_cases", "--no-plots",
+                 "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "kcsusp: warning: " in err and "its lower seat is 180.0 mm" in err
+    summary = (out / "summary.txt").read_text()
+    assert "model warnings: 1" in summary and "its lower seat is 180.0 mm from its body 'lower_rear'" in summary
