@@ -17,7 +17,8 @@ __version__ = "0.1.0"
 __all__ = [
     "GeometryError", "InputError", "KcsuspError", "LockUp", "MissingHardpoint", "ModelFileError",
     "NoEquilibrium", "SolveError", "UnitsError", "UnknownHardpoint", "UnknownTemplate", "WheelLoad",
-    "Suspension", "load_model", "suspension_from_urdf", "solve", "sweep_wheel_travel",
+    "Suspension", "load_model", "suspension_from_urdf", "solve", "sweep_wheel_travel", "Equilibrium",
+    "SolveOptions",
 ]
 
 

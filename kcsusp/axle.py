@@ -115,3 +115,9 @@ def load_axle(path, *, mode: str = "compliant") -> Suspension:
     hardpoint file, as one :class:`~kcsusp.model.Suspension` with two corners."""
     path = Path(path)
     return suspension_from_urdf(axle_urdf(path), mode=mode, source=str(path))
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "load_axle"
+]

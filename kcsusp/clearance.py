@@ -74,10 +74,36 @@ class CollisionBody:
     obstacle: Obstacle | None = None
 
 
+def shape_sizes(*, link_radius=DEFAULT_LINK_RADIUS, knuckle_radius=DEFAULT_KNUCKLE_RADIUS,
+                tyre_width=DEFAULT_TYRE_WIDTH, spring_radius=DEFAULT_SPRING_RADIUS, link_radius_mm=None,
+                knuckle_radius_mm=None, tyre_width_mm=None, spring_radius_mm=None) -> dict:
+    """The collision shapes' sizes in SI from their ``_mm`` keywords or their deprecated SI
+    names (:func:`kcsusp.api_units.si_input`: a metre or more is refused as a unit mistake)."""
+    from .api_units import si_input
+
+    return {"link_radius": si_input("link_radius", link_radius, link_radius_mm, si_default=DEFAULT_LINK_RADIUS),
+            "knuckle_radius": si_input("knuckle_radius", knuckle_radius, knuckle_radius_mm,
+                                       si_default=DEFAULT_KNUCKLE_RADIUS),
+            "tyre_width": si_input("tyre_width", tyre_width, tyre_width_mm, si_default=DEFAULT_TYRE_WIDTH),
+            "spring_radius": si_input("spring_radius", spring_radius, spring_radius_mm,
+                                      si_default=DEFAULT_SPRING_RADIUS)}
+
+
 def collision_bodies(susp, *, link_radius: float = DEFAULT_LINK_RADIUS,
                      knuckle_radius: float = DEFAULT_KNUCKLE_RADIUS, tyre_width: float = DEFAULT_TYRE_WIDTH,
-                     spring_radius: float = DEFAULT_SPRING_RADIUS, obstacles=()) -> tuple:
-    """The :class:`CollisionBody` s of ``susp`` (radii and width [m]) plus ``obstacles``."""
+                     spring_radius: float = DEFAULT_SPRING_RADIUS, obstacles=(), link_radius_mm: float | None = None,
+                     knuckle_radius_mm: float | None = None, tyre_width_mm: float | None = None,
+                     spring_radius_mm: float | None = None) -> tuple:
+    """The :class:`CollisionBody` s of ``susp`` plus ``obstacles``: links as capsules of
+    ``link_radius_mm`` [mm] (default 12), the knuckle's of ``knuckle_radius_mm`` (20), the
+    tyre a cylinder ``tyre_width_mm`` wide (225), the spring a capsule of ``spring_radius_mm``
+    (60). ``link_radius``, ... are the same in metres (deprecated)."""
+    sizes = shape_sizes(link_radius=link_radius, knuckle_radius=knuckle_radius, tyre_width=tyre_width,
+                        spring_radius=spring_radius, link_radius_mm=link_radius_mm,
+                        knuckle_radius_mm=knuckle_radius_mm, tyre_width_mm=tyre_width_mm,
+                        spring_radius_mm=spring_radius_mm)
+    link_radius, knuckle_radius = sizes["link_radius"], sizes["knuckle_radius"]
+    tyre_width, spring_radius = sizes["tyre_width"], sizes["spring_radius"]
     for what, v in (("link_radius", link_radius), ("knuckle_radius", knuckle_radius),
                     ("tyre_width", tyre_width), ("spring_radius", spring_radius)):
         if not (math.isfinite(v) and v > 0):
@@ -227,6 +253,7 @@ class ClearanceResult:
 
     @property
     def failed(self):
+        """The grid points without an equilibrium (rows of ``points``)."""
         return self.points[~self.points["converged"]]
 
     @property
@@ -268,17 +295,30 @@ def grid_equilibria(susp, travels_m, racks_m, *, progress=None) -> dict:
     return out
 
 
-def sweep(susp, *, travels_m, racks_m, obstacles=(), link_radius: float = DEFAULT_LINK_RADIUS,
+def sweep(susp, *, travels_m=None, racks_m=None, obstacles=(), link_radius: float = DEFAULT_LINK_RADIUS,
           knuckle_radius: float = DEFAULT_KNUCKLE_RADIUS, tyre_width: float = DEFAULT_TYRE_WIDTH,
-          spring_radius: float = DEFAULT_SPRING_RADIUS, progress=None) -> ClearanceResult:
+          spring_radius: float = DEFAULT_SPRING_RADIUS, progress=None, travels_mm=None, racks_mm=None,
+          link_radius_mm: float | None = None, knuckle_radius_mm: float | None = None,
+          tyre_width_mm: float | None = None, spring_radius_mm: float | None = None) -> ClearanceResult:
     """Minimum distance of every pair of bodies not joined directly over the grid of wheel
-    travels [m] (rig holds the wheel centre, + bump) and rack travels [m] (+ the rack's +y
-    displacement). A grid point without an equilibrium is recorded with its reason and
-    skipped."""
+    travels ``travels_mm`` [mm] (rig holds the wheel centre, + bump) and rack travels
+    ``racks_mm`` [mm] (+ the rack's displacement along its axis; default: 0 only). Shapes as in
+    :func:`collision_bodies` (``*_mm``). A grid point without an equilibrium is recorded with
+    its reason and skipped. ``travels_m``, ``racks_m``, ``link_radius``, ... are the same in
+    metres (deprecated; a metre or more is refused as a unit mistake)."""
     import pandas as pd
 
+    from .api_units import si_input
+
+    travels_m = si_input("travels_m", travels_m, travels_mm)
+    racks_m = si_input("racks_m", racks_m, racks_mm)
+    if travels_m is None:
+        raise InputError("clearance.sweep: give travels_mm [mm]")
+    racks_m = [0.0] if racks_m is None else racks_m
     bodies = collision_bodies(susp, link_radius=link_radius, knuckle_radius=knuckle_radius,
-                              tyre_width=tyre_width, spring_radius=spring_radius, obstacles=obstacles)
+                              tyre_width=tyre_width, spring_radius=spring_radius, obstacles=obstacles,
+                              link_radius_mm=link_radius_mm, knuckle_radius_mm=knuckle_radius_mm,
+                              tyre_width_mm=tyre_width_mm, spring_radius_mm=spring_radius_mm)
     pairs = body_pairs(bodies)
     sols = grid_equilibria(susp, travels_m, racks_m, progress=progress)
     point_rows, dist_rows = [], []
@@ -353,3 +393,9 @@ def parse_range_mm(text: str, *, what: str) -> list:
     if not values or not all(math.isfinite(v) for v in values):
         raise InputError(f"{what} '{text}' gives no finite values")
     return [round(v, 9) * 1e-3 for v in values]
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "sweep", "collision_bodies", "format_table", "ClearanceResult"
+]

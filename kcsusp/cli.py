@@ -522,7 +522,7 @@ def _cmd_kc(args) -> int:
                          f"(known: {', '.join(ALL_TESTS + OPTIONAL_TESTS)})")
     out = Path(args.out)
     results = run_kc(models, out, tests=tests, quiet=args.quiet, plots=not args.no_plots, force=args.force,
-                     travel=args.travel, lateral=args.lateral, braking=args.braking, toe_link=args.toe_link,
+                     travel_mm=args.travel, lateral=args.lateral, braking=args.braking, toe_link_mm=args.toe_link,
                      load=args.load,
                      targets=args.targets, delta=args.delta)
     for r in results:

@@ -253,3 +253,10 @@ def model_hardpoints(path) -> dict:
     from .spec import load_spec
 
     return dict(load_spec(Path(path), side="left").hardpoints)
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "read_csv", "read_adams_sub", "csv_text", "adams_sub_text", "hardpoints_toml",
+    "model_hardpoints"
+]

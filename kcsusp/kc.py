@@ -141,7 +141,7 @@ def _run_model(path, *, tests=rig.ALL_TESTS, progress=None, ranges=None, load=No
 
 def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, plots: bool = True,
            force: bool = False, travel=None, lateral=None, braking=None, load=None, targets=None, toe_link=None,
-           delta: bool = False) -> list:
+           delta: bool = False, travel_mm=None, toe_link_mm=None) -> list:
     """Run the K&C suite on each model file and write the report into the folder ``out_dir``.
 
     The report is written into a temporary folder beside ``out_dir`` and moved into place
@@ -149,10 +149,10 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     empty; one that holds an earlier report is replaced only with ``force``; one that
     holds anything else, or symlinks, is refused (:class:`~kcsusp.errors.InputError`).
 
-    ``travel`` [mm] (bounce travel each way), ``lateral`` [N] (largest lateral force each
+    ``travel_mm`` [mm] (bounce travel each way), ``lateral`` [N] (largest lateral force each
     way), ``braking`` [N] (largest braking force): test ranges, default scaled to each
-    model (:class:`~kcsusp.rig.Ranges`); ``toe_link`` [mm]: the toe-link sweep's mount
-    travel each way (the sweep runs when ``tests`` names ``toe_link``). ``load``: take the
+    model (:class:`~kcsusp.rig.Ranges`); ``toe_link_mm`` [mm]: the toe-link sweep's mount
+    travel each way (``travel`` and ``toe_link`` are deprecated names of the same, in mm) (the sweep runs when ``tests`` names ``toe_link``). ``load``: take the
     compliance metrics at the free equilibrium under this total load (``{"fz": 3500}``, or
     ``"fz=3500"``) instead of the reference state; each metric's note says which.
     ``targets``: a targets file (the optimiser's, :mod:`kcsusp.targets`) or a loaded
@@ -165,7 +165,12 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     ``.metrics_dataframe()``, ``.plot(test, column)``)."""
     from .outdir import ReportFolder
 
-    ranges = rig.Ranges(travel_mm=travel, lateral_N=lateral, braking_N=braking, toe_link_mm=toe_link)
+    for old, new, name in ((travel, travel_mm, "travel"), (toe_link, toe_link_mm, "toe_link")):
+        if old is not None and new is not None:
+            raise InputError(f"give {name}_mm [mm] (or its deprecated name {name}), not both")
+    travel_mm = travel if travel_mm is None else travel_mm
+    toe_link_mm = toe_link if toe_link_mm is None else toe_link_mm
+    ranges = rig.Ranges(travel_mm=travel_mm, lateral_N=lateral, braking_N=braking, toe_link_mm=toe_link_mm)
     load = compliance_load(load)
 
     if isinstance(model_paths, (str, Path)):
@@ -548,3 +553,9 @@ def report_html(results, mdf, figs, view, *, inputs=None, target_rows=None, delt
         parts.append("<h2>Notes</h2><ul>" + "".join(f"<li>{esc(m)}: {esc(n)}</li>" for m, n in notes) + "</ul>")
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "run_kc", "run_model", "default_model_path"
+]

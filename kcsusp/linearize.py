@@ -102,6 +102,7 @@ class Linearization:
         return (sol[:nv], sol[nv:]) if multipliers else sol[:nv]
 
     def row(self, label: str) -> int:
+        """Index of the constraint row called ``label`` (e.g. ``rig``, ``rack``)."""
         try:
             return self.labels.index(label)
         except ValueError:
@@ -129,6 +130,7 @@ class Linearization:
         return self.response(dc=dc)[:, 0]
 
     def rig_label(self, corner: str | None = None) -> str:
+        """The label of the rig's row of ``corner`` (``rig``, or ``rig.<corner>`` on an axle)."""
         return "rig" if not self.susp.is_axle else f"rig.{corner or self.corner.name}"
 
     def travel_response(self, corner: str | None = None, *, multipliers=False):
@@ -148,6 +150,7 @@ class Linearization:
         return dtoe_da @ (-skew(a))
 
     def camber_gradient(self) -> np.ndarray:
+        """``d camber / d rotation`` [rad per rad of knuckle rotation, world axes] (3,)."""
         a = self.spin_axis
         dcam_da = np.array([0.0, 0.0, -1.0 / np.sqrt(max(1.0 - a[2] ** 2, 1e-300))])
         return dcam_da @ (-skew(a))
@@ -283,3 +286,9 @@ def wheel_rate_split(eq, corner: str | None = None) -> list:
     if nv != len(u):  # pragma: no cover - the tangent and the model always agree
         raise InputError("tangent size does not match the model")
     return parts
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "Linearization", "wheel_rate_split"
+]

@@ -53,6 +53,7 @@ class WheelLoad:
                    load_point, np.array([0.0, 0.0, wc_fz], float))
 
     def scaled(self, s: float) -> "WheelLoad":
+        """This load times ``s`` (every force, moment and the traction), same load point."""
         return WheelLoad(self.force * s, self.moment * s, self.traction * s, self.load_point, self.wc_force * s)
 
     def blend(self, other: "WheelLoad", s: float) -> "WheelLoad":
@@ -72,6 +73,9 @@ class WheelLoad:
         return float(max(np.linalg.norm(self.force), np.linalg.norm(self.wc_total), np.linalg.norm(self.moment) / 0.3))
 
     def to_dict(self) -> dict:
+        """JSON-ready: ``force_N`` and ``moment_Nm`` at the contact point (global axes, on the
+        wheel; ``fz > 0`` pushes it up), ``traction_N`` (+x at the wheel centre), ``load_point``,
+        and ``wc_force_N`` when a force acts at the wheel centre."""
         d = {"force_N": self.force.tolist(), "moment_Nm": self.moment.tolist(),
              "traction_N": self.traction, "load_point": self.load_point}
         if np.any(self.wc_force):
@@ -142,3 +146,9 @@ def load_wrench(susp, kin, load: WheelLoad, *, wheel=None):
     f = load.force + ft
     m = load.moment + cross3(c, load.force) + cross3(wc, ft)
     return f, m, c
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "WheelLoad"
+]

@@ -35,6 +35,10 @@ LOOP_SUBSTITUTES = ("ball", "none")
 
 @dataclass(frozen=True)
 class Wheel:
+    """A corner's wheel: its knuckle joint and centre frame, ``radius`` [m] (``radius_mm``),
+    spin axis (unit, outboard, knuckle frame), design contact point (knuckle frame, [m]) and
+    optional vertical tyre rate [N/m]."""
+
     joint: int  # knuckle joint id
     centre_frame: int
     radius: float  # [m]
@@ -42,15 +46,28 @@ class Wheel:
     design_contact_local: np.ndarray  # design contact point in the knuckle body frame [m]
     tyre_rate: float | None = None  # [N/m] vertical tyre rate (None: rigid wheel)
 
+    @property
+    def radius_mm(self) -> float:
+        """Loaded wheel radius [mm] (``radius`` is the same in m)."""
+        return self.radius * 1e3
+
 
 @dataclass(frozen=True)
 class Rack:
+    """The steering rack: its prismatic joint, axis (unit, global), ``travel_limit`` [m]
+    each way (``travel_limit_mm``) and optional steering stiffness [N/m]."""
+
     joint: int
     idx_q: int
     idx_v: int
     axis_world: np.ndarray
     travel_limit: float  # [m] each way
     stiffness: float | None  # [N/m]; None: rigidly driven
+
+    @property
+    def travel_limit_mm(self) -> float:
+        """Rack travel limit [mm] each way (``travel_limit`` is the same in m)."""
+        return self.travel_limit * 1e3
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,6 +84,7 @@ class Corner:
 
     @property
     def s(self) -> int:
+        """Side sign: +1 left, -1 right."""
         return SIDES[self.side]
 
 
@@ -77,6 +95,11 @@ class Mount:
     name: str
     joint: int
     point: np.ndarray
+
+    @property
+    def point_mm(self) -> np.ndarray:
+        """Mount point [mm], global (``point`` is the same in m)."""
+        return self.point * 1e3
 
 
 
@@ -128,10 +151,12 @@ class Suspension:
 
     @property
     def s(self) -> int:
+        """Side sign of a single-corner model: +1 left, -1 right."""
         return self._single().s
 
     @property
     def is_axle(self) -> bool:
+        """True for a model of more than one corner (an axle)."""
         return len(self.corners) > 1
 
     def _single(self) -> Corner:
@@ -151,6 +176,7 @@ class Suspension:
         return self._single().spring
 
     def corner(self, name: str) -> Corner:
+        """The corner called ``name`` (``left``/``right``)."""
         for c in self.corners:
             if c.name == name:
                 return c
@@ -159,9 +185,11 @@ class Suspension:
 
     @property
     def nv(self) -> int:
+        """Number of tangent coordinates of the Pinocchio model."""
         return self.model.nv
 
     def neutral(self) -> np.ndarray:
+        """The design configuration ``q`` (Pinocchio's neutral: every joint at its origin)."""
         return pin.neutral(self.model)
 
     def kinematics(self, q, data=None) -> "Kinematics":
@@ -216,6 +244,7 @@ class Suspension:
         return mask
 
     def support_flat(self, idx) -> np.ndarray:
+        """Flat indices of the ``idx`` x ``idx`` block of an ``nv`` x ``nv`` matrix (cached)."""
         key = idx.tobytes()
         out = self._support_cache.get(key)
         if out is None:
@@ -242,6 +271,7 @@ class Suspension:
         return cache[key]
 
     def frame_id(self, name: str) -> int:
+        """The Pinocchio frame id of the frame called ``name``."""
         try:
             return self.frames[name]
         except KeyError:
@@ -250,9 +280,11 @@ class Suspension:
 
     @property
     def bushings(self) -> tuple:
+        """The model's bushing elements (none in kinematic mode)."""
         return tuple(e for e in self.elements if isinstance(e, Bushing))
 
     def describe(self) -> str:
+        """One line: name, template, side, mode, coordinates, closure rows, bushings, design load [N]."""
         where = f"{self.side} side" if not self.is_axle else f"axle ({', '.join(c.name for c in self.corners)})"
         loads = ", ".join(f"{c.design_load:.1f} N" for c in self.corners)
         return (f"{self.name}: {self.template}, {where}, {self.mode} mode, "
@@ -789,3 +821,10 @@ def _check_mobility(kin_susp: Suspension, source):
         raise GeometryError(f"the kinematic mechanism has {info['free']} free motions with the rack held "
                             f"(expected {info['expected']}: wheel travel of each corner): "
                             + "; ".join(info["problems"]), source=source)
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "Suspension", "Corner", "Wheel", "Rack", "Mount", "load_model", "suspension_from_urdf",
+    "mobility"
+]

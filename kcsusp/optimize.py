@@ -76,16 +76,19 @@ class OptimisationResult:
     nonlinear: dict = field(default_factory=dict)
 
     def targets_table(self):
+        """DataFrame: one row per target (output, goal, weight, initial, achieved, unit, miss, met)."""
         import pandas as pd
 
         return pd.DataFrame(self.targets)
 
     def variables_table(self):
+        """DataFrame: one row per tuned variable (name, initial, optimised, bounds, unit)."""
         import pandas as pd
 
         return pd.DataFrame(self.variables)
 
     def to_dict(self, model_file=None) -> dict:
+        """The JSON object of ``kcsusp optimize --json`` (targets and variables in their units)."""
         return {"converged": self.converged, "message": self.message, "method": self.method,
                 "targets": [{k: t[k] for k in ("output", "goal", "weight", "initial", "achieved", "unit", "miss", "met")}
                             for t in self.targets],
@@ -806,3 +809,9 @@ def format_result(result: OptimisationResult) -> str:
         lines.append(f"{v['name']:<40}{v['unit']:>10}{v['initial']:12.5g}{v['optimised']:12.5g}"
                      f"{v['lower']:11.4g}{v['upper']:11.4g}{'  at bound' if v['at_bound'] else ''}")
     return "\n".join(lines)
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "run", "optimise", "write_model", "OptimisationResult"
+]

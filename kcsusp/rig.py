@@ -96,6 +96,7 @@ class Metric:
             object.__setattr__(self, "note", "not available")
 
     def to_dict(self) -> dict:
+        """JSON-ready: name, value (None when not finite) in ``unit``, convention, test, mode, corner, note."""
         return {"name": self.name, "value": None if not math.isfinite(self.value) else self.value,
                 "unit": self.unit, "convention": self.convention, "test": self.test, "mode": self.mode,
                 "corner": self.corner, "note": self.note}
@@ -115,15 +116,18 @@ class TestResult:
     equilibria: list = field(default_factory=list, repr=False)
 
     def to_dataframe(self):
+        """The tidy table: one row per point, every column with its unit in its name."""
         import pandas as pd
 
         return pd.DataFrame(self.rows)
 
     @property
     def failed(self) -> list:
+        """The rows of the points that did not converge (with their status and message)."""
         return [r for r in self.rows if not r["converged"]]
 
     def column(self, name: str) -> np.ndarray:
+        """Column ``name`` (unit in its name) as a float array, NaN where a point failed."""
         return np.array([r.get(name, math.nan) if r["converged"] else math.nan for r in self.rows], float)
 
     def plot(self, y, *, ax=None, label=None):
@@ -147,23 +151,28 @@ class KCResult:
     model_warnings: list = field(default_factory=list)
 
     def metrics_dataframe(self):
+        """Every metric as a table: one row per metric, mode and corner (``Metric.to_dict``)."""
         import pandas as pd
 
         return pd.DataFrame([m.to_dict() for m in self.metrics])
 
     def to_dataframe(self, test: str):
+        """The tidy table of the test called ``test`` (e.g. ``bounce_kinematic``)."""
         return self.tests[test].to_dataframe()
 
     def failed_points(self) -> list:
+        """``(test name, row)`` of every point that did not converge."""
         return [(name, r) for name, t in self.tests.items() for r in t.failed]
 
     def metric(self, name: str, mode: str = "compliant", corner: str = "") -> Metric:
+        """The :class:`Metric` called ``name`` in ``mode`` (and ``corner`` of an axle); KeyError if none."""
         for m in self.metrics:
             if m.name == name and m.mode == mode and (not corner or m.corner == corner):
                 return m
         raise KeyError(f"no metric {name!r} in mode {mode!r}")
 
     def plot(self, test: str, y, **kw):
+        """Plot column(s) ``y`` of the test ``test`` against its swept column (:meth:`TestResult.plot`)."""
         return self.tests[test].plot(y, **kw)
 
 
@@ -196,6 +205,7 @@ class Ranges:
         return max(5.0, 5.0 * round(TRAVEL_PER_RADIUS * r_mm / 5.0))
 
     def bounce_mm(self, susp) -> tuple:
+        """The bounce test's wheel travels [mm], + bump, from -travel to +travel."""
         t = self.travel(susp)
         return tuple(float(x) for x in np.linspace(-t, t, BOUNCE_POINTS))
 
@@ -207,22 +217,27 @@ class Ranges:
         return tuple(float(x) for x in np.linspace(-t, t, TOE_LINK_POINTS))
 
     def lateral_values(self, susp) -> tuple:
+        """The lateral test's Fy [N] at the contact point (+ left), -lateral_N to +lateral_N."""
         f = self.lateral_N if self.lateral_N is not None else _round_load(LATERAL_PER_LOAD * design_load(susp))
         return tuple(float(x) for x in np.linspace(-f, f, FORCE_POINTS))
 
     def braking_values(self, susp) -> tuple:
+        """The braking test's braking forces [N] (Fx = -value at the contact point), 0 to braking_N."""
         f = self.braking_N if self.braking_N is not None else _round_load(BRAKING_PER_LOAD * design_load(susp))
         return tuple(float(x) for x in np.linspace(0.0, f, FORCE_POINTS))
 
     def traction_values(self, susp) -> tuple:
+        """The traction test's forces [N], +x at the wheel centre."""
         f = _round_load(TRACTION_PER_LOAD * design_load(susp))
         return tuple(float(x) for x in np.linspace(0.0, f, FORCE_POINTS))
 
     def aligning_values(self, susp) -> tuple:
+        """The aligning test's moments Mz [N*m] about the vertical (+ counter-clockwise seen from above)."""
         m = 10.0 * round(ALIGNING_ARM_M * design_load(susp) / 10.0) or 10.0
         return tuple(float(x) for x in np.linspace(-m, m, ALIGNING_POINTS))
 
     def describe(self, susp) -> str:
+        """One line naming every test range with its unit."""
         return (f"bounce +/-{self.travel(susp):g} mm, lateral +/-{self.lateral_values(susp)[-1]:g} N, braking "
                 f"0..{self.braking_values(susp)[-1]:g} N, traction 0..{self.traction_values(susp)[-1]:g} N, "
                 f"aligning +/-{self.aligning_values(susp)[-1]:g} N*m")
@@ -1356,3 +1371,11 @@ def points_in(tests, corner: Suspension, axle: Suspension | None, *, vehicle=Non
         elif axle is not None and t in ("axle_lateral", "axle_braking"):
             n += 2 * FORCE_POINTS
     return n
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "bounce", "steer", "toe_link", "lateral", "braking", "traction", "aligning", "load_cases",
+    "compliance_metrics", "roll", "axle_steer", "axle_load_sweep", "axle_compliance_metrics",
+    "run_suite", "design_load", "reference_state", "Metric", "TestResult", "KCResult", "Ranges"
+]

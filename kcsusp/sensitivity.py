@@ -391,6 +391,7 @@ class Sensitivity:
 
     @property
     def normalised(self) -> np.ndarray:
+        """Derivatives per +1 % of each parameter: output change in the output's unit (outputs x parameters)."""
         return self.derivatives * np.array([p.value for p in self.parameters])[None, :] / 100.0
 
     def table(self, *, normalised: bool = False):
@@ -402,12 +403,14 @@ class Sensitivity:
                             columns=[p.name for p in self.parameters])
 
     def outputs_table(self):
+        """DataFrame of the outputs: ``output``, ``unit`` (in its name too), ``value`` at the equilibrium."""
         import pandas as pd
 
         return pd.DataFrame({"output": [n for n, _ in self.outputs], "unit": [u for _, u in self.outputs],
                              "value": self.values})
 
     def parameters_table(self):
+        """DataFrame of the parameters: ``parameter``, ``kind``, ``unit``, ``value`` in that unit."""
         import pandas as pd
 
         return pd.DataFrame({"parameter": [p.name for p in self.parameters], "kind": [p.kind for p in self.parameters],
@@ -444,6 +447,7 @@ class Sensitivity:
         raise InputError(f"no output '{output}' in this sensitivity table")
 
     def derivative(self, output: str, parameter: str) -> float:
+        """d ``output`` / d ``parameter``, in the output's unit per the parameter's unit."""
         for j, p in enumerate(self.parameters):
             if p.name == parameter:
                 return float(self.derivatives[self._index(output), j])
@@ -671,3 +675,9 @@ def _metric_derivatives(eq, plist, names, state, which="compliance") -> np.ndarr
         DM[:, j] += _explicit(_pair(eq, plist, j, models, two_steps=True), lambda model: _metric_values(
             _tangent_probe(eq, model, eq.q, eq.multipliers, mu0), which, names)[2])
     return DM
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "sensitivity", "Sensitivity", "output_catalogue"
+]

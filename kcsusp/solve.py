@@ -90,17 +90,36 @@ class Inputs:
 
     @property
     def load(self) -> WheelLoad:
+        """The one corner's wheel load (a corner model; an axle's are ``loads``)."""
         if len(self.loads) != 1:
             raise InputError("this is an axle: use inputs.loads")
         return self.loads[0]
 
     @property
+    def rack_travel_mm(self) -> float:
+        """Rack travel [mm] along the rack's axis (``rack_travel`` is the same in m, deprecated)."""
+        return self.rack_travel * 1e3
+
+    @property
+    def wheel_travels_mm(self) -> tuple:
+        """Rig wheel travel [mm] of each corner, + bump (None: the wheel is free)."""
+        return tuple(None if w is None else w * 1e3 for w in self.wheel_travels)
+
+    @property
+    def wheel_travel_mm(self):
+        """The one corner's rig wheel travel [mm], + bump (None: the wheel is free)."""
+        w = self.wheel_travel
+        return None if w is None else w * 1e3
+
+    @property
     def wheel_travel(self):
+        """The one corner's rig wheel travel [m], + bump (deprecated: ``wheel_travel_mm``)."""
         if len(self.wheel_travels) != 1:
             raise InputError("this is an axle: use inputs.wheel_travels")
         return self.wheel_travels[0]
 
     def blend(self, other: "Inputs", s: float) -> "Inputs":
+        """The inputs a fraction ``s`` (0: these, 1: ``other``) of the way to ``other``."""
         wts = []
         for a, b in zip(self.wheel_travels, other.wheel_travels):
             if (a is None) != (b is None):
@@ -408,6 +427,7 @@ class Equilibrium(_EngineeringUnits):
         return CornerResult(self, self.suspension.corner(name))
 
     def corners(self) -> list:
+        """The results of every corner, in the model's corner order (one for a corner model)."""
         return [CornerResult(self, c) for c in self.suspension.corners]
 
     def _view(self) -> "CornerResult":
@@ -415,30 +435,32 @@ class Equilibrium(_EngineeringUnits):
 
     @property
     def wheel_centre(self) -> np.ndarray:
-        """Wheel centre [m], global (single-corner model)."""
+        """Wheel centre [m], global (single-corner model; deprecated: ``wheel_centre_mm``)."""
         return self._view().wheel_centre
 
     @property
     def spin_axis(self) -> np.ndarray:
+        """Unit vector of the wheel's spin axis, outboard, global (single-corner model)."""
         return self._view().spin_axis
 
     @property
     def contact_point(self) -> np.ndarray:
-        """Contact point [m] of the current pose (CONVENTIONS.md)."""
+        """Contact point [m] of the current pose (CONVENTIONS.md; deprecated: ``contact_point_mm``)."""
         return self._view().contact_point
 
     @property
     def toe(self) -> float:
-        """Toe [rad], positive toe-in."""
+        """Toe [rad], positive toe-in (deprecated: ``toe_deg``)."""
         return self._view().toe
 
     @property
     def camber(self) -> float:
-        """Camber [rad], positive top outboard."""
+        """Camber [rad], positive top outboard (deprecated: ``camber_deg``)."""
         return self._view().camber
 
     @property
     def spring_length(self) -> float:
+        """Spring length [m] between its seats (deprecated: ``spring_length_mm``)."""
         return self._view().spring_length
 
     @property
@@ -451,7 +473,17 @@ class Equilibrium(_EngineeringUnits):
         """Vertical force [N] the rig applies at the wheel centre (None when no rig)."""
         return self._view().rig_force
 
+    @property
+    def constraint_residual_mm(self) -> float:
+        """Largest constraint residual [mm] at the end (``constraint_residual`` is the same in m)."""
+        return self.constraint_residual * 1e3
+
+    def hardpoints_mm(self) -> dict:
+        """Hardpoint name -> position [mm], global, in this pose."""
+        return {n: p * 1e3 for n, p in self.hardpoints().items()}
+
     def hardpoints(self) -> dict:
+        """Hardpoint name -> position [m], global, in this pose (``hardpoints_mm`` in mm)."""
         kin = self.kinematics()
         return {n: kin.oMf[f].translation.copy() for n, f in self.suspension.hardpoints.items()}
 
@@ -531,6 +563,10 @@ class Equilibrium(_EngineeringUnits):
         return self._view().applied_wrench()
 
     def bushings(self) -> dict:
+        """Bushing name -> ``deflection_mm``, ``rotation_deg`` (frame J on body B relative to
+        frame I on body A, in frame I), ``force_N`` and ``moment_Nm`` (the load the bushing
+        applies to body B, usually the link or arm, in frame I, moment about frame J's origin)
+        and ``rotation_beyond_10deg``."""
         kin = self.kinematics()
         return {b.name: b.report(kin) for b in self.suspension.bushings}
 
@@ -595,6 +631,8 @@ class Equilibrium(_EngineeringUnits):
         return d
 
     def raise_for_status(self) -> "Equilibrium":
+        """This result when it converged; otherwise raises :class:`~kcsusp.NoEquilibrium` with
+        the message (and the result)."""
         if not self.converged:
             raise NoEquilibrium(self.message, self)
         return self
@@ -642,40 +680,58 @@ class CornerResult(_EngineeringUnits):
 
     @property
     def load(self) -> WheelLoad:
+        """This corner's wheel load (the total load, :class:`~kcsusp.WheelLoad`)."""
         return self.eq.inputs.loads[self._i]
 
     @property
     def wheel_travel(self):
+        """Rig wheel travel [m] of this corner, + bump; None: free (deprecated: ``wheel_travel_mm``)."""
         return self.eq.inputs.wheel_travels[self._i]
 
     @property
+    def wheel_travel_mm(self):
+        """Rig wheel travel [mm] of this corner, + bump; None when the wheel is free."""
+        w = self.wheel_travel
+        return None if w is None else w * 1e3
+
+    @property
     def wheel_centre(self) -> np.ndarray:
+        """Wheel centre [m], global (deprecated: ``wheel_centre_mm``)."""
         return self._k().oMf[self.corner.wheel.centre_frame].translation.copy()
 
     @property
     def design_wheel_centre(self) -> np.ndarray:
+        """Wheel centre [m] at design, global (deprecated: ``design_wheel_centre_mm``)."""
         return _design_wheel_centres(self.eq.suspension)[self._i]
 
     @property
+    def design_wheel_centre_mm(self) -> np.ndarray:
+        """Wheel centre [mm] at design, global."""
+        return self.design_wheel_centre * 1e3
+
+    @property
     def spin_axis(self) -> np.ndarray:
+        """Unit vector of the wheel's spin axis, outboard, global."""
         return self._k().oMi[self.corner.wheel.joint].rotation @ self.corner.wheel.spin_axis_local
 
     @property
     def contact_point(self) -> np.ndarray:
+        """Contact point [m] of the current pose, global (deprecated: ``contact_point_mm``)."""
         return contact_point(self.wheel_centre, self.spin_axis, self.corner.wheel.radius)
 
     @property
     def toe(self) -> float:
-        """Toe [rad], positive toe-in."""
+        """Toe [rad], positive toe-in (deprecated: ``toe_deg``)."""
         return toe_of(self.spin_axis, self.corner.s)
 
     @property
     def camber(self) -> float:
-        """Camber [rad], positive top outboard."""
+        """Camber [rad], positive top outboard (deprecated: ``camber_deg``)."""
         return camber_of(self.spin_axis)
 
     @property
     def spring_length(self) -> float:
+        """Spring length [m] between its seats (deprecated: ``spring_length_mm``)."""
         return self.corner.spring.length(self._k())
 
     @property
@@ -701,6 +757,7 @@ class CornerResult(_EngineeringUnits):
         return f, m - cross3(c, f), c
 
     def to_dict(self) -> dict:
+        """This corner's outputs as a JSON-ready dict in mm, N, N*m, deg."""
         wc = self.wheel_centre
         f, m, c = self.applied_wrench()
         wt = self.wheel_travel
@@ -1049,10 +1106,11 @@ def _input_vector(inputs: Inputs) -> np.ndarray:
 def solve(susp: Suspension, *, load=None, rack_travel: float = 0.0, wheel_travel=None,
           warm_start: Equilibrium | None = None, options: SolveOptions | None = None,
           rack_travel_mm: float | None = None, wheel_travel_mm=None) -> Equilibrium:
-    """Static equilibrium of ``susp`` under a wheel load, rack travel [m] and (optionally)
-    a rig holding the wheel centre ``wheel_travel`` [m] above its design height.
+    """Static equilibrium of ``susp`` under a wheel load, rack travel ``rack_travel_mm``
+    [mm] along the rack's axis and (optionally) a rig holding the wheel centre
+    ``wheel_travel_mm`` [mm] above its design height (+ bump).
 
-    ``rack_travel_mm`` and ``wheel_travel_mm`` give the same inputs in millimetres (one of
+    ``rack_travel`` and ``wheel_travel`` are the same inputs in metres (deprecated; one of
     each pair). A ``wheel_travel`` of a metre or more is refused as a unit mistake, with the
     millimetre keyword suggested.
 
@@ -1116,12 +1174,21 @@ def _describe_inputs(inp: Inputs) -> str:
     return ", ".join(parts)
 
 
-def sweep_wheel_travel(susp: Suspension, travels, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
-                       options: SolveOptions | None = None) -> list:
-    """Bounce sweep: the rig holds the wheel centre at each of ``travels`` [m]. The points
-    are solved outward from the one nearest design, each from its inward neighbour (a point
-    of its own path from the design state), and returned in the order given. A failed point
-    stays in the list with its reason."""
+def sweep_wheel_travel(susp: Suspension, travels=None, *, load: WheelLoad | None = None, rack_travel: float = 0.0,
+                       options: SolveOptions | None = None, travels_mm=None, rack_travel_mm: float | None = None) -> list:
+    """Bounce sweep: the rig holds the wheel centre at each of ``travels_mm`` [mm] (+ bump),
+    rack at ``rack_travel_mm`` [mm]. The points are solved outward from the one nearest
+    design, each from its inward neighbour (a point of its own path from the design state),
+    and returned in the order given. A failed point stays in the list with its reason.
+
+    ``travels`` and ``rack_travel`` are the same in metres (deprecated; a value of a metre or
+    more is refused as a unit mistake)."""
+    from .api_units import si_input
+
+    travels = si_input("travels", travels, travels_mm)
+    rack_travel = si_input("rack_travel", rack_travel, rack_travel_mm, si_default=0.0)
+    if travels is None:
+        raise InputError("sweep_wheel_travel: give travels_mm [mm]")
     values = [float(t) for t in travels]
     out = [None] * len(values)
     if not values:
@@ -1136,3 +1203,9 @@ def sweep_wheel_travel(susp: Suspension, travels, *, load: WheelLoad | None = No
             if out[i].converged:
                 warm = out[i]
     return out
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "solve", "sweep_wheel_travel", "SolveOptions", "Equilibrium", "CornerResult", "Inputs"
+]

@@ -225,6 +225,7 @@ class StudyResult:
 
     @property
     def failed(self):
+        """The result rows of the variants whose status is not ``ok``."""
         return self.results[self.results["status"] != "ok"]
 
 
@@ -423,3 +424,9 @@ def _write_meta(out: Path, study, params, cols, X):
     design = pd.DataFrame(X, columns=cols.params)
     design.insert(0, "variant", np.arange(len(X), dtype=np.int64))
     _write_parquet_atomic(design, out / "variants.parquet")
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "run_study", "StudyResult"
+]

@@ -44,6 +44,7 @@ class Parameter:
 
     @property
     def si_value(self) -> float:
+        """``value`` converted to SI (``value * si_per_unit``)."""
         return self.value * self.si_per_unit
 
 
@@ -327,3 +328,9 @@ def variant(susp, param: Parameter, value_si: float, *, spec=None):
     if param.kind == "nonlinear":
         return with_nonlinear(susp, param, value_si)
     return with_geometry(susp, spec if spec is not None else model_spec(susp), param, value_si)
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "parameters", "variant", "with_rates", "Parameter"
+]

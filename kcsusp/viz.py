@@ -431,9 +431,11 @@ class View:
     height: int = 500
 
     def html(self) -> str:
+        """The scene as one standalone HTML page (Meshcat's static HTML)."""
         return self.vis.static_html()
 
     def save(self, path) -> Path:
+        """Write :meth:`html` to ``path``; returns the path."""
         path = Path(path)
         path.write_text(self.html(), encoding="utf-8")
         return path
@@ -457,15 +459,27 @@ class View:
 def build_view(target, *, test: str | None = None, labels: bool = False, forces: bool = True,
                ghost: bool = True, closest: bool = False, link_radius: float = DEFAULT_LINK_RADIUS,
                knuckle_radius: float = DEFAULT_KNUCKLE_RADIUS, tyre_width: float = DEFAULT_TYRE_WIDTH,
-               spring_radius: float = DEFAULT_SPRING_RADIUS, fps: float = 12.0) -> View:
+               spring_radius: float = DEFAULT_SPRING_RADIUS, fps: float = 12.0, link_radius_mm: float | None = None,
+               knuckle_radius_mm: float | None = None, tyre_width_mm: float | None = None,
+               spring_radius_mm: float | None = None) -> View:
     """Build the Meshcat scene of ``target`` (a Suspension: its design pose, or the sweep
     ``test`` = ``bounce`` | ``steer``; an Equilibrium; or a list of Equilibria to animate).
 
     ``labels`` names every hardpoint; ``forces`` draws force arrows; ``ghost`` draws the
     design pose under a moved one; ``closest`` colours the closest pair of bodies not joined
-    directly over the frames shown (coal) and draws the gap. Radii and width [m] as in
-    :mod:`kcsusp.clearance`.
+    directly over the frames shown (coal) and draws the gap. ``link_radius_mm``,
+    ``knuckle_radius_mm``, ``tyre_width_mm``, ``spring_radius_mm`` [mm] as in
+    :func:`kcsusp.clearance.collision_bodies` (``link_radius``, ... the same in metres,
+    deprecated). ``fps``: frames per second of an animation.
     """
+    from .clearance import shape_sizes
+
+    sizes = shape_sizes(link_radius=link_radius, knuckle_radius=knuckle_radius, tyre_width=tyre_width,
+                        spring_radius=spring_radius, link_radius_mm=link_radius_mm,
+                        knuckle_radius_mm=knuckle_radius_mm, tyre_width_mm=tyre_width_mm,
+                        spring_radius_mm=spring_radius_mm)
+    link_radius, knuckle_radius = sizes["link_radius"], sizes["knuckle_radius"]
+    tyre_width, spring_radius = sizes["tyre_width"], sizes["spring_radius"]
     meshcat = _meshcat()
     g = meshcat.geometry
     Torus, TextSprite = _geometry_classes()
@@ -879,3 +893,9 @@ def view(target, *, out=None, open_browser: bool = True, wait: bool = True, **op
         except KeyboardInterrupt:
             pass
     return v
+
+
+#: the public API of this module (docs/python-api.md)
+__all__ = [
+    "build_view", "view", "show", "export_html", "View"
+]

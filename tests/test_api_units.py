@@ -55,3 +55,59 @@ def test_axle_wheel_travel_mm_by_corner():
     assert a.converged and np.array_equal(a.q, b.q)
     with pytest.raises(InputError, match="in metres"):
         solve(axle, wheel_travel={"left": 20.0, "right": -20.0})
+
+
+def test_sweep_in_millimetres_equals_the_metre_alias_and_refuses_mm_as_metres():
+    kin = kcsusp.load_model(FIVE, mode="kinematic")
+    a = kcsusp.sweep_wheel_travel(kin, [-0.02, 0.0, 0.03], rack_travel=0.004)
+    b = kcsusp.sweep_wheel_travel(kin, travels_mm=[-20.0, 0.0, 30.0], rack_travel_mm=4.0)
+    assert all(r.converged for r in a + b)
+    for ra, rb in zip(a, b):
+        assert np.array_equal(ra.q, rb.q)
+        assert rb.corners()[0].wheel_travel_mm == pytest.approx(ra.corners()[0].wheel_travel * 1e3, abs=1e-12)
+        assert rb.inputs.rack_travel_mm == pytest.approx(4.0, abs=1e-12)
+    with pytest.raises(InputError, match=r"travels=40 is in metres.*travels_mm=40"):
+        kcsusp.sweep_wheel_travel(kin, [0.0, 40.0])
+    with pytest.raises(InputError, match="not both"):
+        kcsusp.sweep_wheel_travel(kin, [0.0], travels_mm=[0.0])
+
+
+def test_unit_named_twins_of_model_and_result_data(susp):
+    assert susp.wheel.radius_mm == susp.wheel.radius * 1e3
+    assert susp.rack.travel_limit_mm == susp.rack.travel_limit * 1e3
+    assert all(np.array_equal(m.point_mm, m.point * 1e3) for m in susp.mounts)
+    res = solve(susp, wheel_travel_mm=25.0)
+    assert res.converged
+    view = res.corners()[0]
+    assert view.wheel_travel_mm == pytest.approx(25.0, abs=1e-12)
+    assert res.inputs.wheel_travel_mm == pytest.approx(25.0, abs=1e-12)
+    assert res.inputs.wheel_travels_mm == (res.inputs.wheel_travel_mm,)
+    # the rig holds the wheel centre 25 mm above design, read in mm on both sides
+    assert view.wheel_centre_mm[2] - view.design_wheel_centre_mm[2] == pytest.approx(25.0, abs=1e-9)
+    assert res.constraint_residual_mm == res.constraint_residual * 1e3
+    hp, hp_mm = res.hardpoints(), res.hardpoints_mm()
+    assert hp.keys() == hp_mm.keys() and all(np.array_equal(hp_mm[k], hp[k] * 1e3) for k in hp)
+
+
+def test_clearance_and_kc_take_mm_and_refuse_metres_given_mm():
+    from kcsusp import clearance
+    from kcsusp.kc import run_kc
+
+    kin = kcsusp.load_model(FIVE, mode="kinematic")
+    si = clearance.collision_bodies(kin, link_radius=0.015, tyre_width=0.2)
+    mm = clearance.collision_bodies(kin, link_radius_mm=15.0, tyre_width_mm=200.0)
+    assert [s.radius for b in si for s in b.segments] == pytest.approx([s.radius for b in mm for s in b.segments],
+                                                                       abs=1e-15)
+    assert np.allclose([s.offset_b for b in si for s in b.segments], [s.offset_b for b in mm for s in b.segments],
+                       rtol=0, atol=1e-15)  # the tyre's half width, 0.1 m
+    with pytest.raises(InputError, match=r"link_radius=12 is in metres.*link_radius_mm=12"):
+        clearance.collision_bodies(kin, link_radius=12.0)
+    with pytest.raises(InputError, match="not both"):
+        clearance.collision_bodies(kin, link_radius=0.015, link_radius_mm=15.0)
+    a = clearance.sweep(kin, travels_m=[0.0, 0.02], racks_m=[0.0])
+    b = clearance.sweep(kin, travels_mm=[0.0, 20.0])
+    assert np.allclose(a.table["min_distance_mm"], b.table["min_distance_mm"], atol=1e-9, equal_nan=True)
+    with pytest.raises(InputError, match=r"travels_m=20 is in metres.*travels_mm=20"):
+        clearance.sweep(kin, travels_m=[0.0, 20.0])
+    with pytest.raises(InputError, match="travel_mm"):
+        run_kc(FIVE, "unused", travel=40.0, travel_mm=40.0)
