@@ -397,8 +397,10 @@ def _cmd_optimize(args) -> int:
     from .optimize import format_result, run
 
     result, model_file = run(args.model, args.targets, args.out, method=args.method, plots=not args.no_plots)
+    warnings = list(getattr(result.suspension, "warnings", []))  # of the tuned model: hardpoints may have moved
+    print_model_warnings(warnings)
     if args.json:
-        print(json.dumps(json_safe(result.to_dict(model_file)), allow_nan=False))
+        print(json.dumps(json_safe({**result.to_dict(model_file), "model_warnings": warnings}), allow_nan=False))
     else:
         print(format_result(result))
         print(f"\noptimised model: {model_file} (kcsusp kc {model_file})")

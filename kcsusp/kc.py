@@ -152,8 +152,9 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
     ``travel_mm`` [mm] (bounce travel each way), ``lateral`` [N] (largest lateral force each
     way), ``braking`` [N] (largest braking force): test ranges, default scaled to each
     model (:class:`~kcsusp.rig.Ranges`); ``toe_link_mm`` [mm]: the toe-link sweep's mount
-    travel each way (``travel`` and ``toe_link`` are deprecated names of the same, in mm) (the sweep runs when ``tests`` names ``toe_link``). ``load``: take the
-    compliance metrics at the free equilibrium under this total load (``{"fz": 3500}``, or
+    travel each way (the sweep runs when ``tests`` names ``toe_link``); ``travel`` and
+    ``toe_link`` are deprecated names of the same, in mm. ``load``: take the compliance
+    metrics at the free equilibrium under this total load (``{"fz": 3500}``, or
     ``"fz=3500"``) instead of the reference state; each metric's note says which.
     ``targets``: a targets file (the optimiser's, :mod:`kcsusp.targets`) or a loaded
     :class:`~kcsusp.targets.Problem`: each target is evaluated on every model

@@ -103,6 +103,9 @@ def hull_distance(x, points) -> float:
     s = max(1e-6, float(np.abs(P - c).max()))
     weight = 1e4
     A = np.vstack([((P - c) / s).T, weight * np.ones(len(P))])
-    w, _ = nnls(A, np.r_[(x - c) / s, weight])
+    try:
+        w, _ = nnls(A, np.r_[(x - c) / s, weight])
+    except RuntimeError:  # no convergence (not seen): the nearest point bounds the distance from above
+        return float(np.min(np.linalg.norm(P - x, axis=1)))
     w = w / w.sum()  # exactly a hull point: the distance is the true one or a hair above it
     return float(np.linalg.norm(w @ P - x))

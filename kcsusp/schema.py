@@ -696,9 +696,9 @@ def reference_markdown() -> str:
              "outside that is almost always a length unit that does not match the numbers.", "",
              "Some implausible values are warnings, not errors: the model loads, and each warning is one "
              "line naming the element, the number and why, in `Suspension.warnings`, as `kcsusp: "
-             "warning: ...` on stderr of `kcsusp solve`, `sensitivity`, `build` and `kc`, as "
-             "`model_warnings` in their JSON and in the K&C summary. Today one: a spring seat off its "
-             "body. `spring_lower` must lie on the body `[spring].body` names: within a quarter of the "
+             "warning: ...` on stderr of `kcsusp solve`, `sensitivity`, `optimize`, `build` and `kc`, as "
+             "`model_warnings` in the `--json` of `solve`, `sensitivity` and `optimize`, and in the K&C "
+             "summary. Today one: a spring seat off its body. `spring_lower` must lie on the body `[spring].body` names: within a quarter of the "
              "body's size (its largest distance between two of its points) of the convex hull of the "
              "body's other hardpoints (its joints and bushings, a knuckle's wheel centre, damper and "
              "extra points), or of the axis of a sliding joint on it (a strut, a pillar). Seat pans sit "

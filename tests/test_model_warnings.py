@@ -137,6 +137,10 @@ def test_cli_solve_and_build_print_model_warnings(off_seat_file, capsys, tmp_pat
     assert err.count("kcsusp: warning: spring 'spring': its lower seat") == 1
     assert main(["solve", str(off_seat_file), "--fz", "4000", "--mode", "kinematic"]) == 0
     assert "kcsusp: warning: spring 'spring'" in capsys.readouterr().err
+    assert main(["sensitivity", str(off_seat_file), "--fz", "4000", "--mode", "kinematic", "--params", "spring",
+                 "--outputs", "toe_deg", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert len(json.loads(out)["model_warnings"]) == 1 and "kcsusp: warning: spring 'spring'" in err
     assert main(["build", str(off_seat_file), "-o", str(tmp_path / "x.urdf")]) == 0
     assert "kcsusp: warning: spring 'spring'" in capsys.readouterr().err
     assert main(["solve", str(FIVE), "--fz", "4000", "--json"]) == 0
