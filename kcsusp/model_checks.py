@@ -91,21 +91,30 @@ def spring_seat_warnings(susp) -> list:
 
 def hull_distance(x, points) -> float:
     """Distance [m] from ``x`` to the convex hull of ``points`` [n, 3] (a point, a segment,
-    a polygon or a polyhedron): the hull point ``sum w_i p_i`` (``w >= 0``, ``sum w = 1``)
-    nearest ``x``, by non-negative least squares with the sum held by a heavily weighted row."""
-    from scipy.optimize import nnls
+    a polygon or a polyhedron), exactly: the nearest hull point lies on a simplex of at most
+    four of the points (Caratheodory), where it is the projection of ``x`` on that simplex's
+    affine hull with non-negative barycentric weights; every such projection is a hull point,
+    so the least of their distances is the distance. Plain numpy (loading a model must not
+    import scipy.optimize)."""
+    from itertools import combinations
 
     P = np.asarray(points, float)
     x = np.asarray(x, float)
-    if len(P) == 1:
-        return float(np.linalg.norm(P[0] - x))
-    c = P.mean(axis=0)
-    s = max(1e-6, float(np.abs(P - c).max()))
-    weight = 1e4
-    A = np.vstack([((P - c) / s).T, weight * np.ones(len(P))])
-    try:
-        w, _ = nnls(A, np.r_[(x - c) / s, weight])
-    except RuntimeError:  # no convergence (not seen): the nearest point bounds the distance from above
-        return float(np.min(np.linalg.norm(P - x, axis=1)))
-    w = w / w.sum()  # exactly a hull point: the distance is the true one or a hair above it
-    return float(np.linalg.norm(w @ P - x))
+    best = float(np.min(np.linalg.norm(P - x, axis=1)))
+    scale = max(1e-12, float(np.ptp(P, axis=0).max()))
+    for k in range(2, min(4, len(P)) + 1):
+        idx = np.array(list(combinations(range(len(P)), k)))
+        S0 = P[idx[:, 0]]  # [m, 3]
+        D = P[idx[:, 1:]] - S0[:, None, :]  # [m, k-1, 3] edges from the first point
+        G = D @ D.transpose(0, 2, 1)  # [m, k-1, k-1]
+        ok = np.abs(np.linalg.det(G)) > 1e-12 * scale ** (2 * (k - 1))  # degenerate: a smaller simplex covers it
+        if not ok.any():
+            continue
+        D, G, S0 = D[ok], G[ok], S0[ok]
+        t = np.linalg.solve(G, np.einsum("mij,mj->mi", D, x - S0)[..., None])[..., 0]  # [m, k-1]
+        w0 = 1.0 - t.sum(axis=1)
+        inside = (t >= -1e-12).all(axis=1) & (w0 >= -1e-12)
+        if inside.any():
+            proj = S0[inside] + np.einsum("mi,mij->mj", t[inside], D[inside])
+            best = min(best, float(np.min(np.linalg.norm(proj - x, axis=1))))
+    return best

@@ -101,6 +101,25 @@ def test_hull_distance_of_a_triangle_and_a_tetrahedron():
     assert model_checks.hull_distance([0.1, 0.1, 0.1], tet) == pytest.approx(0.0, abs=1e-9)  # inside
 
 
+def test_hull_distance_equals_a_least_squares_projection_on_the_simplex():
+    """Against an independent method: scipy's non-negative least squares for the hull weights
+    (the sum held by a row weighted 1e5, so it is met to ~1e-10), on random point sets of 1 to
+    8 points, some coplanar, with query points inside and outside."""
+    from scipy.optimize import nnls
+
+    rng = np.random.default_rng(11)
+    for n in range(1, 9):
+        for _ in range(40):
+            P = rng.normal(size=(n, 3))
+            if n >= 3 and rng.random() < 0.3:
+                P[:, 2] = 0.0
+            x = 1.5 * rng.normal(size=3)
+            A = np.vstack([P.T, 1e5 * np.ones(n)])
+            w, _ = nnls(A, np.r_[x, 1e5])
+            ref = float(np.linalg.norm((w / w.sum()) @ P - x))
+            assert model_checks.hull_distance(x, P) == pytest.approx(ref, abs=1e-8)
+
+
 @pytest.mark.parametrize("path", sorted(MODELS.glob("*.toml")) + sorted((MODELS / "urdf").glob("*.urdf")),
                          ids=lambda p: p.name)
 def test_no_shipped_model_warns(path):
