@@ -239,6 +239,18 @@ class Suspension:
             cache[key] = (idx, self.order[np.ix_(idx, idx)])
         return cache[key]
 
+    def support_plan(self, joints):
+        """:meth:`support` of ``joints`` (any order, repeats allowed) and the flat indices of
+        its block (:meth:`support_flat`), cached under ``joints`` as given: what a restricted
+        view needs, in one dictionary look-up."""
+        cache = self._support_cache
+        key = ("support_plan", joints)
+        out = cache.get(key)
+        if out is None:
+            idx, O = self.support(joints)
+            out = cache[key] = (idx, O, self.support_flat(idx))
+        return out
+
     def frame_id(self, name: str) -> int:
         try:
             return self.frames[name]
@@ -285,9 +297,11 @@ class Kinematics:
         self._placements = None
 
     def _detach(self):
-        """Own copies of the placements instead of views of the Data (which is let go)."""
-        self.oMf = [pin.SE3(m) for m in self.oMf]
-        self.oMi = [pin.SE3(m) for m in self.oMi]
+        """Own copies of the placements instead of views of the Data (which is let go): one
+        C++ copy of each placement vector (the same numbers as copying each SE3, without a
+        Python loop over the frames)."""
+        self.oMf = pin.StdVec_SE3(self.oMf)
+        self.oMi = pin.StdVec_SE3(self.oMi)
         self.data = None
 
     def placements(self):
@@ -318,8 +332,8 @@ class Kinematics:
         """A view on the tangent coordinates that move ``joints`` (their ancestors) only."""
         view = self._views.get(joints)
         if view is None:
-            idx, O = self._susp.support(joints)
-            view = self._views[joints] = RestrictedKinematics(self, idx, O)
+            idx, O, flat = self._susp.support_plan(joints)
+            view = self._views[joints] = RestrictedKinematics(self, idx, O, flat)
         return view
 
     def body(self, joint: int):
@@ -337,7 +351,7 @@ class RestrictedKinematics:
 
     __slots__ = ("q", "oMf", "oMi", "O", "nv", "idx", "flat", "_full", "_cache")
 
-    def __init__(self, full: Kinematics, idx, O):
+    def __init__(self, full: Kinematics, idx, O, flat=None):
         self._full = full
         self.q = full.q
         self.oMf = full.oMf
@@ -346,7 +360,7 @@ class RestrictedKinematics:
         self.O = O
         self.nv = len(idx)
         #: flat indices of the (idx, idx) block in a full [nv, nv] matrix, for scattering
-        self.flat = full._susp.support_flat(idx)
+        self.flat = full._susp.support_flat(idx) if flat is None else flat
         self._cache = {}
 
     def body(self, joint: int):

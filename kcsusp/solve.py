@@ -131,6 +131,14 @@ def make_inputs(susp: Suspension, load=None, rack_travel=0.0, wheel_travel=None)
     return Inputs(loads, float(rack_travel), wts)
 
 
+def _batch_key(it, batched: bool):
+    """``it.batch_key()`` when batching is on and its class offers one, else None."""
+    if not batched:
+        return None
+    bk = getattr(type(it), "batch_key", None)
+    return bk(it) if bk is not None else None
+
+
 def _grouped(items, batched: bool, cache: dict | None = None):
     """Items to evaluate: single items, or one batch object per (class, batch_key) group of
     two or more (any class may offer ``batch_key()`` and ``batch(items)``). Returns
@@ -138,7 +146,7 @@ def _grouped(items, batched: bool, cache: dict | None = None):
     keyed by their members, which are the suspension's own immutable elements."""
     out, groups = [], {}
     for i, it in enumerate(items):
-        key = it.batch_key() if batched and hasattr(it, "batch_key") else None
+        key = _batch_key(it, batched)
         if key is None:
             out.append((it, [i]))
         else:
@@ -160,6 +168,55 @@ def _grouped(items, batched: bool, cache: dict | None = None):
     return out
 
 
+def _support_of(evaluator):
+    """The joints an evaluator touches (None: the full tangent; batch objects have none)."""
+    sj = getattr(evaluator, "support_joints", None)
+    return sj() if sj is not None else None
+
+
+class _Plan:
+    """What every problem of one suspension shares (cached on it, :func:`_plan`): the
+    grouping of its own elements and closures into evaluators, with their joints. A
+    problem's evaluators are these with its own extra rows (rack driver, rig) and its
+    substituted elements (a rack spring's reference, a ramped spring) put in the places
+    that :func:`_grouped` gives them, so that the terms add up in the same order."""
+
+    __slots__ = ("elements", "closures", "element_eval", "closure_singles", "closure_batches", "closure_rows",
+                 "single_element_slot")
+
+    def __init__(self, susp, batched: bool, cache):
+        self.elements, self.closures = susp.elements, susp.closures
+        items = list(susp.elements)
+        groups = _grouped(items, batched, cache)
+        self.element_eval = [(e, _support_of(e)) for e, _ in groups]
+        # element position -> its place in ``element_eval``, for the elements evaluated alone
+        self.single_element_slot = {idx[0]: k for k, (_, idx) in enumerate(groups)
+                                    if len(idx) == 1 and _batch_key(items[idx[0]], batched) is None}
+        closures = list(susp.closures)
+        sizes = [c.size for c in closures]
+        offsets = np.cumsum([0] + sizes)
+        singles, batches = [], []
+        for c, idx in _grouped(closures, batched, cache):
+            rows = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx else np.zeros(0, int)
+            # _grouped lists the rows without a batch key first, then the groups (one-member ones too)
+            alone = len(idx) == 1 and _batch_key(closures[idx[0]], batched) is None
+            (singles if alone else batches).append((c, rows, _support_of(c)))
+        self.closure_singles, self.closure_batches = singles, batches
+        self.closure_rows = int(offsets[-1])
+
+
+def _plan(susp: Suspension, batched: bool) -> _Plan:
+    """The suspension's :class:`_Plan` (cached on it, keyed by its own element and closure
+    tuples: a variant made with ``dataclasses.replace`` that shares the cache dictionary
+    but holds other elements gets its own)."""
+    cache = susp._support_cache
+    key = ("problem_plan", batched, id(susp.elements), id(susp.closures))
+    plan = cache.get(key)
+    if plan is None or plan.elements is not susp.elements or plan.closures is not susp.closures:
+        plan = cache[key] = _Plan(susp, batched, cache)
+    return plan
+
+
 class _Problem:
     """The elements, constraint rows and bounds of one solve."""
 
@@ -176,22 +233,27 @@ class _Problem:
         if rack is not None and abs(inputs.rack_travel) > rack.travel_limit * (1 + 1e-12):
             raise InputError(f"rack travel {inputs.rack_travel * 1e3:.4g} mm is beyond the rack's travel "
                              f"limit of +/-{rack.travel_limit * 1e3:.4g} mm")
-        elements = []
+        plan = _plan(susp, batched)
+        elements = list(susp.elements)
         springs = {c.spring: c for c in susp.corners} if preload != 1.0 else {}
-        for e in susp.elements:
+        changed = []
+        for i, e in enumerate(elements):
             if isinstance(e, JointSpring):
-                e = e.with_reference(inputs.rack_travel)
-            elif e in springs:
-                e = e.with_free_length(e.free_length + (1.0 - preload) * (_design_spring_length(susp, e) - e.free_length))
-            elements.append(e)
+                elements[i] = e.with_reference(inputs.rack_travel)
+                changed.append(i)
+            elif springs and e in springs:
+                elements[i] = e.with_free_length(
+                    e.free_length + (1.0 - preload) * (_design_spring_length(susp, e) - e.free_length))
+                changed.append(i)
         self.elements = elements
         cons = list(susp.closures)
         self.bounds = []
+        extra = []
         if rack is None:
             pass
         elif rack.stiffness is None:
-            cons.append(JointDriver("rack", joint=rack.joint, idx_q=rack.idx_q, idx_v=rack.idx_v,
-                                    axis_world=rack.axis_world, target=inputs.rack_travel, mount="rack"))
+            extra.append(JointDriver("rack", joint=rack.joint, idx_q=rack.idx_q, idx_v=rack.idx_v,
+                                     axis_world=rack.axis_world, target=inputs.rack_travel, mount="rack"))
         else:
             self.bounds.append((rack.idx_q, rack.idx_v, -rack.travel_limit, rack.travel_limit))
         if len(inputs.loads) != len(susp.corners):
@@ -204,20 +266,38 @@ class _Problem:
                 rig = WheelCentreHeight(name, frame=corner.wheel.centre_frame, joint=corner.wheel.joint,
                                         target=z0[2] + wt)
                 rig.corner = corner.name
-                cons.append(rig)
+                extra.append(rig)
                 self.rigs.append(rig)
         self.rig = self.rigs[0] if len(self.rigs) == 1 and len(susp.corners) == 1 else None
+        cons += extra
         self.constraints = cons
         self.sizes = [c.size for c in cons]
         self.m = sum(self.sizes)
         self.f_ref = max([F_REF_MIN] + [ld.scale for ld in inputs.loads])
-        offsets = np.cumsum([0] + self.sizes)
         cache = susp._support_cache
-        self._element_eval = [e for e, _ in _grouped(self.elements, batched, cache)]
-        self._constraint_eval = []
-        for c, idx in _grouped(cons, batched, cache):
-            rows = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx else np.zeros(0, int)
-            self._constraint_eval.append((c, rows))
+        # the evaluators: the plan's, with this problem's substitutions and extra rows where
+        # _grouped would put them (the batches last), so the sums run in the same order
+        if all(i in plan.single_element_slot and _batch_key(elements[i], batched) is None for i in changed):
+            ev = list(plan.element_eval)
+            for i in changed:
+                ev[plan.single_element_slot[i]] = (elements[i], _support_of(elements[i]))
+            self._element_eval = ev
+        else:
+            self._element_eval = [(e, _support_of(e)) for e, _ in _grouped(self.elements, batched, cache)]
+        if not any(_batch_key(c, batched) is not None for c in extra):
+            k = plan.closure_rows
+            rows_extra = []
+            for c in extra:
+                rows_extra.append((c, np.arange(k, k + c.size), _support_of(c)))
+                k += c.size
+            self._constraint_eval = plan.closure_singles + rows_extra + plan.closure_batches
+        else:
+            offsets = np.cumsum([0] + self.sizes)
+            self._constraint_eval = []
+            for c, idx in _grouped(cons, batched, cache):
+                rows = (np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx
+                        else np.zeros(0, int))
+                self._constraint_eval.append((c, rows, _support_of(c)))
         scale = susp.coordinate_scale
         self.r_weight = 1.0 / (self.f_ref * scale)
         self.phi_weight = 1.0 / L_REF
@@ -229,8 +309,7 @@ class _Problem:
         H = np.zeros((nv, nv)) if hessian else None
         Hf = H.reshape(-1) if hessian else None
         V = 0.0
-        for e in self._element_eval:
-            sj = e.support_joints() if hasattr(e, "support_joints") else None
+        for e, sj in self._element_eval:
             if sj is None:
                 ve, ge, he = e.evaluate(kin, hessian=hessian)
                 g += ge
@@ -251,8 +330,7 @@ class _Problem:
                 Hf[rk.flat] -= dQ.reshape(-1)
         phi = np.empty(self.m)
         J = np.zeros((self.m, nv))
-        for c, rows in self._constraint_eval:
-            sj = c.support_joints() if hasattr(c, "support_joints") else None
+        for c, rows, sj in self._constraint_eval:
             if sj is None:
                 phi[rows], J[rows] = c.evaluate(kin)
                 if hessian:
