@@ -1,5 +1,6 @@
 """The LAPACK routines the stability verdict and its margins call (``dgetrf``, ``dpotrf``,
-``dsytrf``, ``dtrtri``; ``dgeqrf`` and ``dorgqr`` for :func:`qr_full`), without the start-up
+``dsytrf``, ``dtrtri``; ``dgeqrf`` and ``dorgqr`` for :func:`qr_full`) and the linearisation's
+LU (``dgetrf``, ``dgetrs`` for :func:`lu_factor`, :func:`lu_solve`), without the start-up
 cost of ``scipy.linalg``.
 
 ``import scipy.linalg`` imports all of SciPy's dense linear algebra and its array-API layer
@@ -43,7 +44,7 @@ def _flapack():
         spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-        for routine in ("dgetrf", "dpotrf", "dsytrf", "dtrtri", "dgeqrf", "dorgqr"):
+        for routine in ("dgetrf", "dgetrs", "dpotrf", "dsytrf", "dtrtri", "dgeqrf", "dorgqr"):
             getattr(module, routine)
     except Exception:  # any other layout: the public module (the same routines)
         from scipy.linalg import lapack as module
@@ -55,6 +56,7 @@ def _flapack():
 
 _module = _flapack()
 dgetrf = _module.dgetrf
+dgetrs = _module.dgetrs
 dpotrf = _module.dpotrf
 dsytrf = _module.dsytrf
 dtrtri = _module.dtrtri
@@ -70,6 +72,41 @@ def _call(f, *args, **kwargs):
     if out[-1] < 0:
         raise ValueError(f"illegal value in argument {-out[-1]} of {f.__name__}")
     return out[:-2]
+
+
+def lu_factor(a):
+    """``(lu, piv)`` of a real square matrix: the LAPACK call ``scipy.linalg.lu_factor(a,
+    check_finite=False)`` makes (``dgetrf`` on a copy), so the same numbers to the bit. An
+    exactly singular matrix warns as SciPy does (``LinAlgWarning``)."""
+    a = np.asarray(a, dtype=float)
+    if a.size == 0:
+        return np.empty_like(a), np.arange(0, dtype=np.int32)
+    lu, piv, info = dgetrf(a, overwrite_a=False)
+    if info < 0:
+        raise ValueError(f"illegal value in {-info}th argument of internal getrf (lu_factor)")
+    if info > 0:
+        import warnings
+
+        from scipy.linalg import LinAlgWarning
+
+        warnings.warn(f"Diagonal number {info} is exactly zero. Singular matrix.", LinAlgWarning, stacklevel=2)
+    return lu, piv
+
+
+def lu_solve(lu_and_piv, b):
+    """The solution of ``a x = b`` from :func:`lu_factor`'s ``(lu, piv)``: the LAPACK call
+    ``scipy.linalg.lu_solve(..., check_finite=False)`` makes (``dgetrs``, ``b`` not
+    overwritten), so the same numbers to the bit."""
+    lu, piv = lu_and_piv
+    b = np.asarray(b, dtype=float)
+    if lu.shape[0] != b.shape[0]:
+        raise ValueError(f"Shapes of lu {lu.shape} and b {b.shape} are incompatible")
+    if b.size == 0:
+        return np.empty_like(b)
+    x, info = dgetrs(lu, piv, b, trans=0, overwrite_b=False)
+    if info != 0:
+        raise ValueError(f"illegal value in {-info}th argument of internal getrs")
+    return x
 
 
 def qr_full(a):

@@ -11,8 +11,8 @@ displacement of the wheel centre and the small rotation of the knuckle (world ax
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
+from . import _lapack
 from .constraints import WheelCentreHeight
 from .errors import InputError
 from .kinematics import point_jacobian, skew
@@ -84,7 +84,7 @@ class Linearization:
             K[:nv, :nv] = self.H
             K[:nv, nv:] = self.J.T
             K[nv:, :nv] = self.J
-            self._lu = sla.lu_factor(K, check_finite=False)
+            self._lu = _lapack.lu_factor(K)  # scipy.linalg.lu_factor's LAPACK call, without importing scipy.linalg
         return self._lu
 
     def response(self, df=None, dc=None, *, multipliers=False):
@@ -98,7 +98,7 @@ class Linearization:
             rhs[:nv] = df
         if dc is not None:
             rhs[nv:] = dc
-        sol = sla.lu_solve(self._factor(), rhs, check_finite=False)
+        sol = _lapack.lu_solve(self._factor(), rhs)
         return (sol[:nv], sol[nv:]) if multipliers else sol[:nv]
 
     def row(self, label: str) -> int:

@@ -12,6 +12,7 @@ load). A moving load is not conservative: its stiffness is not symmetric.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,9 +58,20 @@ class WheelLoad:
 
     def blend(self, other: "WheelLoad", s: float) -> "WheelLoad":
         """``(1 - s) self + s other`` (continuation between two loads)."""
-        return WheelLoad((1 - s) * self.force + s * other.force, (1 - s) * self.moment + s * other.moment,
-                         (1 - s) * self.traction + s * other.traction, other.load_point,
-                         (1 - s) * self.wc_force + s * other.wc_force)
+        force = (1 - s) * self.force + s * other.force
+        moment = (1 - s) * self.moment + s * other.moment
+        traction = (1 - s) * self.traction + s * other.traction
+        wc_force = (1 - s) * self.wc_force + s * other.wc_force
+        # both ends were checked on construction: only the blend's finiteness is left to check
+        # (a path calls this at every step, where the full check costs more than the blend)
+        if not (math.isfinite(traction) and np.isfinite(force).all() and np.isfinite(moment).all()
+                and np.isfinite(wc_force).all()):
+            return WheelLoad(force, moment, traction, other.load_point, wc_force)  # raises, naming the field
+        out = object.__new__(WheelLoad)
+        for name, value in (("force", force), ("moment", moment), ("traction", traction),
+                            ("load_point", other.load_point), ("wc_force", wc_force)):
+            object.__setattr__(out, name, value)
+        return out
 
     @property
     def wc_total(self) -> np.ndarray:
