@@ -183,18 +183,20 @@ class ChassisBushingBatch:
         self.jb = [b.joint_b for b in self.items]
         self.kt = np.array([b.k_trans for b in self.items])
         self.kr = np.array([b.k_rot for b in self.items])
+        self._frames = self.fi + self.fj
 
     def evaluate(self, kin, *, hessian=True):
         k = len(self.items)
-        Ri = np.empty((k, 3, 3))
-        Rj = np.empty((k, 3, 3))
-        pi = np.empty((k, 3))
-        pj = np.empty((k, 3))
+        oMf = kin.oMf
+        # every frame's placement read once (copies of the same numbers), then the same
+        # contiguous [k, 3, 3] and [k, 3] stacks as an element-by-element gather gives
+        M = np.array([oMf[f].homogeneous for f in self._frames])
+        Ri, Rj = np.ascontiguousarray(M[:k, :3, :3]), np.ascontiguousarray(M[k:, :3, :3])
+        pi, pj = np.ascontiguousarray(M[:k, :3, 3]), np.ascontiguousarray(M[k:, :3, 3])
         theta = np.empty((k, 3))
-        for n, (a, b) in enumerate(zip(self.fi, self.fj)):
-            Mi, Mj = kin.oMf[a], kin.oMf[b]
-            Ri[n], Rj[n], pi[n], pj[n] = Mi.rotation, Mj.rotation, Mi.translation, Mj.translation
-            theta[n] = pin.log3(Ri[n].T @ Rj[n])
+        log3 = pin.log3
+        for n in range(k):
+            theta[n] = log3(Ri[n].T @ Rj[n])
         K = kernels()
         if K is not None:
             Ub, Wb = _columns(kin, self.jb)

@@ -109,11 +109,17 @@ def load_application_point(susp, kin, load: WheelLoad, *, wheel=None):
     return contact_point(wc, a, wheel.radius), a
 
 
+_batched = None  # kcsusp.batched, imported on first use (it imports this module)
+
+
 def _kernels():
     """The compiled kernels (numba) when they are there and switched on, else None."""
-    from . import batched
+    global _batched
+    if _batched is None:
+        from . import batched
 
-    return batched.kernels()
+        _batched = batched
+    return _batched.kernels()
 
 
 def generalized_force(susp, kin, load: WheelLoad, *, hessian=True, wheel=None):

@@ -218,12 +218,17 @@ def _sign_of(susp, kin, prob, J) -> int:
 
 def design_state(susp, start: Inputs, opts: SolveOptions) -> Equilibrium:
     """The equilibrium of the design state for the inputs ``start`` (cached per rig pattern
-    and load point on the suspension)."""
+    and load point on the suspension). The key holds the identity of the suspension's
+    element, closure and corner tuples, and a hit must be an equilibrium of a suspension
+    with those very tuples: a copy made with ``dataclasses.replace`` that shares the cache
+    dictionary but carries other rates or springs computes its own design state."""
     key = ("design_state", tuple(w is None for w in start.wheel_travels),
-           tuple(ld.load_point for ld in start.loads), opts)
+           tuple(ld.load_point for ld in start.loads), opts,
+           id(susp.elements), id(susp.closures), id(susp.corners))
     cache = susp._support_cache
-    if key in cache:
-        return cache[key]
+    hit = cache.get(key)
+    if hit is not None and _same_model(hit.suspension, susp):
+        return hit
     prob = _Problem(susp, start)
     q0 = susp.neutral()
     lam0 = _start_multipliers(prob, q0)
@@ -250,6 +255,13 @@ def design_state(susp, start: Inputs, opts: SolveOptions) -> Equilibrium:
         res = replace(res, message=f"the design state of the {susp.mode} model cannot be reached: {res.message}")
     cache[key] = res
     return res
+
+
+def _same_model(a, b) -> bool:
+    """Whether two suspensions hold the same element, closure and corner tuples (the
+    objects, not equal copies)."""
+    return a is b or (a.elements is b.elements and a.closures is b.closures and a.corners is b.corners
+                      and a.model is b.model)
 
 
 def _design_pose_instability(susp, prob, q0, lam0, opts) -> Equilibrium | None:
