@@ -107,15 +107,19 @@ def _run_model(path, *, tests=rig.ALL_TESTS, progress=None, ranges=None, load=No
     load = compliance_load(load)
     result = None
     corners = {}
+    axle_text = None  # the axle's URDF, built once for both modes (what load_axle builds)
     for mode in MODES:
         corner = load_model(path, mode=mode)
         corners[mode] = corner
         axle = None
         if any(t in rig.AXLE_TESTS for t in tests):
             if path.suffix.lower() == ".toml":
-                from .axle import load_axle
+                from .axle import axle_urdf
+                from .model import suspension_from_urdf
 
-                axle = load_axle(path, mode=mode)
+                if axle_text is None:
+                    axle_text = axle_urdf(path)
+                axle = suspension_from_urdf(axle_text, mode=mode, source=str(path))
         if result is None:
             result = rig.KCResult(corner.name, "")
             parts = []

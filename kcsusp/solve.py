@@ -535,7 +535,14 @@ class Equilibrium(_EngineeringUnits):
 
     # ------------------------------------------------------------------ forces
     def _problem(self):
-        return _Problem(self.suspension, self.inputs)
+        """The problem of this result's suspension and inputs (made once: the outputs read
+        it row by row; the key and the check are by identity, since a copy made with
+        ``dataclasses.replace`` shares this memo but may carry other inputs)."""
+        key = ("problem", id(self.suspension), id(self.inputs))
+        prob = self._memo.get(key)
+        if prob is None or prob.susp is not self.suspension or prob.inputs is not self.inputs:
+            prob = self._memo[key] = _Problem(self.suspension, self.inputs)
+        return prob
 
     def _wrench_list(self):
         """Every wrench on every body: (joint, force, moment about origin, source mount)."""
