@@ -1,7 +1,8 @@
 """Benchmarks of the equilibrium solver on the shipped five-link corner (prints figures).
 
 Run: python scripts/bench.py [--repeat N] [--fuzz N] [--fuzz-only] [--fuzz-models STEM ...] [--study] [--peer]
-     python scripts/bench.py --goals-only [--rounds N] [--cli-rounds N]
+     python scripts/bench.py --goals-only [--rounds N] [--cli-rounds N] [--kc-rounds N]
+     python scripts/bench.py --kc-only [--kc-rounds N]
 
 Medians on this machine (thread CPU time, so that figures from a shared machine stay
 comparable) for: a cold compliant solve (design pose to Fz = 6000 N), a warm solve (one
@@ -17,7 +18,9 @@ rank, assembly branch sign, step limits, poses). With ``--fuzz N``, N random loa
 moments, traction, rack and wheel travel) per shipped model in both modes: how many
 converged, folded, locked up, were unstable or failed, the solve times (p50, p99, max), and
 the count of unflagged wrong answers (a converged result that does not balance to 1e-9 or is
-off the design assembly branch), which must be 0.
+off the design assembly branch), which must be 0. The kc figure (``--kc-only``, and after the
+goals): wall and CPU time of ``kcsusp kc models/five_link.toml --no-plots`` as a fresh process
+and of ``kc.run_kc`` in a warm one.
 """
 
 from __future__ import annotations
@@ -165,6 +168,36 @@ def goals(rounds: int, cli_rounds: int):
           f"({per * 1e3:.2f} ms thread CPU; goal < 10 %): {parts}")
 
 
+def kc_figure(rounds: int = 3) -> dict:
+    """Wall and CPU time [s] of the README's main job on the five-link without plots
+    (``kcsusp kc models/five_link.toml --no-plots``): as a fresh process (what a user waits
+    for: imports, loading the compiled kernels, the suite, the report; medians of
+    ``rounds`` runs, CPU of the process) and as ``kc.run_kc`` in this process after one
+    untimed run (the suite and the report only; process CPU time). Printed; returned."""
+    import tempfile
+
+    from kcsusp.kc import run_kc
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = str(Path(tmp) / "report")
+        wall_p, cpu_p, _ = one_shot_cli(["kc", str(MODEL), "--no-plots", "--quiet", "--force", "--out", out], rounds)
+        run_kc([MODEL], out, plots=False, quiet=True, force=True)
+        walls, cpus = [], []
+        for _ in range(rounds):
+            t, c = time.perf_counter(), time.process_time()
+            run_kc([MODEL], out, plots=False, quiet=True, force=True)
+            walls.append(time.perf_counter() - t)
+            cpus.append(time.process_time() - c)
+    fig = {"process_wall": wall_p, "process_cpu": cpu_p, "run_kc_wall": statistics.median(walls),
+           "run_kc_cpu": statistics.median(cpus)}
+    print(f"\nkc: kcsusp kc five_link --no-plots, medians of {rounds} runs (CPU: process time; the machine "
+          "is shared, so CPU is the comparable figure)")
+    print(f"  {'fresh process (imports, kernels, suite, report)':48s} wall {wall_p:6.2f} s   CPU {cpu_p:6.2f} s")
+    print(f"  {'run_kc in a warm process (suite and report)':48s} wall {fig['run_kc_wall']:6.2f} s   "
+          f"CPU {fig['run_kc_cpu']:6.2f} s")
+    return fig
+
+
 def naive_root(susp, inputs: Inputs, q0, lam0):
     """scipy root (hybr, finite-difference Jacobian) on [r; phi] in the chart at q0."""
     prob = _Problem(susp, inputs)
@@ -294,6 +327,9 @@ def main(argv=None):
     ap.add_argument("--goals-only", action="store_true", help="only the figures of the speed goals")
     ap.add_argument("--rounds", type=int, default=25, help="interleaved rounds for the goal figures")
     ap.add_argument("--cli-rounds", type=int, default=5, help="one-shot CLI runs for the goal figures")
+    ap.add_argument("--kc-only", action="store_true",
+                    help="only the kc figure: wall and CPU of `kcsusp kc five_link --no-plots`")
+    ap.add_argument("--kc-rounds", type=int, default=3, help="runs for the kc figure (median)")
     ap.add_argument("--study", action="store_true",
                     help="also the design-study throughput: variants per second for the five-link K&C suite with 1 "
                          "and 2 Dask workers and for the small-signal mode (scripts/bench_study.py)")
@@ -302,8 +338,12 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.fuzz_only:
         return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
+    if args.kc_only:
+        kc_figure(args.kc_rounds)
+        return 0
     if args.goals_only:
         goals(args.rounds, args.cli_rounds)
+        kc_figure(args.kc_rounds)
         return 0
     R = args.repeat
     comp = kcsusp.load_model(MODEL, mode="compliant")
@@ -390,6 +430,7 @@ def main(argv=None):
         print(f"{name:48s} {t * 1e3:9.2f} ms   {note}")
     print(f"ratio baseline/kcsusp: cold {t_naive_cold / t_cold:.1f}x, warm {t_naive_warm / t_warm:.1f}x")
     goals(args.rounds, args.cli_rounds)
+    kc_figure(args.kc_rounds)
     if args.study:
         _sibling("bench_study").main([])
     if args.peer:
