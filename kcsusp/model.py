@@ -436,7 +436,22 @@ def suspension_from_urdf(text: str, *, mode: str = "compliant", source: str | No
         corners.append(Corner(corner.name, corner.side, corner.wheel, resolved, fz))
     from .model_checks import model_warnings
 
-    return _replace(susp, elements=tuple(elements), corners=tuple(corners), warnings=model_warnings(kin_susp))
+    return _replace(susp, elements=tuple(elements), corners=tuple(corners),
+                    warnings=model_warnings(kin_susp, seat_offsets=_seat_offsets(root, source)))
+
+
+def _seat_offsets(root, source) -> dict:
+    """Spring name -> its declared ``seat_offset`` [m] (0 when the element gives none): the
+    seat's intended distance from its body's points, which the seat check allows."""
+    out = {}
+    for el in extension_elements(root, "spring"):
+        name = el.get("name")
+        x = attr_float(el, "seat_offset", source=source, default=0.0)
+        if not 0.0 <= x <= 1.0:
+            raise ModelFileError(f"spring '{name}': seat_offset must be 0 to 1 m (the seat's distance from its body), "
+                                 f"got {x!r}", source=source)
+        out[name] = x
+    return out
 
 
 def _replace(susp, **changes):

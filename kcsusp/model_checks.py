@@ -16,36 +16,40 @@ the axis of every sliding joint on it (a strut, a pillar), on which a seat sits 
 A hull and not the segments between the points, because a seat pan is a plate of the body:
 a wishbone's seat lies inside its triangle, not on one of its edges.
 
-A seat farther from the body than :data:`SEAT_TOLERANCE_FRACTION` of the body's size (its
-largest distance between two of its points), and at least :data:`SEAT_TOLERANCE_MIN`, is
-named with its distance and the body's nearest point. Not 1 mm: real seats sit off the line of
-their body's joints by design, on a pan below a link (15 mm below the axis of the five-link's
-lower rear link) or below the plane of a trailing arm (81 mm below the semi-trailing arm's
-pivots and wheel centre, 12 % of the arm's size); a seat a quarter of its body's size away is
-no longer on it: it is on another body, or its coordinates are mistyped.
+A seat farther than :data:`SEAT_TOLERANCE` (1 mm) from the body warns, naming its distance,
+the body, the body's nearest point and how to silence it if the offset is intended. Real seats
+may sit off their body's points by design: on a pan below a link (15 mm below the axis of the
+five-link's lower rear link) or below the plane of a trailing arm (81 mm below the
+semi-trailing arm's pivots and wheel centre). Such a file declares it: ``[spring].seat_offset``
+is the seat's intended distance from its body's points, and the seat warns only beyond
+``seat_offset`` + 1 mm. A declared pan stays silent, and a seat on the wrong body or with
+mistyped coordinates (hundreds of mm off) still warns. An axle's two corners share the one
+``[spring]`` block: each corner's seat is checked against its own body with that offset.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-#: a seat farther than this fraction of its body's size from the body warns
-SEAT_TOLERANCE_FRACTION = 0.25
-#: ... and farther than this [m] at least (a body of coincident points)
-SEAT_TOLERANCE_MIN = 1e-3
+#: [m] a seat farther than its declared ``seat_offset`` plus this from its body's points warns
+SEAT_TOLERANCE = 1e-3
 
 
-def model_warnings(susp) -> list:
-    """The model-level warnings of a built suspension (any mode), one line each."""
-    return spring_seat_warnings(susp)
+def model_warnings(susp, *, seat_offsets=None) -> list:
+    """The model-level warnings of a built suspension (any mode), one line each.
+    ``seat_offsets``: spring name -> its declared seat offset [m] (absent: 0)."""
+    return spring_seat_warnings(susp, seat_offsets=seat_offsets)
 
 
-def spring_seat_warnings(susp) -> list:
-    """A warning for each spring whose lower seat lies off the body it is declared on."""
+def spring_seat_warnings(susp, *, seat_offsets=None) -> list:
+    """A warning for each spring whose lower seat lies farther than its declared seat offset
+    [m] (``seat_offsets``: spring name -> offset, absent: 0) plus :data:`SEAT_TOLERANCE` from
+    the body it is declared on."""
     import pinocchio as pin
 
     from .constraints import PointOnLine
 
+    seat_offsets = seat_offsets or {}
     model = susp.model
     kin = susp.kinematics(susp.neutral())
     structural = set(susp.body_names.values())
@@ -77,16 +81,23 @@ def spring_seat_warnings(susp) -> list:
                 r = seat - line.translation
                 e = line.rotation[:, 2]
                 distance = min(distance, float(np.linalg.norm(r - (r @ e) * e)))
-        size = max((float(np.linalg.norm(a - b)) for a in P for b in P), default=0.0)
-        tolerance = max(SEAT_TOLERANCE_MIN, SEAT_TOLERANCE_FRACTION * size)
-        if distance > tolerance:
+        offset = float(seat_offsets.get(sp.name, 0.0))
+        if distance > offset + SEAT_TOLERANCE:
             i = int(np.argmin(np.linalg.norm(P - seat, axis=1)))
             body = susp.body_names.get(joint, model.names[joint])
+            declared = (f"declared seat_offset {offset * 1e3:g} mm" if offset > 0.0
+                        else "no seat_offset declared")
             out.append(f"spring '{sp.name}': its lower seat is {distance * 1e3:.1f} mm from its body '{body}' "
-                       f"(nearest point '{names[i]}', {np.linalg.norm(P[i] - seat) * 1e3:.1f} mm away; more than "
-                       f"{tolerance * 1e3:.0f} mm, {SEAT_TOLERANCE_FRACTION:.0%} of the body's size): the seat is not on '{body}' "
-                       "(check [spring].body and spring_lower)")
+                       f"(nearest point '{names[i]}', {np.linalg.norm(P[i] - seat) * 1e3:.1f} mm away; "
+                       f"{declared}, so more than {(offset + SEAT_TOLERANCE) * 1e3:g} mm): check [spring].body "
+                       "and spring_lower, or, if the seat is meant to sit off the body (a seat pan), declare it: "
+                       f"[spring].seat_offset = {_suggest_mm(distance)} mm (in the file's length unit)")
     return out
+
+
+def _suggest_mm(distance) -> str:
+    """The measured distance [m] rounded up to a whole mm, as a length in mm."""
+    return f"{int(np.ceil(distance * 1e3 - 1e-9)):d}"
 
 
 def hull_distance(x, points) -> float:

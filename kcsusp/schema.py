@@ -155,8 +155,12 @@ SPRING = Block("spring", "table", "The coil spring between hardpoint spring_uppe
                "[layout].spring_upper_body) and hardpoint spring_lower (on body).", required=True,
                one_of=("design_load", "free_length", "preload"), keys=(
     Key("body", "name", "the moving body spring_lower is on (e.g. lower_rear, lca, knuckle); a spring_lower "
-        "farther from this body's points (the convex hull of its other hardpoints and the axes of its sliding "
-        "joints) than a quarter of the body's size is a model warning", default=REQUIRED),
+        "farther than seat_offset + 1 mm from this body's points (the convex hull of its other hardpoints and "
+        "the axes of its sliding joints) is a model warning", default=REQUIRED),
+    Key("seat_offset", "number", "the spring seat's intended distance from its body's points, for a seat pan "
+        "off a link's axis; a seat farther than seat_offset + 1 mm from them warns", unit="length",
+        default=0.0, default_text="0",
+        limits=_mm(0, 1000, "a seat pan's offset from its body beyond 1 m is not on that body")),
     Key("rate", "number", "spring rate along its axis (give rate or table)", unit="stiffness", positive=True),
     Key("table", "table", "progressive spring: [length, force] rows of the compression force against the "
         "compression from the free length, from [0, 0], instead of rate (docs/nonlinear.md)"),
@@ -698,13 +702,15 @@ def reference_markdown() -> str:
              "line naming the element, the number and why, in `Suspension.warnings`, as `kcsusp: "
              "warning: ...` on stderr of `kcsusp solve`, `sensitivity`, `optimize`, `build` and `kc`, as "
              "`model_warnings` in the `--json` of `solve`, `sensitivity` and `optimize`, and in the K&C "
-             "summary. Today one: a spring seat off its body. `spring_lower` must lie on the body `[spring].body` names: within a quarter of the "
-             "body's size (its largest distance between two of its points) of the convex hull of the "
-             "body's other hardpoints (its joints and bushings, a knuckle's wheel centre, damper and "
-             "extra points), or of the axis of a sliding joint on it (a strut, a pillar). Seat pans sit "
-             "off their body's joints by design (15 mm below the five-link's lower rear link, 81 mm below "
-             "the semi-trailing arm's pivots and wheel centre), so the tolerance is relative; a seat "
-             "farther off is on another body or mistyped.", "",
+             "summary. Today one: a spring seat off its body. `spring_lower` must lie on the body `[spring].body` "
+             "names: within 1 mm of the convex hull of the body's other hardpoints (its joints and bushings, a "
+             "knuckle's wheel centre, damper and extra points) or of the axis of a sliding joint on it (a strut, "
+             "a pillar), plus the seat offset the file declares. A seat pan that sits off its body by design "
+             "declares its distance as `[spring].seat_offset` (the shipped five-link family: 15 mm, the pan "
+             "14.9 mm below the lower link's axis; the semi-trailing arm: 81 mm, the seat 80.7 mm below the "
+             "plane of its pivots and wheel centre); a seat farther than `seat_offset` + 1 mm warns with its "
+             "distance, the body, the body's nearest point and the declared offset. An axle's two corners "
+             "share the one `[spring]` block and each corner's seat is checked on its own body.", "",
              "## Units", ""]
     lines += ["| quantity | units |", "|---|---|"]
     for k in UNITS.keys:

@@ -48,6 +48,9 @@ class SpringSpec:
     design_load: float | None = None
     free_length: float | None = None
     preload: float | None = None
+    #: [m] the seat's intended distance from its body's points (a seat pan off a link's axis);
+    #: the seat check warns beyond ``seat_offset`` + 1 mm (kcsusp.model_checks)
+    seat_offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -133,7 +136,8 @@ def spec_from_dict(raw: dict, *, source: str | None = None, side: str | None = N
     if ("rate" in sp) == ("table" in sp):  # a table replaces the rate
         raise ModelFileError("[spring] must give exactly one of rate or table", source=source)
     spring = SpringSpec(body=sp["body"], rate=sp.get("rate"), design_load=sp.get("design_load"),
-                        free_length=sp.get("free_length"), preload=sp.get("preload"))
+                        free_length=sp.get("free_length"), preload=sp.get("preload"),
+                        seat_offset=float(sp.get("seat_offset", 0.0)))
     bushings = {}
     for name, b in f.get("bushings", {}).items():
         rot = _bushing_rotation(b, f"[bushings.{name}]", source)

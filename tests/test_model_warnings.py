@@ -1,8 +1,9 @@
 """Model-level warnings (``Suspension.warnings``) and the spring-seat check: a seat off the
 body it is declared on warns with its distance and the body's nearest point, the distance is
-the true one (checked against the segment distance of a two-point link computed here), the
-tolerance sits where kcsusp.model_checks says, no shipped model or starter warns, and the
-command line and the JSON carry the warnings apart from a result's own ``warnings``."""
+the true one (checked against the segment distance of a two-point link computed here), it warns
+beyond 1 mm plus the file's declared ``[spring].seat_offset`` and not before, the offset is
+checked like every key, no shipped model, starter or axle warns, and the command line and the
+JSON carry the warnings apart from a result's own ``warnings``."""
 
 import json
 import re
@@ -71,18 +72,59 @@ def test_a_seat_far_off_its_link_warns_with_its_true_distance():
     assert m.group(3) == "lower_rear_outer"  # the nearer end
     assert float(m.group(4)) == pytest.approx(min(np.linalg.norm(x - a), np.linalg.norm(x - b)), abs=0.05)
     assert "[spring].body" in susp.warnings[0] and "\n" not in susp.warnings[0]
+    # the file declares its 15 mm seat pan: the warning says so, and how to declare this distance
+    assert "declared seat_offset 15 mm, so more than 16 mm" in susp.warnings[0]
+    assert "[spring].seat_offset = 180 mm" in susp.warnings[0]
     # the same warning in either mode: it is a property of the file, not of the mode
     assert _built(raw, mode="compliant").warnings == susp.warnings
 
 
-def test_the_tolerance_is_a_quarter_of_the_body_size():
-    a, b, _ = _lower_rear(_raw())
-    tol_mm = model_checks.SEAT_TOLERANCE_FRACTION * np.linalg.norm(b - a)  # [mm]: the link's two ends
-    assert _built(_off_link(_raw(), tol_mm - 3.0)).warnings == []
-    warned = _built(_off_link(_raw(), tol_mm + 3.0)).warnings
-    assert len(warned) == 1 and f"more than {tol_mm:.0f} mm" in warned[0]
-    # a seat pan 30 mm off the link's axis (the shipped one is 15 mm below it) is on the link
-    assert _built(_off_link(_raw(), 30.0)).warnings == []
+def _with_offset(raw, offset_mm):
+    """``raw`` with ``[spring].seat_offset`` set to ``offset_mm`` (None: the key removed, so 0)."""
+    raw["spring"].pop("seat_offset", None)
+    if offset_mm is not None:
+        raw["spring"]["seat_offset"] = offset_mm
+    return raw
+
+
+def test_without_a_declared_offset_a_seat_beyond_1_mm_warns():
+    # 0.5 mm either side of the 1 mm limit: the distance is exact (the segment distance above)
+    assert _built(_with_offset(_off_link(_raw(), 0.5), None)).warnings == []
+    assert _built(_with_offset(_off_link(_raw(), 0.0), None)).warnings == []  # on the axis
+    warned = _built(_with_offset(_off_link(_raw(), 1.5), None)).warnings
+    assert len(warned) == 1 and float(SEAT.search(warned[0]).group(1)) == pytest.approx(1.5, abs=0.05)
+    assert "no seat_offset declared, so more than 1 mm" in warned[0]
+    assert "[spring].seat_offset = 2 mm" in warned[0]
+    # the shipped seat, 14.9 mm below the link's axis, warns once its declaration is removed
+    assert len(_built(_with_offset(_raw(), None)).warnings) == 1
+    assert _built(_with_offset(_raw(), 0.0)).warnings == _built(_with_offset(_raw(), None)).warnings
+
+
+@pytest.mark.parametrize("offset_mm", [15.0, 40.0])
+def test_a_declared_offset_silences_exactly_up_to_it_plus_1_mm(offset_mm):
+    for distance, warns in ((offset_mm - 10.0, False), (offset_mm, False), (offset_mm + 0.9, False),
+                            (offset_mm + 1.1, True), (offset_mm + 5.0, True)):
+        w = _built(_with_offset(_off_link(_raw(), distance), offset_mm)).warnings
+        assert len(w) == int(warns), (distance, w)
+        if warns:
+            assert f"declared seat_offset {offset_mm:g} mm, so more than {offset_mm + 1:g} mm" in w[0]
+            assert float(SEAT.search(w[0]).group(1)) == pytest.approx(distance, abs=0.05)
+
+
+def test_the_shipped_offsets_are_just_above_the_measured_distances():
+    """Each shipped declaration is the seat's measured distance (its warning without the
+    declaration) rounded up to the next mm: no more slack than the distance needs."""
+    declared = 0
+    for path in sorted(MODELS.glob("*.toml")):
+        offset = _raw(path)["spring"].get("seat_offset")
+        if offset is None:
+            continue
+        declared += 1
+        w = _built(_with_offset(_raw(path), None)).warnings
+        assert len(w) == 1, (path.name, w)
+        distance = float(SEAT.search(w[0]).group(1))
+        assert offset - 1.0 < distance < offset, (path.name, distance)
+    assert declared == 6
 
 
 def test_a_seat_declared_on_the_wrong_body_warns():
@@ -90,6 +132,52 @@ def test_a_seat_declared_on_the_wrong_body_warns():
     raw["spring"]["body"] = "uca"
     w = _built(raw).warnings
     assert len(w) == 1 and SEAT.search(w[0]).group(2) == "uca"
+    assert "no seat_offset declared" in w[0]
+    # a declared seat pan does not hide it: the seat is hundreds of mm off the upper arm
+    raw["spring"]["seat_offset"] = 15.0
+    w = _built(raw).warnings
+    assert len(w) == 1 and float(SEAT.search(w[0]).group(1)) > 100.0 and "declared seat_offset 15 mm" in w[0]
+    # the five-link seat declared on its upper front link instead of its lower rear link
+    raw = _raw()
+    raw["spring"]["body"] = "upper_front"
+    w = _built(raw).warnings
+    assert len(w) == 1 and SEAT.search(w[0]).group(2) == "upper_front" and float(SEAT.search(w[0]).group(1)) > 100.0
+
+
+@pytest.mark.parametrize("value, expected", [
+    (-1.0, r"\[spring\]\.seat_offset = -1\.0 mm is outside 0 to 1000 mm"),
+    (1500.0, r"\[spring\]\.seat_offset = 1500\.0 mm is outside 0 to 1000 mm"),
+    (float("nan"), r"\[spring\]\.seat_offset"),
+    ("15", r"\[spring\]\.seat_offset"),
+])
+def test_a_bad_seat_offset_is_a_one_line_error(value, expected):
+    raw = _raw()
+    raw["spring"]["seat_offset"] = value
+    with pytest.raises(kcsusp.ModelFileError, match=expected):
+        spec_from_dict(raw, source="edited.toml")
+
+
+def test_the_urdf_carries_the_offset_and_checks_it():
+    urdf = build_urdf(spec_from_dict(_raw(), source="five_link.toml"))
+    assert 'seat_offset="0.015"' in urdf  # SI, as every URDF number
+    assert suspension_from_urdf(urdf, mode="kinematic").warnings == []
+    assert len(suspension_from_urdf(urdf.replace('seat_offset="0.015"', ""), mode="kinematic").warnings) == 1
+    for bad in ("nan", "-0.001", "2.0", "x"):
+        with pytest.raises(kcsusp.ModelFileError, match="seat_offset"):
+            suspension_from_urdf(urdf.replace('seat_offset="0.015"', f'seat_offset="{bad}"'), mode="kinematic")
+
+
+def test_an_axle_checks_each_corner_with_the_one_declaration(tmp_path):
+    from kcsusp.axle import load_axle
+
+    assert load_axle(FIVE, mode="kinematic").warnings == []
+    text, n = re.subn(r"^seat_offset\s*=.*\n", "", FIVE.read_text(), flags=re.M)
+    assert n == 1
+    path = tmp_path / "no_offset.toml"
+    path.write_text(text)
+    w = load_axle(path, mode="kinematic").warnings
+    assert len(w) == 2 and {x.split("'")[1] for x in w} == {"left.spring", "right.spring"}
+    assert all(float(re.search(r"lower seat is ([0-9.]+) mm", x).group(1)) == pytest.approx(14.9, abs=0.05) for x in w)
 
 
 def test_hull_distance_of_a_triangle_and_a_tetrahedron():

@@ -269,7 +269,7 @@ def add_spring(b: UrdfBuilder, spec, *, upper_body: str = CHASSIS):
     b.add_frame("spring_lower", body=sp.body, position=hp["spring_lower"])
     b.extension("spring", name="spring", frame1="spring_upper", frame2="spring_lower", rate=sp.rate,
                 design_load=sp.design_load, free_length=sp.free_length, preload=sp.preload,
-                mount="spring_upper", **nonlinear_io.spring_attrs(spec.extra.get("spring_curve")))
+                seat_offset=sp.seat_offset or None, mount="spring_upper", **nonlinear_io.spring_attrs(spec.extra.get("spring_curve")))
     b.extension("hardpoint", name="spring_upper", frame="spring_upper")
     b.extension("hardpoint", name="spring_lower", frame="spring_lower")
 

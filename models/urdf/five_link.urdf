@@ -222,7 +222,7 @@
   <kcsusp:hardpoint name="tierod_inner" frame="tierod_inner"/>
   <kcsusp:ball name="tierod_outer" frame1="tierod_outer@tierod" frame2="tierod_outer"/>
   <kcsusp:hardpoint name="tierod_outer" frame="tierod_outer"/>
-  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="90000.0" design_load="4000.0" mount="spring_upper"/>
+  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="90000.0" design_load="4000.0" seat_offset="0.015" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>
   <kcsusp:hardpoint name="spring_lower" frame="spring_lower"/>
 </robot>

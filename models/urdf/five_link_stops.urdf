@@ -222,7 +222,7 @@
   <kcsusp:hardpoint name="tierod_inner" frame="tierod_inner"/>
   <kcsusp:ball name="tierod_outer" frame1="tierod_outer@tierod" frame2="tierod_outer"/>
   <kcsusp:hardpoint name="tierod_outer" frame="tierod_outer"/>
-  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="90000.0" design_load="4000.0" mount="spring_upper"/>
+  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="90000.0" design_load="4000.0" seat_offset="0.015" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>
   <kcsusp:hardpoint name="spring_lower" frame="spring_lower"/>
   <kcsusp:stop name="bump_stop" kind="bump" between="spring" frame1="spring_upper" frame2="spring_lower" gap="0.03" blend="0.001" table="0 0 0.005 300.0 0.01 900.0 0.015 2200.0 0.02 4800.0 0.025 9500.0 0.03 17000.0"/>

@@ -58,7 +58,7 @@
   <kcsusp:hardpoint name="arm_outer" frame="arm_outer"/>
   <kcsusp:hardpoint name="wheel_centre" frame="wheel_centre"/>
   <kcsusp:wheel name="wheel" body="knuckle" centre_frame="wheel_centre" radius="0.32" spin_axis="-0.3420201433256687 0.9396926207859084 0" tyre_rate="250000.0"/>
-  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="45000.0" design_load="3800.0" mount="spring_upper"/>
+  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="45000.0" design_load="3800.0" seat_offset="0.081" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>
   <kcsusp:hardpoint name="spring_lower" frame="spring_lower"/>
 </robot>

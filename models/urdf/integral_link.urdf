@@ -200,7 +200,7 @@
   <kcsusp:hardpoint name="integral_link_lower" frame="integral_link_lower"/>
   <kcsusp:ball name="integral_link_upper" frame1="integral_link_upper@integral_link" frame2="integral_link_upper"/>
   <kcsusp:hardpoint name="integral_link_upper" frame="integral_link_upper"/>
-  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="80000.0" design_load="4000.0" mount="spring_upper"/>
+  <kcsusp:spring name="spring" frame1="spring_upper" frame2="spring_lower" rate="80000.0" design_load="4000.0" seat_offset="0.015" mount="spring_upper"/>
   <kcsusp:hardpoint name="spring_upper" frame="spring_upper"/>
   <kcsusp:hardpoint name="spring_lower" frame="spring_lower"/>
 </robot>
