@@ -17,14 +17,16 @@ A hull and not the segments between the points, because a seat pan is a plate of
 a wishbone's seat lies inside its triangle, not on one of its edges.
 
 A seat farther than :data:`SEAT_TOLERANCE` (1 mm) from the body warns, naming its distance,
-the body, the body's nearest point and how to silence it if the offset is intended. Real seats
-may sit off their body's points by design: on a pan below a link (15 mm below the axis of the
-five-link's lower rear link) or below the plane of a trailing arm (81 mm below the
-semi-trailing arm's pivots and wheel centre). Such a file declares it: ``[spring].seat_offset``
-is the seat's intended distance from its body's points, and the seat warns only beyond
-``seat_offset`` + 1 mm. A declared pan stays silent, and a seat on the wrong body or with
-mistyped coordinates (hundreds of mm off) still warns. An axle's two corners share the one
-``[spring]`` block: each corner's seat is checked against its own body with that offset.
+the body, the body's nearest point, the declared offset and how to declare one if the offset
+is intended. Real seats may sit off their body's points by design: on a pan below a link (14.9
+mm below the axis of the five-link's lower rear link) or below the plane of a trailing arm
+(80.7 mm below the semi-trailing arm's pivots and wheel centre). Such a file declares it:
+``[spring].seat_offset`` is the seat's intended distance from its body's points (the shipped
+files declare 15 and 81 mm), and the seat warns only beyond ``seat_offset`` + 1 mm. A declared
+pan stays silent, and a seat on the wrong body or with mistyped coordinates (hundreds of mm
+off) still warns. The URDF carries it as the ``seat_offset`` attribute [m] of
+``<kcsusp:spring>`` (absent: 0). An axle's two corners share the one ``[spring]`` block: each
+corner's seat is checked against its own body with that offset.
 """
 
 from __future__ import annotations
