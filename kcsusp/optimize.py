@@ -83,8 +83,8 @@ class OptimisationResult:
     #: bushing name -> its optimised frame rotation (bushing frame -> global, this side),
     #: when any of its orientation angles is a variable
     orientations: dict = field(default_factory=dict)
-    #: [m] the optimised wheel radius, when it is a variable
-    wheel_radius: float | None = None
+    #: [mm] the optimised wheel radius, when it is a variable
+    wheel_radius_mm: float | None = None
 
     def targets_table(self):
         """DataFrame: one row per target (output, goal, weight, initial, achieved, unit, miss, met)."""
@@ -328,7 +328,7 @@ def optimise(susp_by_mode, problem: Problem, *, method: str = "goal", max_iterat
         final_spec = builder.spec(values)
         orientations = {p.target[0]: final_spec.bushings[p.target[0]].rotation for p in params
                         if p.kind == "orientation"}
-        wheel_radius = final_spec.wheel.radius if any(p.kind == "wheel" for p in params) else None
+        wheel_radius = final_spec.wheel.radius * 1e3 if any(p.kind == "wheel" for p in params) else None
     elapsed = time.perf_counter() - t0
     t_rows, unmet = _target_rows(targets, F0, F_best, units)
     v_rows = _variable_rows(params, groups, values, x_best, x_lo, x_hi, linear)

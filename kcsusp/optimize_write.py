@@ -58,10 +58,10 @@ def write_model(result, model_path, out_path, *, note: str = "") -> Path:
                 lines[k] = f"{m.group(1)}{m.group(2)}{m.group(3)}{vectors[section][m.group(2)]}{m.group(5)}"
                 done.add((section, m.group(2)))
                 continue
-        if section == "wheel" and result.wheel_radius is not None:
+        if section == "wheel" and result.wheel_radius_mm is not None:
             m = re.match(r"(\s*)(radius)(\s*=\s*)([-+0-9.eE_]+)(.*)$", line)
             if m:
-                lines[k] = f"{m.group(1)}radius{m.group(3)}{result.wheel_radius / units.length:.12g}{m.group(5)}"
+                lines[k] = f"{m.group(1)}radius{m.group(3)}{result.wheel_radius_mm * 1e-3 / units.length:.12g}{m.group(5)}"
                 done.add(("wheel", "radius"))
                 continue
         if section is not None and section in tables:
@@ -103,7 +103,7 @@ def write_model(result, model_path, out_path, *, note: str = "") -> Path:
             done.update((sec, key) for key in absent)
     missing = [f"{sec}.{key}" for sec, keys in tables.items() for key in keys if (sec, key) not in done]
     missing += [f"{sec}.{key}" for sec, keys in vectors.items() for key in keys if (sec, key) not in done]
-    if result.wheel_radius is not None and ("wheel", "radius") not in done:
+    if result.wheel_radius_mm is not None and ("wheel", "radius") not in done:
         missing.append("wheel.radius")
     if "spring.table" in missing and "table" not in raw.get("spring", {}):
         raise InputError(f"could not write spring.scale into {out_path}: the spring has no table whose ordinates "
@@ -113,7 +113,7 @@ def write_model(result, model_path, out_path, *, note: str = "") -> Path:
                          "layout this writer does not edit (key = value on one line)")
     what = ", ".join(w for w, on in (("rates", bool(result.rates)), ("hardpoints", bool(result.hardpoints)),
                                      ("bushing orientations", bool(result.orientations)),
-                                     ("wheel radius", result.wheel_radius is not None),
+                                     ("wheel radius", result.wheel_radius_mm is not None),
                                      ("stops and tables", bool(result.nonlinear))) if on).capitalize() or "Rates"
     header = f"# {what} optimised by kcsusp optimize{(': ' + note) if note else ''}"
     out_path.write_text(header + "\n" + "\n".join(lines) + "\n")
@@ -127,7 +127,7 @@ def write_model(result, model_path, out_path, *, note: str = "") -> Path:
         if b is None or not np.allclose(b.rotation, R, rtol=0, atol=1e-10):
             raise InputError(f"could not write the optimised orientation of bushing '{name}' into {out_path}: the "
                              "model file gives it in a layout this writer does not edit (one key = [a, b, c] per line)")
-    if result.wheel_radius is not None and not math.isclose(spec.wheel.radius, result.wheel_radius, rel_tol=1e-10):
+    if result.wheel_radius_mm is not None and not math.isclose(spec.wheel.radius, result.wheel_radius_mm * 1e-3, rel_tol=1e-10):
         raise InputError(f"could not write the optimised wheel radius into {out_path}: the model file gives it in a "
                          "layout this writer does not edit (radius = value on one line)")
     for name, r in result.rates.items():

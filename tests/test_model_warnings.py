@@ -17,7 +17,7 @@ import kcsusp
 from kcsusp import model_checks
 from kcsusp.cli import main
 from kcsusp.model import suspension_from_urdf
-from kcsusp.shipped import STARTERS, starter_text
+from kcsusp.shipped import STARTERS, model_files, starter_text
 from kcsusp.spec import spec_from_dict
 from kcsusp.topologies import build_urdf
 
@@ -115,7 +115,7 @@ def test_the_shipped_offsets_are_just_above_the_measured_distances():
     """Each shipped declaration is the seat's measured distance (its warning without the
     declaration) rounded up to the next mm: no more slack than the distance needs."""
     declared = 0
-    for path in sorted(MODELS.glob("*.toml")):
+    for path in model_files(MODELS):
         offset = _raw(path)["spring"].get("seat_offset")
         if offset is None:
             continue
@@ -208,7 +208,7 @@ def test_hull_distance_equals_a_least_squares_projection_on_the_simplex():
             assert model_checks.hull_distance(x, P) == pytest.approx(ref, abs=1e-8)
 
 
-@pytest.mark.parametrize("path", sorted(MODELS.glob("*.toml")) + sorted((MODELS / "urdf").glob("*.urdf")),
+@pytest.mark.parametrize("path", model_files(MODELS) + sorted((MODELS / "urdf").glob("*.urdf")),
                          ids=lambda p: p.name)
 def test_no_shipped_model_warns(path):
     assert kcsusp.load_model(path, mode="compliant").warnings == []

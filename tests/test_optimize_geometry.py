@@ -94,7 +94,7 @@ def test_orientation_angle_and_wheel_radius_are_recovered_and_written(compliant,
     assert got[RADIUS] == pytest.approx(TRUTH[RADIUS], abs=1e-2)
     for t in res.targets:
         assert t["met"] and abs(t["achieved"] - t["goal"]) <= 1e-3 * t["weight"]
-    assert set(res.orientations) == {"lower_rear_inner"} and res.wheel_radius == pytest.approx(got[RADIUS] * 1e-3)
+    assert set(res.orientations) == {"lower_rear_inner"} and res.wheel_radius_mm == pytest.approx(got[RADIUS])
     achieved = {(t["output"], tuple(sorted(t["load"].items()))): t["achieved"] for t in res.targets}
     for form, path in _file_forms(tmp_path).items():
         out = O.write_model(res, path, tmp_path / f"optimised_{form}.toml")
