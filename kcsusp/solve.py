@@ -601,9 +601,10 @@ class Equilibrium(_EngineeringUnits):
         return out
 
     def chassis_reactions(self) -> list:
-        """The load the suspension puts on the chassis at every attachment [N, N*m about the
-        attachment point], global axes: each mount (bushing or rigid joint, with every
-        element acting there), the spring seat, the rack."""
+        """The load the suspension puts on the chassis at every attachment, global axes: each
+        mount (bushing or rigid joint, with every element acting there), the spring seat, the
+        rack. Each entry: ``joint``, ``point_mm`` [mm] (``point``: the same in m, deprecated),
+        ``force`` [N] and ``moment`` [N*m about the attachment point] on the chassis."""
         susp = self.suspension
         wr = self._wrench_list()
         out = []
@@ -630,7 +631,8 @@ class Equilibrium(_EngineeringUnits):
 
     def joint_reactions(self) -> list:
         """Force [N] each loop-closing ball joint applies to its second body (the knuckle
-        for link ends), global axes."""
+        for link ends), global axes. Each entry: ``joint``, ``point_mm`` [mm] (``point``: the
+        same in m, deprecated) and ``force``."""
         prob = self._problem()
         kin = self.kinematics()
         out = []
@@ -638,7 +640,8 @@ class Equilibrium(_EngineeringUnits):
         for c, n in zip(prob.constraints, prob.sizes):
             if isinstance(c, BallJoint):
                 p = kin.oMf[c.frame2].translation
-                out.append({"joint": c.name, "point": p.copy(), "force": c.force_on_second(self.multipliers[k:k + n])})
+                out.append({"joint": c.name, "point": p.copy(), "point_mm": p * 1e3,
+                            "force": c.force_on_second(self.multipliers[k:k + n])})
             k += n
         return out
 
@@ -740,7 +743,8 @@ def _inputs_eng(inp: "Inputs") -> dict:
 
 
 def _reaction(name, point, f, n_origin):
-    return {"joint": name, "point": np.asarray(point, float).copy(), "force": f,
+    point = np.asarray(point, float).copy()
+    return {"joint": name, "point": point, "point_mm": point * 1e3, "force": f,
             "moment": n_origin - cross3(point, f)}
 
 

@@ -111,3 +111,17 @@ def test_clearance_and_kc_take_mm_and_refuse_metres_given_mm():
         clearance.sweep(kin, travels_m=[0.0, 20.0])
     with pytest.raises(InputError, match="travel_mm"):
         run_kc(FIVE, "unused", travel=40.0, travel_mm=40.0)
+
+
+def test_reaction_points_are_given_in_mm_beside_metres():
+    """chassis_reactions() and joint_reactions() carry each point in mm (``point_mm``) beside
+    the deprecated metres, and the reactions still balance the applied load about it."""
+    comp = kcsusp.load_model(FIVE, mode="compliant")
+    res = solve(comp, load=kcsusp.WheelLoad.from_engineering(fz=4000.0, fy=2000.0))
+    rx, jr = res.chassis_reactions(), res.joint_reactions()
+    assert rx and jr
+    for r in rx + jr:
+        assert np.array_equal(r["point_mm"], r["point"] * 1e3)
+    f, m, c = res.applied_wrench()
+    tm = sum(r["moment"] + np.cross(r["point_mm"] * 1e-3 - c, r["force"]) for r in rx)
+    assert np.linalg.norm(tm - m) < 1e-9 * max(np.linalg.norm(f), 1.0)
