@@ -219,7 +219,50 @@ def run_kc(model_paths, out_dir, *, tests=rig.ALL_TESTS, quiet: bool = False, pl
 
 # ---------------------------------------------------------------------- writing
 
+#: a table value whose magnitude is below TABLE_ZERO_RELATIVE x the largest finite magnitude of
+#: its column (in that table, all models) is round-off and is written as exactly 0
+TABLE_ZERO_RELATIVE = 1e-12
+
+
+def zero_round_off(df):
+    """``df`` with round-off written as data: in every float column, a value whose magnitude
+    is below :data:`TABLE_ZERO_RELATIVE` of the column's largest finite magnitude becomes 0
+    (and -0 becomes 0); a column of genuinely small values (all of one small order) keeps
+    them. Changes ``df`` in place and returns it."""
+    import numpy as np
+
+    for col in df.columns:
+        if df[col].dtype.kind != "f":
+            continue
+        v = df[col].to_numpy(dtype=float, copy=True)
+        a = np.abs(v)
+        fin = np.isfinite(a)
+        if not fin.any():
+            continue
+        small = fin & (a < TABLE_ZERO_RELATIVE * a[fin].max())
+        if small.any():
+            v[small] = 0.0
+            df[col] = v
+    return df
+
+
+def _parquet(df, path: Path):
+    """Write ``df`` as Parquet, the columns handed to pyarrow directly (no pandas
+    metadata: the frame has a plain row index, which readers make again)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        table = pa.table({str(c): pa.array(df[c].to_numpy(), from_pandas=True) for c in df.columns})
+    except (pa.ArrowInvalid, pa.ArrowTypeError):  # a column pyarrow cannot type by itself
+        df.to_parquet(path, index=False)
+        return
+    pq.write_table(table, path)
+
+
 def _tables(results, out: Path) -> list:
+    """tables/<test>.csv and .parquet: one row per point, a ``model`` column first, round-off
+    written as 0 (:func:`zero_round_off`)."""
     import pandas as pd
 
     tdir = out / "tables"
@@ -233,9 +276,9 @@ def _tables(results, out: Path) -> list:
                 df = r.tests[name].to_dataframe()
                 df.insert(0, "model", r.model)
                 frames.append(df)
-        df = pd.concat(frames, ignore_index=True)
+        df = zero_round_off(frames[0] if len(frames) == 1 else pd.concat(frames, ignore_index=True))
         df.to_csv(tdir / f"{name}.csv", index=False)
-        df.to_parquet(tdir / f"{name}.parquet", index=False)
+        _parquet(df, tdir / f"{name}.parquet")
         written.append(name)
     return written
 
@@ -332,27 +375,25 @@ def write_report(results, paths, out: Path, *, plots=True, suite_seconds=float("
     :func:`kcsusp.kc_targets.evaluate`)."""
     from . import kc_inputs
 
-    if corners is None:
-        corners = [{m: load_model(p, mode=m) for m in MODES} for p in paths]
-    tables = _tables(results, out)
     problem, target_rows = targets if targets is not None else (None, None)
-    mdf = _write_metrics(results, out, target_rows)
-    _write_compliance(results, out)
-    inputs = kc_inputs.report_inputs(results, paths, [c["compliant"] for c in corners])
-    kc_inputs.write_inputs(inputs, out)
-    figs = []
-    t_plot = float("nan")
-    if plots:
-        from .plots import standard_plots
+    job = None
+    t_plot = time.perf_counter()
+    if plots:  # first: the figures are drawn by other processes while this one writes the rest
+        from .plots import start_standard_plots
 
         bands = []
         if problem is not None:
             from .kc_targets import plot_bands
 
             bands = plot_bands(problem, target_rows)
-        t = time.perf_counter()
-        figs = standard_plots(results, out, delta=delta, bands=bands)
-        t_plot = time.perf_counter() - t
+        job = start_standard_plots(results, out, delta=delta, bands=bands)
+    if corners is None:
+        corners = [{m: load_model(p, mode=m) for m in MODES} for p in paths]
+    tables = _tables(results, out)
+    mdf = _write_metrics(results, out, target_rows)
+    _write_compliance(results, out)
+    inputs = kc_inputs.report_inputs(results, paths, [c["compliant"] for c in corners])
+    kc_inputs.write_inputs(inputs, out)
     view = out / "view.html"
     if len(results) >= 1:
         try:
@@ -368,6 +409,12 @@ def write_report(results, paths, out: Path, *, plots=True, suite_seconds=float("
             results[0].notes.append(f"3D view not written: {exc}")
         except (KcsuspError, OSError, RuntimeError) as exc:
             results[0].notes.append(f"3D view not written: {exc}")
+    figs = []
+    if job is not None:
+        figs = job.result()
+        t_plot = time.perf_counter() - t_plot  # wall time of the whole writing, the plots in parallel
+    else:
+        t_plot = float("nan")
     (out / "summary.txt").write_text(summary_text(results, mdf, tables, suite_seconds, t_plot, target_rows))
     (out / "report.html").write_text(report_html(results, mdf, figs, view if view.exists() else None,
                                                  inputs=inputs, target_rows=target_rows, delta=delta))
@@ -395,7 +442,7 @@ def summary_text(results, mdf, tables, suite_seconds, plot_seconds, target_rows=
     for r in results:
         lines.append(f"model: {r.description}")
     lines += ["", f"suite time: {suite_seconds:.2f} s for {len(results)} model(s), both modes"
-              + (f"; plots {plot_seconds:.2f} s" if math.isfinite(plot_seconds) else ""), ""]
+              + (f"; report with plots {plot_seconds:.2f} s" if math.isfinite(plot_seconds) else ""), ""]
     lines.append("tables/: " + ", ".join(tables))
     lines.append("")
     models = [r.model for r in results]

@@ -7,8 +7,11 @@ plots each curve's change from its reference state (the point of the sweep at ze
 input: design height, zero force, rack centred, zero roll). Target bands
 (:mod:`kcsusp.kc_targets`) are drawn on the panel of the quantity they bound.
 
-Rendering is kept cheap: fixed margins instead of a layout engine, no markers on plain
-curves, one figure per panel layout reused across the set, 90 dpi.
+Rendering is kept cheap: fixed margins, title and label places instead of a layout engine
+(matplotlib would measure every tick label to place them), no markers on plain curves, one
+figure per panel layout reused across the set, each distinct text string rasterised once per
+process, opaque RGB PNGs at 100 dpi with fast zlib, and the figures of the set drawn by two
+forked processes in parallel with the rest of the report (:func:`start_standard_plots`).
 """
 
 from __future__ import annotations
@@ -66,17 +69,79 @@ LABELS = {
 #: line style of each mode; colour comes from the model's place in the report
 MODE_STYLE = {"compliant": "-", "kinematic": "--"}
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
-DPI = 90
+DPI = 100
+#: the x label's top below the axes [pt]: tick 3.5 + pad 3.5 + an 8 pt tick label + label pad 4,
+#: where matplotlib's own placement puts it
+_XLABEL_DROP_PT = 19.0
+
+
+#: rasterised text strings, shared by every figure of the process (see :func:`_canvas_class`)
+_TEXT_BITMAPS: dict = {}
+_CANVAS = None
+
+
+def _canvas_class():
+    """An Agg canvas whose renderer rasterises each distinct text string once per process
+    (font, size, dpi) and stamps the bitmap wherever the string appears again: tick labels,
+    axis labels and legend entries repeat across the panels and figures of a report, and
+    text is most of the drawing time. The bitmap is the whole string drawn by FreeType at
+    once (kerned, hinted), as matplotlib up to 3.10 draws text; when this matplotlib's Agg
+    internals differ, the stock text drawing is used."""
+    global _CANVAS
+    if _CANVAS is not None:
+        return _CANVAS
+    from math import cos, radians, sin
+
+    from matplotlib.backends import backend_agg
+
+    class Renderer(backend_agg.RendererAgg):
+        cache_ok = True
+
+        def draw_text(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):
+            if ismath or not Renderer.cache_ok:
+                return super().draw_text(gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
+            try:
+                flags = backend_agg.get_hinting_flag()
+                aa = bool(gc.get_antialiased())
+                key = (s, hash(prop), prop.get_size_in_points(), self.dpi, aa, flags)
+                hit = _TEXT_BITMAPS.get(key)
+                if hit is None:
+                    font = self._prepare_font(prop)
+                    font.set_text(s, 0, flags=flags)
+                    font.draw_glyphs_to_bitmap(antialiased=aa)
+                    xo, yo = font.get_bitmap_offset()
+                    hit = (font.get_image().copy(), xo / 64.0, yo / 64.0, font.get_descent() / 64.0)
+                    if len(_TEXT_BITMAPS) > 4096:
+                        _TEXT_BITMAPS.clear()
+                    _TEXT_BITMAPS[key] = hit
+                image, xo, yo, d = hit
+                xi = round(x + xo + d * sin(radians(angle)))
+                yi = round(y + yo + d * cos(radians(angle)))
+                self._renderer.draw_text_image(image, xi, yi + 1, angle, gc)
+            except (AttributeError, TypeError, ValueError):  # other Agg internals: the stock path
+                Renderer.cache_ok = False
+                return super().draw_text(gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
+
+    class Canvas(backend_agg.FigureCanvasAgg):
+        def get_renderer(self):
+            w, h = self.get_width_height(physical=True)
+            key = (w, h, self.figure.dpi)
+            if getattr(self, "_lastKey", None) != key or not isinstance(getattr(self, "renderer", None), Renderer):
+                self.renderer = Renderer(w, h, self.figure.dpi)
+                self._lastKey = key
+            return self.renderer
+
+    _CANVAS = Canvas
+    return Canvas
 
 
 def _figure(nrows, ncols, size=(11, 7), *, layout=True):
     """A new Agg figure (no pyplot state) with a grid of axes; ``layout=False`` leaves the
     margins to the caller (cheaper than a layout engine)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=size, constrained_layout=layout)
-    FigureCanvasAgg(fig)
+    _canvas_class()(fig)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     return fig, axes
 
@@ -169,10 +234,19 @@ class _Canvas:
 
             h = 2.6 * nrows + 0.8  # [in]
             fig, axes = _figure(nrows, ncols, (12.0, h), layout=False)
+            from matplotlib.transforms import ScaledTranslation
+
+            below = ScaledTranslation(0.0, -_XLABEL_DROP_PT / 72.0, fig.dpi_scale_trans)
             for row in axes:
                 for ax in row:  # fewer tick labels: text is most of the drawing time
                     ax.xaxis.set_major_locator(MaxNLocator(6))
                     ax.yaxis.set_major_locator(MaxNLocator(5))
+                    # fixed label places: matplotlib would otherwise measure every tick label of
+                    # every panel on each draw to place them
+                    ax.xaxis.set_label_coords(0.5, 0.0, transform=ax.transAxes + below)
+                    ax.yaxis.set_label_coords(-0.1, 0.5)
+                    ax.tick_params(labelsize=8)  # once per figure: it restyles every tick
+                    ax.grid(True, alpha=0.3)
             fig.subplots_adjust(left=0.06, right=0.72, bottom=0.5 / h, top=1 - 0.62 / h, wspace=0.22, hspace=0.5)
             self._figs[key] = (fig, axes)
             return fig, axes
@@ -224,11 +298,9 @@ def _overlay(results, test, cols, fname, out_dir, title, *, delta=False, bands=(
                 art = _draw_band(ax, band, np.concatenate(xs) if xs else np.array([math.nan]), y0)
                 if art is not None:
                     handles.setdefault(band["label"], art)
-        ax.set_title(_label(col, delta), fontsize=9)
+        ax.set_title(_label(col, delta), fontsize=9, y=1.0)  # fixed: no top tick labels to clear
         ax.set_ylabel("")
         ax.set_xlabel(LABELS.get(curves[0][2].x, curves[0][2].x), fontsize=8)
-        ax.tick_params(labelsize=8)
-        ax.grid(True, alpha=0.3)
     for k in range(n, nrows * ncols):
         axes[k // ncols][k % ncols].set_visible(False)
     import textwrap
@@ -238,8 +310,23 @@ def _overlay(results, test, cols, fname, out_dir, title, *, delta=False, bands=(
     fig.suptitle(title + (" (change from the reference state)" if delta else ""), fontsize=11, x=0.39,
                  y=1 - 0.12 / fig.get_figheight(), va="top")
     path = out_dir / fname
-    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 1})  # zlib level 1: a third of the encode time
+    _save_png(fig, path)
     return path
+
+
+def _save_png(fig, path, dpi=None):
+    """Write ``fig`` as an RGB PNG at ``dpi`` (default :data:`DPI`): drawn once on its Agg
+    canvas, no alpha channel (the report's figures are opaque) and zlib level 1, a third of
+    the default level's encode time for a file a few per cent larger."""
+    from PIL import Image
+
+    dpi = DPI if dpi is None else dpi
+    if fig.dpi != dpi:
+        fig.set_dpi(dpi)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(path, format="png", compress_level=1,
+                                                              dpi=(dpi, dpi))
 
 
 SPECS = [
@@ -278,17 +365,108 @@ SPECS = [
 ]
 
 
-def standard_plots(results, out_dir, *, delta: bool = False, bands=()) -> list:
+def standard_plots(results, out_dir, *, delta: bool = False, bands=(), workers=None) -> list:
     """Write the standard K&C plot set for the given :class:`~kcsusp.rig.KCResult` list;
     returns [(title, path)]. ``delta``: every curve as its change from the reference state;
-    ``bands``: target bands to shade (dicts from :func:`kcsusp.kc_targets.plot_bands`)."""
-    from pathlib import Path
+    ``bands``: target bands to shade (dicts from :func:`kcsusp.kc_targets.plot_bands`).
+    ``workers``: processes drawing the figures (default: :func:`plot_workers`); see
+    :func:`start_standard_plots`."""
+    return start_standard_plots(results, out_dir, delta=delta, bands=bands, workers=workers).result()
 
-    out_dir = Path(out_dir)
-    canvas = _Canvas()
-    out = []
-    for test, cols, fname, title in SPECS:
-        p = _overlay(results, test, cols, fname, out_dir, title, delta=delta, bands=bands, canvas=canvas)
-        if p is not None:
-            out.append((title, p))
-    return out
+
+def plot_workers() -> int:
+    """Processes for the plot set: the CPUs this process may use, at most 2 (the figures
+    are few; more processes cost more to start than they save), 1 where processes cannot be
+    forked (then the figures are drawn in this process)."""
+    import multiprocessing as mp
+    import os
+    import sys
+
+    if not sys.platform.startswith("linux") or "fork" not in mp.get_all_start_methods():
+        return 1
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover
+        n = os.cpu_count() or 1
+    return max(1, min(2, n))
+
+
+#: the job of the plot processes: set before they are forked, so they inherit it (the
+#: results are not pickled)
+_JOB = None
+
+
+def _render(k):
+    results, out_dir, delta, bands = _JOB
+    test, cols, fname, title = SPECS[k]
+    canvas = _render.canvas = getattr(_render, "canvas", None) or _Canvas()
+    p = _overlay(results, test, cols, fname, out_dir, title, delta=delta, bands=bands, canvas=canvas)
+    return None if p is None else str(p)
+
+
+class PlotJob:
+    """The plot set being drawn (:func:`start_standard_plots`); :meth:`result` waits for
+    it and returns [(title, path)] in the order of :data:`SPECS`."""
+
+    def __init__(self, results, out_dir, delta, bands, workers):
+        from pathlib import Path
+
+        self._job = (results, Path(out_dir), delta, tuple(bands))
+        self._pool = None
+        self._futures = None
+        if workers > 1:
+            global _JOB
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            # imported here, once: each forked process would otherwise import them itself
+            import matplotlib.backends.backend_agg  # noqa: F401
+            import matplotlib.figure  # noqa: F401
+            import PIL.Image  # noqa: F401
+
+            _canvas_class()
+            _JOB = self._job
+            try:
+                self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
+                self._futures = [self._pool.submit(_render, k) for k in range(len(SPECS))]
+            except OSError:  # no process to be had: draw them here
+                self._close()
+            finally:
+                _JOB = None
+
+    def _close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
+        self._futures = None
+
+    def result(self) -> list:
+        from concurrent.futures.process import BrokenProcessPool
+        from pathlib import Path
+
+        paths = None
+        if self._futures is not None:
+            try:
+                paths = [f.result() for f in self._futures]
+            except BrokenProcessPool:  # a plot process died (e.g. out of memory): draw them here
+                paths = None
+            finally:
+                self._close()
+        if paths is None:
+            global _JOB
+            _JOB = self._job
+            try:
+                paths = [_render(k) for k in range(len(SPECS))]
+            finally:
+                _JOB = None
+        return [(SPECS[k][3], Path(p)) for k, p in enumerate(paths) if p is not None]
+
+
+def start_standard_plots(results, out_dir, *, delta: bool = False, bands=(), workers=None) -> PlotJob:
+    """Start drawing the standard plot set (as :func:`standard_plots`) and return at once:
+    with ``workers`` > 1 (default :func:`plot_workers`) the figures are drawn by that many
+    forked processes while the caller writes the rest of the report; the returned
+    :class:`PlotJob`'s ``result()`` waits for them. With one worker the figures are drawn
+    in this process when ``result()`` is called. A plot process that dies is made up for
+    in this process; an error raised while plotting is raised by ``result()``."""
+    return PlotJob(results, out_dir, delta, bands, plot_workers() if workers is None else int(workers))
