@@ -86,19 +86,17 @@ def _canvas_class():
     axis labels and legend entries repeat across the panels and figures of a report, and
     text is most of the drawing time. The bitmap is the whole string drawn by FreeType at
     once (kerned, hinted), as matplotlib up to 3.10 draws text; when this matplotlib's Agg
-    internals differ, the stock text drawing is used."""
+    internals differ, and for rotated text, matplotlib's own text drawing is used."""
     global _CANVAS
     if _CANVAS is not None:
         return _CANVAS
-    from math import cos, radians, sin
-
     from matplotlib.backends import backend_agg
 
     class Renderer(backend_agg.RendererAgg):
         cache_ok = True
 
         def draw_text(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):
-            if ismath or not Renderer.cache_ok:
+            if ismath or angle or not Renderer.cache_ok:  # rotated text: matplotlib's own glyph drawing
                 return super().draw_text(gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
             try:
                 flags = backend_agg.get_hinting_flag()
@@ -115,9 +113,7 @@ def _canvas_class():
                         _TEXT_BITMAPS.clear()
                     _TEXT_BITMAPS[key] = hit
                 image, xo, yo, d = hit
-                xi = round(x + xo + d * sin(radians(angle)))
-                yi = round(y + yo + d * cos(radians(angle)))
-                self._renderer.draw_text_image(image, xi, yi + 1, angle, gc)
+                self._renderer.draw_text_image(image, round(x + xo), round(y + yo + d) + 1, 0, gc)
             except (AttributeError, TypeError, ValueError):  # other Agg internals: the stock path
                 Renderer.cache_ok = False
                 return super().draw_text(gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
