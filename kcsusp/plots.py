@@ -420,7 +420,11 @@ class PlotJob:
             import matplotlib.figure  # noqa: F401
             import PIL.Image  # noqa: F401
 
-            _canvas_class()
+            # the figures of both panel layouts made here, once, and inherited: building axes
+            # and ticks, and matplotlib's first-use caches, would otherwise be paid by each
+            _render.canvas = _Canvas()
+            for layout in ((2, 2), (1, 2)):
+                _render.canvas.get(*layout)
             _JOB = self._job
             try:
                 self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))

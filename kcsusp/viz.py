@@ -68,6 +68,28 @@ def _meshcat():
     return meshcat
 
 
+def _packb(data) -> bytes:
+    """``umsgpack.packb(data)``, the bytes meshcat's page reads, from the compiled ``msgpack``
+    when it is installed (a tenth of the time; its typed arrays handed over as the same
+    extension records), else from ``umsgpack``."""
+    import umsgpack
+
+    try:
+        import msgpack
+    except ImportError:  # pragma: no cover - the pure-Python packer
+        return umsgpack.packb(data)
+
+    def ext(obj):
+        if isinstance(obj, umsgpack.Ext):
+            return msgpack.ExtType(obj.type, obj.data)
+        raise TypeError(f"cannot pack {type(obj).__name__}")
+
+    try:
+        return msgpack.packb(data, default=ext, use_bin_type=True)
+    except (TypeError, ValueError, OverflowError):  # what msgpack does not take, umsgpack may
+        return umsgpack.packb(data)
+
+
 class _OfflineWindow:
     """A meshcat viewer window without a server.
 
@@ -86,12 +108,11 @@ class _OfflineWindow:
         self.controls = []  # commands the viewer page understands but the tree does not keep
 
     def send(self, command):
-        import umsgpack
         from meshcat.servers.tree import SceneTree, find_node
 
         data = command.lower()
         self.commands.append(command)
-        packed = umsgpack.packb(data)
+        packed = _packb(data)
         kind = data["type"]
         if kind == "set_control":
             self.controls.append(packed)

@@ -146,3 +146,18 @@ def test_cached_text_matches_matplotlib_text():
         assert wa == pytest.approx(wb, rel=0.03)
         assert abs(ya - yb) < 1.5 and abs(xa - xb) < 1.5
     assert np.array_equal(ours[:, 0:25], stock[:, 0:25])  # the rotated label: matplotlib's own
+
+
+def test_view_packer_writes_meshcat_bytes():
+    """The 3D view's commands packed by the compiled msgpack are byte for byte what meshcat's
+    own umsgpack packs (the page decodes them): every command of a corner's static scene."""
+    umsgpack = pytest.importorskip("umsgpack")
+    from conftest import FIVE_LINK_TOML
+    from kcsusp import viz
+    from kcsusp.model import load_model
+
+    v = viz.build_view(load_model(FIVE_LINK_TOML, mode="compliant"))
+    cmds = v.vis.window.commands
+    assert len(cmds) > 10
+    for c in cmds:
+        assert viz._packb(c.lower()) == umsgpack.packb(c.lower())
