@@ -387,37 +387,41 @@ def write_report(results, paths, out: Path, *, plots=True, suite_seconds=float("
 
             bands = plot_bands(problem, target_rows)
         job = start_standard_plots(results, out, delta=delta, bands=bands)
-    if corners is None:
-        corners = [{m: load_model(p, mode=m) for m in MODES} for p in paths]
-    tables = _tables(results, out)
-    mdf = _write_metrics(results, out, target_rows)
-    _write_compliance(results, out)
-    inputs = kc_inputs.report_inputs(results, paths, [c["compliant"] for c in corners])
-    kc_inputs.write_inputs(inputs, out)
-    view = out / "view.html"
-    if len(results) >= 1:
-        try:
-            from .viz import export_html
+    try:
+        if corners is None:
+            corners = [{m: load_model(p, mode=m) for m in MODES} for p in paths]
+        tables = _tables(results, out)
+        mdf = _write_metrics(results, out, target_rows)
+        _write_compliance(results, out)
+        inputs = kc_inputs.report_inputs(results, paths, [c["compliant"] for c in corners])
+        kc_inputs.write_inputs(inputs, out)
+        view = out / "view.html"
+        if len(results) >= 1:
+            try:
+                from .viz import export_html
 
-            bounce = results[0].tests.get("bounce_compliant")
-            eqs = [e for e in (bounce.equilibria if bounce is not None else []) if e is not None]
-            # the report's own bounce sweep when it has one (no second solve of the sweep)
-            v = export_html(eqs if eqs else corners[0]["compliant"], view, **({} if eqs else {"test": "bounce"}))
-            results[0].notes.append(f"3D view: view.html (compliant bounce, {v.frames} frames; opens in a "
-                                    "browser without a server)")
-        except ImportError as exc:
-            results[0].notes.append(f"3D view not written: {exc}")
-        except (KcsuspError, OSError, RuntimeError) as exc:
-            results[0].notes.append(f"3D view not written: {exc}")
-    figs = []
-    if job is not None:
-        figs = job.result()
-        t_plot = time.perf_counter() - t_plot  # wall time of the whole writing, the plots in parallel
-    else:
-        t_plot = float("nan")
-    (out / "summary.txt").write_text(summary_text(results, mdf, tables, suite_seconds, t_plot, target_rows))
-    (out / "report.html").write_text(report_html(results, mdf, figs, view if view.exists() else None,
-                                                 inputs=inputs, target_rows=target_rows, delta=delta))
+                bounce = results[0].tests.get("bounce_compliant")
+                eqs = [e for e in (bounce.equilibria if bounce is not None else []) if e is not None]
+                # the report's own bounce sweep when it has one (no second solve of the sweep)
+                v = export_html(eqs if eqs else corners[0]["compliant"], view, **({} if eqs else {"test": "bounce"}))
+                results[0].notes.append(f"3D view: view.html (compliant bounce, {v.frames} frames; opens in a "
+                                        "browser without a server)")
+            except ImportError as exc:
+                results[0].notes.append(f"3D view not written: {exc}")
+            except (KcsuspError, OSError, RuntimeError) as exc:
+                results[0].notes.append(f"3D view not written: {exc}")
+        figs = []
+        if job is not None:
+            figs = job.result()
+            t_plot = time.perf_counter() - t_plot  # wall time of the whole writing, the plots in parallel
+        else:
+            t_plot = float("nan")
+        (out / "summary.txt").write_text(summary_text(results, mdf, tables, suite_seconds, t_plot, target_rows))
+        (out / "report.html").write_text(report_html(results, mdf, figs, view if view.exists() else None,
+                                                     inputs=inputs, target_rows=target_rows, delta=delta))
+    finally:
+        if job is not None:  # an error on the way: no plot process outlives the call
+            job.close()
 
 
 def _pass_text(v) -> str:

@@ -387,13 +387,13 @@ def plot_workers() -> int:
     return max(1, min(2, n))
 
 
-#: the job of the plot processes: set before they are forked, so they inherit it (the
+#: the jobs of the plot processes by id: set before they are forked, so they inherit them (the
 #: results are not pickled)
-_JOB = None
+_JOBS: dict = {}
 
 
-def _render(k):
-    results, out_dir, delta, bands = _JOB
+def _render(job_id, k):
+    results, out_dir, delta, bands = _JOBS[job_id]
     test, cols, fname, title = SPECS[k]
     canvas = _render.canvas = getattr(_render, "canvas", None) or _Canvas()
     p = _overlay(results, test, cols, fname, out_dir, title, delta=delta, bands=bands, canvas=canvas)
@@ -411,7 +411,6 @@ class PlotJob:
         self._pool = None
         self._futures = None
         if workers > 1:
-            global _JOB
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
 
@@ -425,20 +424,24 @@ class PlotJob:
             _render.canvas = _Canvas()
             for layout in ((2, 2), (1, 2)):
                 _render.canvas.get(*layout)
-            _JOB = self._job
+            _JOBS[id(self)] = self._job
             try:
                 self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
-                self._futures = [self._pool.submit(_render, k) for k in range(len(SPECS))]
+                self._futures = [self._pool.submit(_render, id(self), k) for k in range(len(SPECS))]
             except OSError:  # no process to be had: draw them here
                 self._close()
-            finally:
-                _JOB = None
+
+    def close(self):
+        """Stop the plot processes (figures not yet drawn are dropped); ``result()`` after
+        this draws every figure in this process."""
+        self._close()
 
     def _close(self):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
         self._pool = None
         self._futures = None
+        _JOBS.pop(id(self), None)
 
     def result(self) -> list:
         from concurrent.futures.process import BrokenProcessPool
@@ -453,12 +456,11 @@ class PlotJob:
             finally:
                 self._close()
         if paths is None:
-            global _JOB
-            _JOB = self._job
+            _JOBS[id(self)] = self._job
             try:
-                paths = [_render(k) for k in range(len(SPECS))]
+                paths = [_render(id(self), k) for k in range(len(SPECS))]
             finally:
-                _JOB = None
+                _JOBS.pop(id(self), None)
         return [(SPECS[k][3], Path(p)) for k, p in enumerate(paths) if p is not None]
 
 
