@@ -231,18 +231,18 @@ def zero_round_off(df):
     them. Changes ``df`` in place and returns it."""
     import numpy as np
 
-    for col in df.columns:
-        if df[col].dtype.kind != "f":
-            continue
-        v = df[col].to_numpy(dtype=float, copy=True)
-        a = np.abs(v)
-        fin = np.isfinite(a)
-        if not fin.any():
-            continue
-        small = fin & (a < TABLE_ZERO_RELATIVE * a[fin].max())
-        if small.any():
-            v[small] = 0.0
-            df[col] = v
+    cols = [c for c, dt in df.dtypes.items() if dt.kind == "f"]
+    if not cols:
+        return df
+    v = df[cols].to_numpy(dtype=float)  # one block for every float column
+    a = np.abs(v)
+    with np.errstate(invalid="ignore"):
+        scale = np.max(np.where(np.isfinite(a), a, 0.0), axis=0)
+        small = (a < TABLE_ZERO_RELATIVE * scale) | (v == 0.0)  # round-off, and -0
+    for j in np.flatnonzero((small & ((a > 0) | np.signbit(v))).any(axis=0)):  # columns with a value to change
+        col = v[:, j].copy()
+        col[small[:, j]] = 0.0
+        df[cols[j]] = col
     return df
 
 
