@@ -15,11 +15,14 @@ the model file's units, solve inputs and results in N, N*m, mm, deg (CONVENTIONS
 
 from __future__ import annotations
 
+import asyncio
 import itertools
+import json
 import math
 import sys
+import time
 
-from nicegui import app, ui
+from nicegui import app, background_tasks, ui
 from nicegui import run as worker
 from starlette.responses import HTMLResponse, Response
 
@@ -53,6 +56,16 @@ def _err(exc) -> str:
     return " ".join(str(exc).split())
 
 
+def _timed(fn):
+    """``(fn(), CPU seconds of this thread)``; a refusal (KcsuspError) is returned, not raised."""
+    c0 = time.thread_time()
+    try:
+        out = fn()
+    except KcsuspError as exc:
+        out = exc
+    return out, time.thread_time() - c0
+
+
 def _fmt(v, digits=6) -> str:
     try:
         x = float(v)
@@ -61,17 +74,11 @@ def _fmt(v, digits=6) -> str:
     return "—" if not math.isfinite(x) else f"{x:.{digits}g}"
 
 
-#: added to every scene page: the workbench's slider seeks the sweep animation by message (the
-#: scene runs in a sandboxed frame, its own process, so its render loop never holds up the page)
-_SEEK_LISTENER = ("<script>window.addEventListener('message', (e) => { const d = e.data; "
-                  "if (d && typeof d.kcsusp_seek === 'number' && viewer.animator) { const a = viewer.animator; "
-                  "a.pause(); a.seek(d.kcsusp_seek); a.display_progress(d.kcsusp_seek); } });</script>")
-
-
 def _store_scene(text: str) -> str:
+    from .scene import scene_page
+
     key = f"s{next(_scene_ids)}"
-    at = text.rfind("</body>")
-    SCENES[key] = text[:at] + _SEEK_LISTENER + text[at:] if at >= 0 else text + _SEEK_LISTENER
+    SCENES[key] = scene_page(text, key)[0]
     while len(SCENES) > MAX_SCENES:
         SCENES.pop(next(iter(SCENES)))
     return key
@@ -93,6 +100,13 @@ def _table(columns, *, testid: str, row_key: str = "name"):
     return t
 
 
+def _boundary(classes: str = "w-full gap-1"):
+    """A container that is its own Vue component (Quasar's card section, without padding):
+    a change of an element inside it re-renders this container only, not the whole tab
+    (NiceGUI renders a native element's children in the nearest enclosing component)."""
+    return ui.element("q-card-section").classes(f"nicegui-column {classes}").style("padding: 0")
+
+
 class Page:
     """One browser tab's page over the shared :class:`Workbench`."""
 
@@ -100,8 +114,10 @@ class Page:
         self.bench = bench
         self.active = 0
         self.fields = {}
-        self.scene_pending = 0
-        self.scene_key = None
+        self._solve_wanted = self._solve_done = 0
+        self._solving = False
+        self._solve_started = (0.0, 0.0)
+        self.scene_key = self.scene_structure = None
         self.model_tab_shown = True
         self.eq = None
         self.kc_job = self.sens_job = self.opt_job = None
@@ -117,6 +133,10 @@ class Page:
 
     def build(self):
         ui.page_title("kcsusp workbench")
+        self.client = ui.context.client
+        from .scene import PARENT_SCRIPT
+
+        ui.add_body_html(PARENT_SCRIPT)
         with ui.header().classes("items-center gap-3 bg-slate-800 py-1"):
             ui.label("kcsusp workbench").classes("text-lg font-bold")
             self.model_select = ui.select(self._model_options(), value=0, on_change=self._switch_model) \
@@ -173,7 +193,7 @@ class Page:
                         .classes("w-full text-xs font-mono whitespace-pre overflow-x-auto")
             with ui.column().classes("w-1/3 gap-1"):
                 ui.label("Solve: loads at the contact point (total), traction at the wheel centre").classes("font-bold")
-                with ui.grid(columns=3).classes("w-full gap-1"):
+                with _boundary(), ui.grid(columns=3).classes("w-full gap-1"):
                     self.input_fields = {}
                     for name, (unit, meaning) in INPUTS.items():
                         v = self.session.inputs[name]
@@ -182,36 +202,42 @@ class Page:
                         inp.on("keydown.enter", lambda e, n=name, i=inp: self._on_input(n, i))
                         inp.on("blur", lambda e, n=name, i=inp: self._on_input(n, i))
                         self.input_fields[name] = inp
-                with ui.row().classes("items-center gap-2"):
+                with _boundary(), ui.row().classes("items-center gap-2"):
                     self.mode_toggle = ui.toggle(["compliant", "kinematic"], value=self.session.mode,
                                                  on_change=self._on_mode).props("dense data-testid=mode")
                     self.point_toggle = ui.toggle(["moving", "fixed"], value=self.session.load_point,
                                                   on_change=self._on_point).props("dense data-testid=load-point")
-                self.status = ui.label("").props("data-testid=solve-status").classes("text-lg font-bold px-2 rounded")
-                self.status_msg = ui.label("").props("data-testid=solve-message").classes("text-sm")
-                self.edit_time = ui.label("").props("data-testid=edit-time").classes("text-xs text-gray-600")
-                self.scene_note = ui.label("").classes("text-sm text-red-700")
-                self.scene = ui.element("iframe").props("data-testid=scene sandbox=allow-scripts").classes("w-full border") \
-                    .style("height: 430px")
+                with _boundary():  # status, message and times: redrawn on every solve
+                    self.status = ui.label("").props("data-testid=solve-status").classes("text-lg font-bold px-2 rounded")
+                    self.status_msg = ui.label("").props("data-testid=solve-message").classes("text-sm")
+                    self.edit_time = ui.label("").props("data-testid=edit-time").classes("text-xs text-gray-600")
+                    self.scene_note = ui.label("").classes("text-sm text-red-700")
+                with _boundary():
+                    self.scene = ui.element("iframe").props("data-testid=scene sandbox=allow-scripts") \
+                        .classes("w-full border").style("height: 430px")
             with ui.column().classes("w-1/3 gap-1"):
-                with ui.grid(columns=2).classes("w-full gap-0 text-sm") as self.outputs_grid:
-                    self.outputs = {}
-                    for key, label in (("toe", "toe [deg] (+ toe-in)"), ("camber", "camber [deg] (+ top outboard)"),
-                                       ("wc", "wheel centre from design [mm] x, y, z"),
-                                       ("spring", "spring length [mm], force [N]"), ("rig", "rig force [N]"),
-                                       ("iterations", "Newton iterations, solve time")):
-                        ui.label(label)
-                        self.outputs[key] = ui.label("—").props(f"data-testid=out-{key}").classes("font-mono")
-                ui.label("compliance metrics at the design load").classes("font-bold")
-                self.metrics_table = _table([("name", "metric"), ("value", "value"), ("unit", "unit")],
-                                            testid="metrics-table")
-                ui.label("chassis reactions (load on the chassis, global) and joint forces").classes("font-bold")
-                self.reactions = _table([("name", "joint"), ("fx", "Fx [N]"), ("fy", "Fy [N]"), ("fz", "Fz [N]"),
-                                         ("mx", "Mx [N*m]"), ("my", "My [N*m]"), ("mz", "Mz [N*m]")],
-                                        testid="reactions-table")
-                ui.label("bushings: deflection in the bushing frame").classes("font-bold")
-                self.bushing_table = _table([("name", "bushing"), ("d", "|d| [mm]"), ("theta", "|theta| [deg]"),
-                                             ("f", "|F| [N]"), ("flag", "")], testid="bushings-table")
+                with _boundary():
+                    with ui.grid(columns=2).classes("w-full gap-0 text-sm") as self.outputs_grid:
+                        self.outputs = {}
+                        for key, label in (("toe", "toe [deg] (+ toe-in)"), ("camber", "camber [deg] (+ top outboard)"),
+                                           ("wc", "wheel centre from design [mm] x, y, z"),
+                                           ("spring", "spring length [mm], force [N]"), ("rig", "rig force [N]"),
+                                           ("iterations", "Newton iterations, solve CPU time")):
+                            ui.label(label)
+                            self.outputs[key] = ui.label("—").props(f"data-testid=out-{key}").classes("font-mono")
+                with _boundary():
+                    ui.label("compliance metrics at the design load").classes("font-bold")
+                    self.metrics_table = _table([("name", "metric"), ("value", "value"), ("unit", "unit")],
+                                                testid="metrics-table")
+                with _boundary():
+                    ui.label("chassis reactions (load on the chassis, global) and joint forces").classes("font-bold")
+                    self.reactions = _table([("name", "joint"), ("fx", "Fx [N]"), ("fy", "Fy [N]"), ("fz", "Fz [N]"),
+                                             ("mx", "Mx [N*m]"), ("my", "My [N*m]"), ("mz", "Mz [N*m]")],
+                                            testid="reactions-table")
+                with _boundary():
+                    ui.label("bushings: deflection in the bushing frame").classes("font-bold")
+                    self.bushing_table = _table([("name", "bushing"), ("d", "|d| [mm]"), ("theta", "|theta| [deg]"),
+                                                 ("f", "|F| [N]"), ("flag", "")], testid="bushings-table")
 
     def build_editor(self):
         s = self.session
@@ -248,7 +274,7 @@ class Page:
                     if not on:
                         continue
                     b = raw["bushings"][name]
-                    with ui.grid(columns=3).classes("w-full gap-1"):
+                    with _boundary(), ui.grid(columns=3).classes("w-full gap-1"):
                         for what, kind in (("k_trans", "stiffness"), ("k_rot", "rot_stiffness"),
                                            ("orientation_zyx", "angle")):
                             if what not in b:
@@ -278,17 +304,13 @@ class Page:
         if str(inp.value).strip() == current:
             inp.error = None
             return
-        import time
-
         t0, c0 = time.perf_counter(), time.thread_time()
         err = s.edit(path, inp.value)
         if err:
             inp.error = err  # refused in place; the model keeps its value
             return
         inp.error = None
-        self.after_change(rebuild_editor=False)
-        self.edit_time.text = (f"last edit handled in {(time.perf_counter() - t0) * 1e3:.0f} ms on the server "
-                               f"({(time.thread_time() - c0) * 1e3:.0f} ms CPU)")
+        self.after_change(rebuild_editor=False, started=(t0, time.thread_time() - c0))
 
     def _on_bushing(self, name, on):
         err = self.session.set_bushing(name, on)
@@ -372,40 +394,68 @@ class Page:
         self.after_change(rebuild_editor=True)
         self._fill_targets_text()
 
-    def after_change(self, *, rebuild_editor: bool):
+    def after_change(self, *, rebuild_editor: bool, started=None):
         if rebuild_editor:
             self.build_editor()
         self.undo_button.set_enabled(self.session.can_undo())
-        self.file_view.text = self.session.text()
-        self.update_solve()
+        self.update_solve(started=started)
 
     # ------------------------------------------------------------------ solve
 
-    def update_solve(self):
-        import time
+    def update_solve(self, *, started=None):
+        """Re-solve the active model and redraw its results. The work runs in a worker thread
+        (the page keeps answering); requests that come while it runs are merged: only the
+        newest is solved and shown. ``started``: (perf_counter at the edit, CPU seconds the
+        edit itself took), for the times shown under the status."""
+        self._solve_wanted += 1
+        self._solve_started = started or (time.perf_counter(), 0.0)
+        if not self._solving:
+            self._solving = True
+            background_tasks.create(self._solve_loop(), name="kcsusp-solve")
 
+    async def _solve_loop(self):
+        try:
+            while self._solve_done < self._solve_wanted:
+                ticket = self._solve_wanted
+                await self._solve_once(ticket)
+                self._solve_done = ticket
+        finally:
+            self._solving = False
+
+    async def _solve_once(self, ticket: int):
+        """The metrics table first (the compliance metrics at the reference state: a solve and
+        a linearisation), then the equilibrium under the inputs (status, outputs, reaction and
+        bushing tables), then the 3D view. A newer request drops what is left of this one."""
         s = self.session
-        t0 = time.perf_counter()
-        try:
-            eq = s.solve()
-        except KcsuspError as exc:
-            eq = None
-            self._show_status(False, "INPUT REFUSED", _err(exc))
-        elapsed = time.perf_counter() - t0
-        self.eq = eq if eq is not None and eq.converged else None
-        if eq is not None:
-            if eq.converged:
-                self._show_status(True, f"CONVERGED ({eq.status})", eq.message)
-            else:
-                self._show_status(False, f"NOT CONVERGED ({eq.status})", eq.message)
-        self._fill_outputs(self.eq, eq, elapsed)
-        try:
-            ms = s.metrics()
+        (t0, edit_cpu) = self._solve_started
+        ms, cpu_m = await worker.io_bound(_timed, s.metrics)
+        if ticket != self._solve_wanted:
+            return
+        if isinstance(ms, KcsuspError):
+            self.metrics_table.rows = [{"name": "not available", "value": "", "unit": _err(ms)}]
+        else:
             self.metrics_table.rows = [{"name": m.name, "value": _fmt(m.value), "unit": m.unit} for m in ms]
-        except KcsuspError as exc:
-            self.metrics_table.rows = [{"name": "not available", "value": "", "unit": _err(exc)}]
         self.metrics_table.update()
-        self._schedule_scene()
+        t_metrics = time.perf_counter() - t0
+        eq, cpu_s = await worker.io_bound(_timed, s.solve)
+        if ticket != self._solve_wanted:
+            return
+        elapsed = cpu_s  # the solve's own CPU time, as shown next to its iterations
+        if isinstance(eq, KcsuspError):
+            self._show_status(False, "INPUT REFUSED", _err(eq))
+            eq = None
+        elif eq.converged:
+            self._show_status(True, f"CONVERGED ({eq.status})", eq.message)
+        else:
+            self._show_status(False, f"NOT CONVERGED ({eq.status})", eq.message)
+        self.eq = eq if eq is not None and eq.converged else None
+        self._fill_outputs(self.eq, eq, elapsed)
+        self.file_view.text = s.text()
+        t_all = time.perf_counter() - t0
+        self.edit_time.text = (f"server: metrics table after {t_metrics * 1e3:.0f} ms, all results after "
+                               f"{t_all * 1e3:.0f} ms (CPU: edit {edit_cpu * 1e3:.0f} ms, metrics {cpu_m * 1e3:.0f} ms, "
+                               f"solve {cpu_s * 1e3:.0f} ms)")
+        self._schedule_scene(ticket)
 
     def _show_status(self, ok, head, message):
         self.status.text = head
@@ -452,39 +502,48 @@ class Page:
         self.bushing_table.rows = brows
         self.bushing_table.update()
 
-    def _schedule_scene(self):
-        self.scene_pending += 1
-        ticket = self.scene_pending
+    def _schedule_scene(self, ticket: int):
         eq = self.eq
         if eq is None:
-            self.scene_key = None
+            self.scene_key = self.scene_structure = None
             self.scene.props(remove="src").style("display: none")
             self.scene_note.text = "no equilibrium: the 3D view shows none"
             return
         self.scene_note.text = ""
+        background_tasks.create(self._scene(eq, ticket), name="kcsusp-scene")
 
-        async def build():
-            import asyncio
+    async def _scene(self, eq, ticket: int):
+        """The 3D view of ``eq``, after the tables: the poses sent to the loaded page when its
+        structure is that of ``eq`` (a few ms), else the scene built and the page reloaded."""
+        from .scene import Structure, pose_transforms
 
-            await asyncio.sleep(0.15)  # let the tables reach the browser first; newer edits win
-            if ticket != self.scene_pending:
+        try:
+            struct = await worker.io_bound(Structure, eq)
+            if ticket != self._solve_wanted:
+                return
+            if self.scene_key is not None and struct.same(self.scene_structure):
+                transforms = await worker.io_bound(pose_transforms, eq)
+                if ticket != self._solve_wanted:
+                    return
+                pose = {"key": self.scene_key, "revision": ticket, "transforms": transforms}
+                self.client.run_javascript(f"window.kcsusp_send_pose({json.dumps(pose)})")
+                return
+            await asyncio.sleep(0.15)  # a rebuild: newer edits coming meanwhile win
+            if ticket != self._solve_wanted:
                 return
             from ..viz import build_view
 
-            try:
-                text = await worker.io_bound(lambda: build_view(eq).html())
-            except KcsuspError as exc:
-                self.scene_note.text = f"3D view: {_err(exc)}"
-                return
-            if ticket == self.scene_pending:
-                self.scene_key = _store_scene(text)
-                self.scene.style("display: block")
-                if self.model_tab_shown:
-                    self.scene.props(f"src=/kcsusp/scene/{self.scene_key}")
-
-        from nicegui import background_tasks
-
-        background_tasks.create(build(), name="kcsusp-scene")
+            text = await worker.io_bound(lambda: build_view(eq).html())
+        except KcsuspError as exc:
+            self.scene_note.text = f"3D view: {_err(exc)}"
+            return
+        if ticket == self._solve_wanted:
+            self.scene_key = _store_scene(text)
+            self.scene_structure = struct
+            self.client.run_javascript("window.kcsusp_pose = null")
+            self.scene.style("display: block")
+            if self.model_tab_shown:
+                self.scene.props(f"src=/kcsusp/scene/{self.scene_key}")
 
     # ------------------------------------------------------------------ K&C tab
 
@@ -546,7 +605,6 @@ class Page:
         self.bench.kc_results = results
         self.bench.kc_names = [s.name for s in sessions]
         n_failed = sum(len(r.failed_points()) for r in results)
-        import time
 
         self.kc_status.text = (f"done: {len(results)} model(s), {job.done} points in "
                                f"{time.perf_counter() - job.started:.1f} s"
