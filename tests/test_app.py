@@ -14,6 +14,7 @@ printed (a figure, not a pass/fail: the machine is shared)."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import socket
@@ -161,39 +162,49 @@ def test_bad_entry_shows_the_loaders_message_and_changes_nothing(page):
 
 
 def test_rate_edit_changes_toe_as_kcsusp_solve_does(page, server, tmp_path, capsys):
-    url_cwd = server
     """Under Fy = 2 kN on the design load, doubling the lower rear inner bushing's lateral
     rate changes toe by what ``kcsusp solve`` gives for the original and the edited file
     (each page value is rounded to 1e-6 deg, so the difference agrees within 1.5e-6 deg); the
-    page's saved file solves to the page's toe. Prints the edit -> redrawn metrics time."""
-    _, cwd = url_cwd
+    page's saved file solves to the page's toe. Prints the times from the Enter key of a rate
+    edit to the redrawn metrics table, to the redrawn toe and to the 3D view's new pose
+    (seven edits, each to a rate not used before); the 3D view is posed in place (its page is
+    not reloaded) and gets the pose of every edit."""
+    _, cwd = server
     old = _text(page, "out-toe")
     _enter(page, "in-fy", FY)
     _wait_toe_change(page, old)
     toe0 = _toe(page)
-    latencies, server = [], []
-    for ky in (840.0, 630.0, 840.0):
-        old = _text(page, "out-toe")
-        page.evaluate("""([sel, rate]) => {
-            window.__t0 = null; window.__lat = null;
-            const table = document.querySelector(sel);
-            const obs = new MutationObserver(() => {
-                if (window.__t0 !== null && window.__lat === null) { window.__lat = performance.now() - window.__t0; obs.disconnect(); }
-            });
-            obs.observe(table, {subtree: true, childList: true, characterData: true});
+    src = page.get_attribute(_sel("scene"), "src")
+    times, server = [], []
+    for ky in (700.0, 630.0, 910.0, 560.0, 770.0, 490.0, 840.0):
+        page.evaluate("""([table, toe, scene, rate]) => {
+            const t = window.__t = {t0: null};
+            const watch = (sel, key, opts) => {
+                const obs = new MutationObserver(() => {
+                    if (t.t0 !== null && t[key] === undefined) { t[key] = performance.now() - t.t0; obs.disconnect(); }
+                });
+                obs.observe(document.querySelector(sel), opts);
+            };
+            const all = {subtree: true, childList: true, characterData: true};
+            watch(table, 'metrics', all);
+            watch(toe, 'toe', all);
+            watch(scene, 'scene', {attributes: true, attributeFilter: ['data-posed']});
             document.querySelector(rate).addEventListener('keydown', e => {
-                if (e.key === 'Enter') window.__t0 = performance.now(); }, {capture: true, once: true});
-        }""", [_sel("metrics-table"), _sel(RATE)])
+                if (e.key === 'Enter') t.t0 = performance.now(); }, {capture: true, once: true});
+        }""", [_sel("metrics-table"), _sel("out-toe"), _sel("scene"), _sel(RATE)])
         _enter(page, RATE, ky)
-        page.wait_for_function("window.__lat !== null")
-        latencies.append(page.evaluate("window.__lat"))
-        _wait_toe_change(page, old)
+        page.wait_for_function("['metrics', 'toe', 'scene'].every(k => window.__t[k] !== undefined)")
+        times.append(page.evaluate("window.__t"))
         server.append(_text(page, "edit-time"))
     toe1 = _toe(page)
+    assert page.get_attribute(_sel("scene"), "src") == src  # posed in place, never reloaded
+    med = {k: statistics.median(t[k] for t in times) for k in ("metrics", "toe", "scene")}
+    each = ", ".join(f"{t['metrics']:.0f}" for t in times)
     with capsys.disabled():
-        print(f"\nworkbench: rate edit -> redrawn metrics table in the browser: "
-              f"{', '.join(f'{x:.0f}' for x in latencies)} ms (median {statistics.median(latencies):.0f} ms; "
-              "wall time on a shared 2-core machine); the page's own figure: " + "; ".join(server))
+        print("\nworkbench, rate edit (browser, wall time on a shared 2-core machine): Enter -> redrawn metrics "
+              f"table {each} ms (median {med['metrics']:.0f} ms); -> redrawn toe median {med['toe']:.0f} ms; "
+              f"-> 3D view posed median {med['scene']:.0f} ms; "
+              "the page's own figures: " + "; ".join(server))
     ref0 = _cli_toe(capsys, FIVE_LINK_TOML, fy=FY)
     ref1 = _cli_toe(capsys, _with_rate(tmp_path, "edited.toml", 840.0), fy=FY)
     assert abs(ref1 - ref0) > 1e-3  # the edit matters: the comparison can fail
@@ -218,6 +229,40 @@ def test_undo_restores_the_rate(page):
     assert page.input_value(_sel(RATE)) == "840"
 
 
+def test_sensitivity_tab_ranks_as_kcsusp_sensitivity(page, server, capsys):
+    """The sensitivity tab at the page's equilibrium (the saved model, Fy = 2 kN on the design
+    load): the ranked table's top parameter for toe, its derivative and normalised value (4
+    significant digits shown: 1e-3 relative) are those of ``kcsusp sensitivity --json`` for
+    the same file and load; the heat map has one row per output, scaled to +-1 at each row's
+    largest entry."""
+    from kcsusp.cli import main
+
+    _, cwd = server
+    page.click(_sel("tab-sens"))
+    page.fill(_sel("sens-outputs"), "toe_deg,camber_deg")
+    page.click(_sel("sens-run"))
+    page.wait_for_function(f"/outputs x/.test(document.querySelector('{_sel('sens-status')}').innerText)")
+    assert "toe_deg" in _text(page, "sens-output")
+    page.wait_for_function(f"document.querySelectorAll('{_sel('sens-table')} tbody tr').length > 1")
+    top = re.split(r"\s+", page.locator(f"{_sel('sens-table')} tbody tr").all_inner_texts()[0].strip())
+    capsys.readouterr()
+    assert main(["sensitivity", str(cwd / "saved.toml"), "--fy", str(FY), "--fz", "4000", "--params", "bushings,spring",
+                 "--outputs", "toe_deg,camber_deg", "--json", "--no-plots"]) == 0
+    ref = json.loads(capsys.readouterr().out)
+    assert [o["name"] for o in ref["outputs"]] == ["toe_deg", "camber_deg"]
+    norm = ref["normalised"][0]
+    j = max(range(len(norm)), key=lambda k: abs(norm[k]))
+    assert abs(norm[j]) > 1e-4  # a real ranking: the top entry stands out of the noise
+    assert top[0] == "1" and top[1] == ref["parameters"][j]["name"]
+    assert float(top[-1]) == pytest.approx(norm[j], rel=1e-3)
+    assert float(top[-2]) == pytest.approx(ref["derivatives"][0][j], rel=1e-3)
+    z = page.evaluate(f"document.querySelector('{_sel('sens-heat')}').data[0].z")
+    assert len(z) == 2 and len(z[0]) == len(ref["parameters"])
+    assert z[0][j] == pytest.approx(math.copysign(1.0, norm[j]), abs=1e-12)
+    assert max(abs(v) for v in z[0]) == pytest.approx(1.0, abs=1e-12)
+    page.click(_sel("tab-model"))
+
+
 def test_bounce_test_plot(page, server):
     """The bounce test runs from the page; its plot is the toe of the compliant sweep over
     -80..+80 mm, and its value at +50 mm is the toe of a solve with the rig holding the wheel
@@ -240,6 +285,63 @@ def test_bounce_test_plot(page, server):
     assert eq.converged
     assert y[x.index(50.0)] == pytest.approx(eq.toe * 180.0 / 3.141592653589793, abs=1e-6)
     assert "bump_steer" in _text(page, "kc-metrics")
+
+
+def _frame(page, src: str, timeout: float = 60.0):
+    """The frame that shows the page ``src`` (a sandboxed frame is replaced on navigation)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        frames = [f for f in page.frames if f.url.endswith(src)]
+        if frames:
+            return frames[-1]
+        assert time.monotonic() < deadline, f"no frame shows {src}"
+        page.wait_for_timeout(100)
+
+
+def _knuckle_in_scene(frame) -> list:
+    """The knuckle node's position [m] in a scene page (its joint placement)."""
+    return frame.evaluate("(() => { const p = viewer.scene_tree.find(['meshcat', 'kcsusp', 'pose', 'knuckle'])"
+                          ".object.position; return [p.x, p.y, p.z]; })()")
+
+
+def test_sweep_slider_scrubs_the_3d_view(page, server):
+    """The K&C tab's slider seeks the bounce sweep's animation: at +80 and -80 mm (PageUp,
+    PageDown to the ends) the knuckle in the 3D view sits where a solve with the rig holding the wheel
+    centre there (the saved model of the run) puts the knuckle joint, within 1 um (the
+    animation's float32 keyframes)."""
+    from kcsusp.bodies import KNUCKLE, suspension_bodies
+    from kcsusp.model import load_model
+    from kcsusp.solve import solve
+
+    _, cwd = server
+    susp = load_model(cwd / "saved.toml")
+    joint = next(b.joint for b in suspension_bodies(susp).values() if b.kind == KNUCKLE)
+    page.click(_sel("tab-kc"))
+    page.wait_for_function(f"!!document.querySelector('{_sel('kc-scene')}').getAttribute('src')")
+    src = page.get_attribute(_sel("kc-scene"), "src")
+    frame = _frame(page, src)
+    frame.wait_for_function("typeof viewer !== 'undefined' && !!viewer.animator")
+    slider = page.locator(f"{_sel('kc-slider')} .q-slider__track-container")  # the slider's focusable part
+    seen = []
+    for key, travel in (("PageUp", 80.0), ("PageDown", -80.0)):
+        slider.focus()
+        for _ in range(4):  # 50 mm a press, to the end of the range
+            slider.press(key)
+        eq = solve(susp, wheel_travel_mm=travel)
+        assert eq.converged
+        want = eq.kinematics().oMi[joint].translation.tolist()
+        # the sweep plays until the slider's first seek pauses it: a paused animation at the pose
+        try:
+            frame.wait_for_function("([w]) => { const p = viewer.scene_tree.find(['meshcat', 'kcsusp', 'pose', "
+                                    "'knuckle']).object.position; return !viewer.animator.playing "
+                                    "&& Math.hypot(p.x - w[0], p.y - w[1], p.z - w[2]) < 1e-6; }", arg=[want],
+                                    timeout=20_000)
+        except sync_api.TimeoutError:
+            pytest.fail(f"slider at {page.get_attribute(_sel('kc-slider'), 'aria-valuenow')}: knuckle at "
+                        f"{_knuckle_in_scene(frame)}, playing {frame.evaluate('viewer.animator.playing')}, want {want}")
+        seen.append(_knuckle_in_scene(frame))
+    assert seen[0][2] - seen[1][2] > 0.1  # the slider moved the wheel through the sweep
+    page.click(_sel("tab-model"))
 
 
 def test_small_optimisation_reaches_a_known_goal(page, tmp_path, capsys):
@@ -277,3 +379,37 @@ def test_small_optimisation_reaches_a_known_goal(page, tmp_path, capsys):
     if shot:
         page.wait_for_timeout(8000)  # the 3D frame reloads on the tab switch and draws
         page.screenshot(path=shot)
+
+
+
+def test_stop_buttons_end_long_runs_and_the_page_stays_usable(page):
+    """Stop ends a running optimisation (every rate of every bushing, up to 500 iterations)
+    and a running K&C suite at their next step, with a stopped status and nothing to apply;
+    the page then still solves an edit."""
+    page.click(_sel("tab-opt"))
+    targets = (f'[[target]]\noutput = "toe_deg"\nload = {{ fz = 4000.0, fy = {FY} }}\ngoal = 0.5\nweight = 0.01\n\n'
+               '[variables]\ninclude = ["bushings.*.k_trans.*", "bushings.*.k_rot.*"]\n'
+               'bounds = { relative = [0.2, 5.0] }\n')
+    page.fill(_sel("targets-text"), targets)
+    page.fill(_sel("opt-iterations"), "500")
+    page.click(_sel("opt-run"))
+    page.wait_for_function(f"/optimising: [1-9]/.test(document.querySelector('{_sel('opt-status')}').innerText)")
+    page.click(_sel("opt-stop"))
+    page.wait_for_function(f"/^stopped after [0-9]+ evaluations; nothing to apply/"
+                           f".test(document.querySelector('{_sel('opt-status')}').innerText)", timeout=30_000)
+    page.click(_sel("opt-apply"))
+    page.wait_for_function("document.body.innerText.includes('no optimisation result to apply')")
+
+    page.click(_sel("tab-kc"))
+    page.click(_sel("kc-run"))
+    page.wait_for_function(f"/: [1-9][0-9]* of [0-9]+ points/.test(document.querySelector('{_sel('kc-status')}').innerText)")
+    page.click(_sel("kc-stop"))
+    page.wait_for_function(f"/^stopped after [0-9]+ of [0-9]+ points/"
+                           f".test(document.querySelector('{_sel('kc-status')}').innerText)", timeout=30_000)
+    done, total = map(int, re.findall(r"[0-9]+", _text(page, "kc-status"))[:2])
+    assert 0 < done < total
+
+    page.click(_sel("tab-model"))
+    old = _text(page, "out-toe")
+    _enter(page, RATE, "1000")
+    _wait_toe_change(page, old)

@@ -720,19 +720,21 @@ class Page:
             self.sens_kinds = ui.select(["bushings", "spring", "orientation", "hardpoints", "wheel"],
                                         value=["bushings", "spring"], multiple=True, label="parameters") \
                 .props("dense use-chips").classes("w-96")
-            self.sens_outputs = ui.input("outputs (patterns)", value=SENS_OUTPUTS).classes("w-96").props("dense")
+            self.sens_outputs = ui.input("outputs (patterns)", value=SENS_OUTPUTS).classes("w-96") \
+                .props("dense data-testid=sens-outputs")
             self.sens_metrics = ui.checkbox("compliance metrics too")
             ui.button("compute", on_click=self._run_sens).props("data-testid=sens-run")
         self.sens_status = ui.label("").props("data-testid=sens-status")
         with ui.row().classes("w-full no-wrap items-start"):
             with ui.column().classes("w-1/2"):
                 self.sens_out_sel = ui.select([], label="output", on_change=lambda e: self._sens_ranked()) \
-                    .props("dense").classes("w-64")
+                    .props("dense data-testid=sens-output").classes("w-64")
                 self.sens_table = _table([("rank", "rank"), ("parameter", "parameter"), ("unit", "unit"),
                                           ("value", "value"), ("derivative", "d output / d parameter"),
                                           ("normalised", "per +1 %")], testid="sens-table", row_key="parameter")
             with ui.column().classes("w-1/2"):
-                self.sens_heat = ui.plotly({"data": [], "layout": {"height": 500}}).classes("w-full")
+                self.sens_heat = ui.plotly({"data": [], "layout": {"height": 500}}).classes("w-full") \
+                    .props("data-testid=sens-heat")
 
     async def _run_sens(self):
         outputs = [p.strip() for p in (self.sens_outputs.value or "").split(",") if p.strip()]
@@ -770,8 +772,8 @@ class Page:
         norm = np.asarray(s.normalised)
         scale = np.max(np.abs(norm), axis=1, keepdims=True)
         rel = np.divide(norm, scale, out=np.zeros_like(norm), where=scale > 0)
-        fig = go.Figure(go.Heatmap(z=rel, x=[p.name for p in s.parameters], y=[f"{n} [{u}]" for n, u in s.outputs],
-                                   customdata=norm, colorscale="RdBu", zmid=0,
+        fig = go.Figure(go.Heatmap(z=rel.tolist(), x=[p.name for p in s.parameters], y=[f"{n} [{u}]" for n, u in s.outputs],
+                                   customdata=norm.tolist(), colorscale="RdBu", zmid=0,
                                    hovertemplate="%{y}<br>%{x}<br>per +1 %%: %{customdata:.4g}<extra></extra>"))
         fig.update_layout(title="normalised sensitivity, each row scaled to its largest", height=520,
                           margin=dict(l=10, r=10, t=40, b=10), xaxis=dict(showticklabels=len(s.parameters) <= 40))
@@ -789,7 +791,7 @@ class Page:
                 with ui.row().classes("items-center gap-2"):
                     self.opt_method = ui.toggle(["goal", "lsq"], value="goal").props("dense")
                     self.opt_iters = ui.number("max iterations", value=30, min=1, max=500, step=1) \
-                        .props("dense").classes("w-32")
+                        .props("dense data-testid=opt-iterations").classes("w-32")
                 with ui.row().classes("gap-2"):
                     ui.button("run", on_click=self._run_opt).props("data-testid=opt-run")
                     ui.button("stop", on_click=lambda: self.opt_job and self.opt_job.stop()) \

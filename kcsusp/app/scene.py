@@ -89,7 +89,7 @@ _FETCH = re.compile(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/
                     r'\.then\(res => res\.arrayBuffer\(\)\)\s*'
                     r'\.then\(buffer => viewer\.handle_command_bytearray\(new Uint8Array\(buffer\)\)\);')
 
-#: added to every scene page: the workbench's messages (seek the sweep animation; set node
+#: added to every scene page: the workbench's messages (seek the sweep animation to a time [s]; set node
 #: transforms of this page's scene) and, once the page's own commands are applied, a "ready"
 #: to the workbench (which then sends the newest poses of this scene)
 _LISTENER = """<script>
@@ -97,7 +97,10 @@ window.addEventListener('message', (e) => {
   const d = e.data;
   if (!d) return;
   if (typeof d.kcsusp_seek === 'number' && viewer.animator) {
-    const a = viewer.animator; a.pause(); a.seek(d.kcsusp_seek); a.display_progress(d.kcsusp_seek);
+    // reset first: the sweep plays back and forth, and seeking a backward pass would show the
+    // mirrored frame (three.js ping-pong loop parity)
+    const a = viewer.animator; a.pause(); a.actions.forEach((x) => x.reset());
+    a.seek(d.kcsusp_seek); a.display_progress(d.kcsusp_seek);
   }
   if (d.kcsusp_pose && d.kcsusp_pose.key === KCSUSP_SCENE) {
     for (const [path, m] of d.kcsusp_pose.transforms)
