@@ -174,21 +174,24 @@ def test_rate_edit_changes_toe_as_kcsusp_solve_does(page, server, tmp_path, caps
     _enter(page, "in-fy", FY)
     _wait_toe_change(page, old)
     toe0 = _toe(page)
+    page.wait_for_function(f"!!document.querySelector('{_sel('scene')}').dataset.posed")  # the Fy pose is in
+    page.wait_for_timeout(500)
     src = page.get_attribute(_sel("scene"), "src")
     times, server = [], []
     for ky in (700.0, 630.0, 910.0, 560.0, 770.0, 490.0, 840.0):
         page.evaluate("""([table, toe, scene, rate]) => {
             const t = window.__t = {t0: null};
-            const watch = (sel, key, opts) => {
+            const watch = (sel, key, opts, after) => {  // the pose of this edit comes after its toe
                 const obs = new MutationObserver(() => {
-                    if (t.t0 !== null && t[key] === undefined) { t[key] = performance.now() - t.t0; obs.disconnect(); }
+                    if (t.t0 !== null && t[key] === undefined && (!after || t[after] !== undefined)) {
+                        t[key] = performance.now() - t.t0; obs.disconnect(); }
                 });
                 obs.observe(document.querySelector(sel), opts);
             };
             const all = {subtree: true, childList: true, characterData: true};
             watch(table, 'metrics', all);
             watch(toe, 'toe', all);
-            watch(scene, 'scene', {attributes: true, attributeFilter: ['data-posed']});
+            watch(scene, 'scene', {attributes: true, attributeFilter: ['data-posed']}, 'toe');
             document.querySelector(rate).addEventListener('keydown', e => {
                 if (e.key === 'Enter') t.t0 = performance.now(); }, {capture: true, once: true});
         }""", [_sel("metrics-table"), _sel("out-toe"), _sel("scene"), _sel(RATE)])
@@ -332,15 +335,15 @@ def test_sweep_slider_scrubs_the_3d_view(page, server):
         want = eq.kinematics().oMi[joint].translation.tolist()
         # the sweep plays until the slider's first seek pauses it: a paused animation at the pose
         try:
-            frame.wait_for_function("([w]) => { const p = viewer.scene_tree.find(['meshcat', 'kcsusp', 'pose', "
-                                    "'knuckle']).object.position; return !viewer.animator.playing "
-                                    "&& Math.hypot(p.x - w[0], p.y - w[1], p.z - w[2]) < 1e-6; }", arg=[want],
-                                    timeout=20_000)
+            got = frame.wait_for_function("([w]) => { const p = viewer.scene_tree.find(['meshcat', 'kcsusp', "
+                                          "'pose', 'knuckle']).object.position; return !viewer.animator.playing "
+                                          "&& Math.hypot(p.x - w[0], p.y - w[1], p.z - w[2]) < 1e-6 "
+                                          "&& [p.x, p.y, p.z]; }", arg=[want], timeout=20_000).json_value()
         except sync_api.TimeoutError:
             pytest.fail(f"slider at {page.get_attribute(_sel('kc-slider'), 'aria-valuenow')}: knuckle at "
                         f"{_knuckle_in_scene(frame)}, playing {frame.evaluate('viewer.animator.playing')}, want {want}")
-        seen.append(_knuckle_in_scene(frame))
-    assert seen[0][2] - seen[1][2] > 0.1  # the slider moved the wheel through the sweep
+        seen.append(got)
+    assert seen[0][2] - seen[1][2] > 0.1, seen  # the slider moved the wheel through the sweep
     page.click(_sel("tab-model"))
 
 
