@@ -695,10 +695,13 @@ def build_view(target, *, test: str | None = None, labels: bool = False, forces:
             n = len(fr.values)
             # slider in the sweep's unit: picks the frame of the nearest value (frames are sorted)
             vals = ",".join(f"{v:.6g}" for v in fr.values)
+            # the sweep plays back and forth: reset before seeking, or a seek during a backward
+            # pass shows the mirrored frame
             callback = ("(v) => { const a = viewer.animator; const vals = [" + vals + "]; "
                         "let i = 0; for (let k = 1; k < vals.length; k++) "
                         "{ if (Math.abs(vals[k] - v) < Math.abs(vals[i] - v)) i = k; } "
-                        f"a.pause(); const t = i / {fps!r}; a.seek(t); a.display_progress(t); }}")
+                        "a.pause(); a.actions.forEach((x) => x.reset()); "
+                        f"const t = i / {fps!r}; a.seek(t); a.display_progress(t); }}")
             step = (hi - lo) / max(n - 1, 1) if hi > lo else 1.0
             vis.window.send(_SetControl(fr.label, callback, float(fr.values[0]), min(lo, hi), max(lo, hi), step))
     _camera_and_ground(vis, *_framing(susp, kin0))
