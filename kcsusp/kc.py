@@ -358,6 +358,7 @@ def _write_metrics(results, out: Path, target_rows=None):
     df = pd.DataFrame(rows)
     df.to_csv(out / "metrics.csv", index=False)
     doc = {"models": models, "baseline": models[0],
+           "model_warnings": {r.model: list(r.model_warnings) for r in results},
            "metrics": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
                        for row in rows]}
     (out / "metrics.json").write_text(json.dumps(doc, indent=1))
@@ -563,6 +564,10 @@ def report_html(results, mdf, figs, view, *, inputs=None, target_rows=None, delt
     for r in results:
         parts.append(f"<li>{esc(r.description)}</li>")
     parts.append("</ul>")
+    warned = [(r.model, w) for r in results for w in r.model_warnings]
+    if warned:  # the model files' own warnings (Suspension.warnings), before any number
+        parts.append(f"<h2>Model warnings ({len(warned)})</h2><ul>"
+                     + "".join(f"<li class='fail'>{esc(m)}: {esc(w)}</li>" for m, w in warned) + "</ul>")
     if view is not None:
         parts.append(f"<p>3D view of the bounce test (Meshcat, opens without a server): "
                      f"<a href='{esc(view.name)}'>{esc(view.name)}</a></p>")

@@ -4,7 +4,7 @@ warnings of :attr:`kcsusp.Suspension.warnings`.
 A warning is one line naming the element, the number and why. They are filled when a model
 is loaded or built (:func:`kcsusp.model.suspension_from_urdf`), printed by the command line as
 ``warning: ...`` lines on stderr, listed as ``model_warnings`` in the JSON of a result and in
-the K&C report's summary. They are distinct from a result's own ``warnings`` (a bushing
+the K&C report (its summary, ``metrics.json`` and the top of ``report.html``). They are distinct from a result's own ``warnings`` (a bushing
 rotated past its linear range at that equilibrium, a solver note).
 
 The spring-seat check

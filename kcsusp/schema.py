@@ -702,7 +702,7 @@ def reference_markdown() -> str:
              "line naming the element, the number and why, in `Suspension.warnings`, as `kcsusp: "
              "warning: ...` on stderr of `kcsusp solve`, `sensitivity`, `optimize`, `build` and `kc`, as "
              "`model_warnings` in the `--json` of `solve`, `sensitivity` and `optimize`, and in the K&C "
-             "summary. Today one: a spring seat off its body. `spring_lower` must lie on the body `[spring].body` "
+             "report (`summary.txt`, `metrics.json`'s `model_warnings`, the top of `report.html`). Today one: a spring seat off its body. `spring_lower` must lie on the body `[spring].body` "
              "names: within 1 mm of the convex hull of the body's other hardpoints (its joints and bushings, a "
              "knuckle's wheel centre, damper and extra points) or of the axis of a sliding joint on it (a strut, "
              "a pillar), plus the seat offset the file declares. A seat pan that sits off its body by design "

@@ -266,3 +266,20 @@ def test_kc_summary_lists_model_warnings(off_seat_file, tmp_path, capsys, monkey
     assert "kcsusp: warning: " in err and "its lower seat is 180.0 mm" in err
     summary = (out / "summary.txt").read_text()
     assert "model warnings: 1" in summary and "its lower seat is 180.0 mm from its body 'lower_rear'" in summary
+    # the same in metrics.json and on the report page, above the numbers
+    (warned,) = json.loads((out / "metrics.json").read_text())["model_warnings"].values()
+    assert len(warned) == 1 and "its lower seat is 180.0 mm" in warned[0]
+    page = (out / "report.html").read_text()
+    assert "Model warnings (1)" in page and page.index("Model warnings") < page.index("<h2>Metrics")
+    assert "its lower seat is 180.0 mm" in page
+
+
+def test_kc_report_of_a_clean_model_has_no_warning_section(tmp_path, monkeypatch):
+    import kcsusp.rig as rig
+
+    monkeypatch.setattr(rig, "LOAD_CASES", {"Fz4000": dict(fz=4000.0)})
+    out = tmp_path / "r"
+    assert main(["kc", str(MODELS / "five_link.toml"), "--out", str(out), "--tests", "load_cases", "--no-plots",
+                 "--quiet"]) == 0
+    assert json.loads((out / "metrics.json").read_text())["model_warnings"] == {"five_link_example": []}
+    assert "Model warnings" not in (out / "report.html").read_text()
