@@ -78,15 +78,20 @@ def shape_sizes(*, link_radius=DEFAULT_LINK_RADIUS, knuckle_radius=DEFAULT_KNUCK
                 tyre_width=DEFAULT_TYRE_WIDTH, spring_radius=DEFAULT_SPRING_RADIUS, link_radius_mm=None,
                 knuckle_radius_mm=None, tyre_width_mm=None, spring_radius_mm=None) -> dict:
     """The collision shapes' sizes in SI from their ``_mm`` keywords or their deprecated SI
-    names (:func:`kcsusp.api_units.si_input`: a metre or more is refused as a unit mistake)."""
+    names (:func:`kcsusp.api_units.si_input`: a metre or more is refused as a unit mistake);
+    each must be a positive length."""
     from .api_units import si_input
 
-    return {"link_radius": si_input("link_radius", link_radius, link_radius_mm, si_default=DEFAULT_LINK_RADIUS),
-            "knuckle_radius": si_input("knuckle_radius", knuckle_radius, knuckle_radius_mm,
-                                       si_default=DEFAULT_KNUCKLE_RADIUS),
-            "tyre_width": si_input("tyre_width", tyre_width, tyre_width_mm, si_default=DEFAULT_TYRE_WIDTH),
-            "spring_radius": si_input("spring_radius", spring_radius, spring_radius_mm,
-                                      si_default=DEFAULT_SPRING_RADIUS)}
+    sizes = {"link_radius": si_input("link_radius", link_radius, link_radius_mm, si_default=DEFAULT_LINK_RADIUS),
+             "knuckle_radius": si_input("knuckle_radius", knuckle_radius, knuckle_radius_mm,
+                                        si_default=DEFAULT_KNUCKLE_RADIUS),
+             "tyre_width": si_input("tyre_width", tyre_width, tyre_width_mm, si_default=DEFAULT_TYRE_WIDTH),
+             "spring_radius": si_input("spring_radius", spring_radius, spring_radius_mm,
+                                       si_default=DEFAULT_SPRING_RADIUS)}
+    for what, v in sizes.items():
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"{what} must be a positive length, got {v!r} m")
+    return sizes
 
 
 def collision_bodies(susp, *, link_radius: float = DEFAULT_LINK_RADIUS,
@@ -104,10 +109,6 @@ def collision_bodies(susp, *, link_radius: float = DEFAULT_LINK_RADIUS,
                         spring_radius_mm=spring_radius_mm)
     link_radius, knuckle_radius = sizes["link_radius"], sizes["knuckle_radius"]
     tyre_width, spring_radius = sizes["tyre_width"], sizes["spring_radius"]
-    for what, v in (("link_radius", link_radius), ("knuckle_radius", knuckle_radius),
-                    ("tyre_width", tyre_width), ("spring_radius", spring_radius)):
-        if not (math.isfinite(v) and v > 0):
-            raise InputError(f"{what} must be a positive length, got {v!r} m")
     kin0 = susp.kinematics(susp.neutral())
     out = []
     anchors_of_joint = {}
