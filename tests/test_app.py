@@ -386,13 +386,18 @@ def test_small_optimisation_reaches_a_known_goal(page, tmp_path, capsys):
 
 
 def test_stop_buttons_end_long_runs_and_the_page_stays_usable(page):
-    """Stop ends a running optimisation (every rate of every bushing, up to 500 iterations)
-    and a running K&C suite at their next step, with a stopped status and nothing to apply;
-    the page then still solves an edit."""
+    """Stop ends a running optimisation and a running K&C suite at their next step, with a
+    stopped status and nothing to apply; the page then still solves an edit. The optimisation
+    must outlast the click: eight toe and camber goals of 5 deg at four combined loads, out of
+    reach of every rate of every bushing, take about 60 evaluations (13 s here, one solve and
+    sensitivity per load each); a reachable goal ends in 8 evaluations (1.6 s), which a busy
+    machine's click can miss."""
     page.click(_sel("tab-opt"))
-    targets = (f'[[target]]\noutput = "toe_deg"\nload = {{ fz = 4000.0, fy = {FY} }}\ngoal = 0.5\nweight = 0.01\n\n'
-               '[variables]\ninclude = ["bushings.*.k_trans.*", "bushings.*.k_rot.*"]\n'
-               'bounds = { relative = [0.2, 5.0] }\n')
+    targets = "".join(
+        f'[[target]]\noutput = "{out}"\nload = {{ fz = 4000.0, fy = {fy}, fx = {fx} }}\ngoal = 5.0\nweight = 0.01\n\n'
+        for fy in (FY, -FY) for fx in (1500.0, -1500.0) for out in ("toe_deg", "camber_deg"))
+    targets += ('[variables]\ninclude = ["bushings.*.k_trans.*", "bushings.*.k_rot.*"]\n'
+                'bounds = { relative = [0.2, 5.0] }\n')
     page.fill(_sel("targets-text"), targets)
     page.fill(_sel("opt-iterations"), "500")
     page.click(_sel("opt-run"))
@@ -404,6 +409,11 @@ def test_stop_buttons_end_long_runs_and_the_page_stays_usable(page):
     page.wait_for_function("document.body.innerText.includes('no optimisation result to apply')")
 
     page.click(_sel("tab-kc"))
+    # every test of the suite (216 points on this rear axle, about 4 s here), not the default two (80 points, 1.4 s)
+    page.click(_sel("kc-tests"))
+    for name in ("steer", "braking", "traction", "aligning", "load_cases", "roll", "axle_lateral", "axle_braking"):
+        page.locator(".q-menu .q-item", has_text=re.compile(f"^{name}$")).click()
+    page.keyboard.press("Escape")
     page.click(_sel("kc-run"))
     page.wait_for_function(f"/: [1-9][0-9]* of [0-9]+ points/.test(document.querySelector('{_sel('kc-status')}').innerText)")
     page.click(_sel("kc-stop"))

@@ -155,3 +155,18 @@ def test_cli_app_refuses_bad_models_before_serving(tmp_path, capsys):
     assert "hardpoint files (.toml)" in capsys.readouterr().err
     assert main(["app", str(FIVE_LINK_TOML), "--port", "0", "--no-browser"]) == 1
     assert "--port" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("stem, steers", [("five_link", False), ("double_wishbone", True)])
+def test_kc_job_progress_total_is_the_points_it_solves(stem, steers):
+    """The K&C tab's progress bar ends at its total: a rear axle (five-link: no steer test)
+    and a front axle (double wishbone: steer and axle steer) each solve exactly the points
+    counted before the run."""
+    from kcsusp.app import jobs
+    from kcsusp.shipped import models_dir
+
+    s = ModelSession.open(models_dir() / f"{stem}.toml")
+    job = jobs.Job()
+    results = jobs.run_kc([s], ["bounce", "steer", "axle_steer", "roll"], job)
+    assert job.total > 0 and job.done == job.total
+    assert any(name.startswith("steer") for name in results[0].tests) == steers

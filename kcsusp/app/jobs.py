@@ -69,7 +69,7 @@ def run_kc(sessions, tests, job: Job) -> list:
             for mode in kc.MODES:
                 corner = s.suspension(mode)
                 axle = load_axle(p, mode=mode) if any(t in rig.AXLE_TESTS for t in tests) else None
-                total += rig.points_in(tests, corner, axle)
+                total += rig.points_in(tests, corner, axle, vehicle=kc._vehicle(p))
         job.total = total
         for s, p in zip(sessions, paths):
             job.status = f"K&C of {s.name}"

@@ -36,6 +36,13 @@ MAX_SCENES = 24
 _scene_ids = itertools.count(1)
 FPS = 12.0  # frame rate of the animated sweep scene (kcsusp.viz default)
 
+#: the K&C slider's handler, in the browser: seek the bounce scene to the frame nearest the
+#: slider's travel [mm] (``window.kcsusp_kc_frames``: the travel of each frame, set with the scene)
+_SCRUB_JS = ("(v) => { const fr = window.kcsusp_kc_frames; if (!fr || !fr.length || typeof v !== 'number') return; "
+             "let i = 0; for (let k = 1; k < fr.length; k++) if (Math.abs(fr[k] - v) < Math.abs(fr[i] - v)) i = k; "
+             "const f = document.getElementById('kc-scene'); "
+             "if (f && f.contentWindow) f.contentWindow.postMessage({kcsusp_seek: i / %r}, '*'); }" % FPS)
+
 #: the ranked-table outputs of the sensitivity tab (glob patterns over output names)
 SENS_OUTPUTS = "toe_deg,camber_deg,wheel_centre_mm.*,contact_point_mm.*,spring_length_mm,spring_force_N"
 
@@ -568,8 +575,10 @@ class Page:
                     .props("data-testid=kc-plot")
             with ui.column().classes("w-1/2"):
                 ui.label("bounce sweep in 3D (compliant, first open model): wheel travel [mm]")
-                self.kc_slider = ui.slider(min=-80, max=80, step=5, value=0, on_change=self._kc_scrub) \
+                self.kc_slider = ui.slider(min=-80, max=80, step=5, value=0) \
                     .props("label-always data-testid=kc-slider")
+                # scrubbing is the browser's own: no round trip to the server per slider step
+                self.kc_slider.on("update:model-value", js_handler=_SCRUB_JS)
                 self.kc_scene = ui.element("iframe").props("id=kc-scene data-testid=kc-scene sandbox=allow-scripts") \
                     .classes("w-full border").style("height: 380px")
         ui.label("metrics (both modes) with the targets of the optimisation tab").classes("font-bold")
@@ -701,15 +710,8 @@ class Page:
         self.kc_frames = [v for v, _ in pairs]
         text = await worker.io_bound(lambda: build_view([e for _, e in pairs]).html())
         self.kc_slider.props(f"min={min(self.kc_frames)} max={max(self.kc_frames)}")
+        self.client.run_javascript(f"window.kcsusp_kc_frames = {json.dumps([float(v) for v in self.kc_frames])}")
         self.kc_scene.props(f"src=/kcsusp/scene/{_store_scene(text)}").style("display: block")
-
-    def _kc_scrub(self, e):
-        frames = getattr(self, "kc_frames", None)
-        if not frames:
-            return
-        i = min(range(len(frames)), key=lambda k: abs(frames[k] - float(e.value)))
-        ui.run_javascript("const f = document.getElementById('kc-scene'); "
-                          f"if (f && f.contentWindow) f.contentWindow.postMessage({{kcsusp_seek: {i / FPS!r}}}, '*');")
 
     # ------------------------------------------------------------------ sensitivity tab
 
