@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -261,15 +262,16 @@ def path_overhead(susp, base, load, rounds=200):
     return {k: v / total for k, v in spent.items()}, total / rounds
 
 
-def fuzz(n: int, seed: int = 20261216, only: list[str] | None = None):
+def fuzz(n: int, seed: int = 20261216, only: list[str] | None = None, modes=("kinematic", "compliant")):
     """Random loads on every shipped model in both modes; prints one table row per model and
     mode. Returns the number of unflagged wrong answers (must be 0). Solve times are the
     thread's CPU time, so that figures from a run sharing the machine stay comparable.
-    ``only``: model stems to run (default: all)."""
+    ``only``: model stems to run (default: all); ``modes``: the modes to run. Each model and
+    mode draws its loads from its own generator (seeded by the seed, the model and the mode),
+    so a row is the same whichever others are run."""
     from kcsusp import path as P
     from kcsusp.shipped import model_files
 
-    rng = np.random.default_rng(seed)
     W = kcsusp.WheelLoad.from_engineering
     models = model_files(MODEL.parent)
     if only:
@@ -280,7 +282,8 @@ def fuzz(n: int, seed: int = 20261216, only: list[str] | None = None):
           f"{'p50 ms':>8s} {'p99 ms':>8s} {'max ms':>8s} {'unflagged':>9s}   (ms: thread CPU time)")
     bad_total = 0
     for path in models:
-        for mode in ("kinematic", "compliant"):
+        for mode in modes:
+            rng = np.random.default_rng([seed, zlib.crc32(f"{path.stem}/{mode}".encode())])
             susp = kcsusp.load_model(path, mode=mode)
             counts = dict.fromkeys(("ok", "fold", "lock-up", "unstable", "no-convergence"), 0)
             times, bad = [], 0
@@ -325,6 +328,8 @@ def main(argv=None):
     ap.add_argument("--fuzz", type=int, default=10000, help="random loads per model and mode (0: none)")
     ap.add_argument("--fuzz-only", action="store_true", help="only the random-load table")
     ap.add_argument("--fuzz-models", nargs="+", metavar="STEM", help="shipped models to fuzz (default: all)")
+    ap.add_argument("--fuzz-modes", nargs="+", choices=("kinematic", "compliant"), default=("kinematic", "compliant"),
+                    help="modes to fuzz (default: both)")
     ap.add_argument("--goals-only", action="store_true", help="only the figures of the speed goals")
     ap.add_argument("--rounds", type=int, default=25, help="interleaved rounds for the goal figures")
     ap.add_argument("--cli-rounds", type=int, default=5, help="one-shot CLI runs for the goal figures")
@@ -338,7 +343,7 @@ def main(argv=None):
                     help="also kcsusp beside exudyn's native static solver (scripts/bench_peer.py, the bench extra)")
     args = ap.parse_args(argv)
     if args.fuzz_only:
-        return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
+        return 1 if fuzz(args.fuzz, only=args.fuzz_models, modes=args.fuzz_modes) else 0
     if args.kc_only:
         kc_figure(args.kc_rounds)
         return 0
@@ -437,7 +442,7 @@ def main(argv=None):
     if args.peer:
         _sibling("bench_peer").main([])
     if args.fuzz:
-        return 1 if fuzz(args.fuzz, only=args.fuzz_models) else 0
+        return 1 if fuzz(args.fuzz, only=args.fuzz_models, modes=args.fuzz_modes) else 0
     return 0
 
 
