@@ -181,3 +181,43 @@ def coil_spring(Ua, Wa, Ub, Wb, p1, p2, rate, free_length, O, hessian):
     OA = O * (Ab - Aa)
     H += OA + OA.T
     return V, g, H
+
+
+@njit(cache=True)
+def assembly_bushing_rows(A, row, J, R, t, parent, local_R, local_t, fi, fj, ja, jb, S, nsel):
+    """Fill ``A[row:]`` with the rigid-in-kinematic-mode rows of the bushings (as
+    kcsusp.stability._AssemblyPlan.matrix): for bushing k, the first ``nsel[k]`` rows of
+    ``S[k]`` applied to (R_i^T (dU - p x dW), R_i^T dW), the relative velocity of the
+    material points at the J frame's origin p and the relative angular velocity, in frame I."""
+    nv = J.shape[2]
+    x = np.empty(6)
+    Ri = np.empty((3, 3))
+    p = np.empty(3)
+    for k in range(fi.shape[0]):
+        a, b = ja[k], jb[k]
+        ji, jj, li, lj = parent[fi[k]], parent[fj[k]], fi[k], fj[k]
+        for r in range(3):  # frame I's rotation, frame J's origin (joint placement times local placement)
+            p[r] = t[jj, r] + R[jj, r, 0] * local_t[lj, 0] + R[jj, r, 1] * local_t[lj, 1] + R[jj, r, 2] * local_t[lj, 2]
+            for c in range(3):
+                Ri[r, c] = (R[ji, r, 0] * local_R[li, 0, c] + R[ji, r, 1] * local_R[li, 1, c]
+                            + R[ji, r, 2] * local_R[li, 2, c])
+        for c in range(nv):
+            du0 = J[b, 0, c] - J[a, 0, c]
+            du1 = J[b, 1, c] - J[a, 1, c]
+            du2 = J[b, 2, c] - J[a, 2, c]
+            dw0 = J[b, 3, c] - J[a, 3, c]
+            dw1 = J[b, 4, c] - J[a, 4, c]
+            dw2 = J[b, 5, c] - J[a, 5, c]
+            v0 = du0 - (p[1] * dw2 - p[2] * dw1)
+            v1 = du1 - (p[2] * dw0 - p[0] * dw2)
+            v2 = du2 - (p[0] * dw1 - p[1] * dw0)
+            for r in range(3):  # R_i^T v, R_i^T dw
+                x[r] = Ri[0, r] * v0 + Ri[1, r] * v1 + Ri[2, r] * v2
+                x[3 + r] = Ri[0, r] * dw0 + Ri[1, r] * dw1 + Ri[2, r] * dw2
+            for s in range(nsel[k]):
+                acc = 0.0
+                for r in range(6):
+                    acc += S[k, s, r] * x[r]
+                A[row + s, c] = acc
+        row += nsel[k]
+    return row

@@ -342,6 +342,7 @@ class _AssemblyPlan:
             S[k, :len(Sk)] = Sk
             valid += range(6 * k, 6 * k + len(Sk))
         self.S, self.valid = S, np.array(valid, dtype=np.intp)
+        self.nsel = np.array([len(Sk) for _, Sk in picked], dtype=np.intp)
         self.nrows = susp.nv - (self.rack is not None) - len(self.wheels) - len(self.valid)
 
     @classmethod
@@ -369,6 +370,16 @@ class _AssemblyPlan:
             A[k] = Jw[2] + c[1] * Jw[3] - c[0] * Jw[4]
             k += 1
         if len(self.valid):
+            from .batched import kernels
+
+            K = kernels()
+            if K is not None:  # the compiled rows (the numpy lines below are the reference)
+                R, t = kin.placements()
+                parent, local_R, local_t = susp.frame_locals()
+                K.assembly_bushing_rows(A, k, kin._J, R, t, parent, local_R, local_t, self.fi, self.fj, self.ja,
+                                        self.jb, self.S, self.nsel)
+                A *= susp.coordinate_scale[None, :]
+                return A
             RiT = kin.frame_rotations(self.fi).transpose(0, 2, 1)
             p = kin.frame_points(self.fj)
             d = kin._J[self.jb] - kin._J[self.ja]  # [nb, 6, nv]: relative twist columns
@@ -395,15 +406,14 @@ def assembly_sign(susp, kin, closure_rows) -> int:
 def _det_sign(A) -> int:
     """The sign of ``det A`` from its LU factorisation (LAPACK ``dgetrf``, as
     ``numpy.linalg.slogdet``): 0 when a pivot is zero or the matrix is not finite."""
-    if not np.all(np.isfinite(A)):
+    if not math.isfinite(float(np.add.reduce(A, axis=None))):  # a nan or inf anywhere (or overflow)
         return 0
     lu, piv, info = _getrf(A)
-    d = np.diagonal(lu)
-    if info > 0 or not np.all(d):
+    if info != 0:  # info > 0: an exact zero pivot
         return 0
-    swaps = int(np.count_nonzero(piv != np.arange(len(piv))))
-    neg = int(np.count_nonzero(d < 0.0))
-    return -1 if (swaps + neg) % 2 else 1
+    odd = sum(1 for x in lu.diagonal().tolist() if x < 0.0)
+    odd += sum(1 for i, p in enumerate(piv.tolist()) if p != i)  # row interchanges
+    return -1 if odd % 2 else 1
 
 
 def _bushing_rigid_rows(b, kin):

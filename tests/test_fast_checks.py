@@ -18,6 +18,7 @@ import pytest
 import scipy.linalg as sla
 
 import kcsusp
+import kcsusp.batched as B
 from kcsusp import stability as S
 from kcsusp.shipped import model_files
 
@@ -91,12 +92,15 @@ def test_batched_assembly_matrix_equals_rows(path):
             kin = susp.kinematics(pin.integrate(susp.model, susp.neutral(), dq))
             rows = np.vstack([c.evaluate(kin)[1] for c in susp.closures]) if nclos else np.zeros((0, susp.nv))
             ref = S.assembly_matrix(susp, kin, rows)
-            fast = S._AssemblyPlan.of(susp).matrix(susp, kin, rows)
-            assert (ref is None) == (fast is None)
+            fast = S._AssemblyPlan.of(susp).matrix(susp, kin, rows)  # compiled rows where numba is
+            with B.numpy_path():
+                plain = S._AssemblyPlan.of(susp).matrix(susp, kin, rows)
+            assert (ref is None) == (fast is None) == (plain is None)
             if ref is None:
                 continue
             # the batch sums the same products in another order: round-off of the entries
             np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-12 * max(1.0, np.abs(ref).max()))
+            np.testing.assert_allclose(plain, ref, rtol=0, atol=1e-12 * max(1.0, np.abs(ref).max()))
             sign, _ = np.linalg.slogdet(ref)
             assert S.assembly_sign(susp, kin, rows) == int(sign)
 
@@ -109,6 +113,10 @@ def test_det_sign_matches_slogdet():
             assert S._det_sign(A) == int(np.linalg.slogdet(A)[0])
     assert S._det_sign(np.ones((3, 3))) == 0
     assert S._det_sign(np.full((2, 2), np.nan)) == 0
+    assert S._det_sign(np.array([[1.0, np.inf], [0.0, 1.0]])) == 0
+    for perm, sign in (([1, 0, 2], -1), ([1, 2, 0], 1), ([2, 1, 0], -1)):  # row interchanges only
+        assert S._det_sign(np.eye(3)[perm]) == sign
+        assert S._det_sign(-np.eye(3)[perm]) == -sign
 
 
 @pytest.mark.parametrize("path", _models(), ids=lambda p: p.stem)

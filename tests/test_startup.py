@@ -89,10 +89,11 @@ def test_warmup_reports_every_kernel():
         pytest.skip("numba is not installed: nothing to compile")
     kernels, seconds, folder = warm_up()
     names = {k.name for k in kernels}
-    assert names == {"ball_hessian", "ball_residual", "chassis_bushings", "coil_spring", "wheel_load"}
+    assert names == {"assembly_bushing_rows", "ball_hessian", "ball_residual", "chassis_bushings", "coil_spring",
+                     "wheel_load"}
     for k in kernels:
         assert k.signatures >= 1
     assert seconds > 0.0 and folder
     text = format_status(kernels, seconds, folder)
-    assert "5 compiled kernels" in text and folder in text
+    assert "6 compiled kernels" in text and folder in text
     assert main(["warmup"]) == 0
