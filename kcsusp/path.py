@@ -116,11 +116,12 @@ class _Path:
 
 def _pose(susp, kin):
     """Hardpoint positions [n, 3] and body rotations [njoints - 1, 3, 3] of a configuration (copies)."""
-    oMf = kin.oMf
-    # the positions read from Pinocchio's frames (the step limits take them from here: the
-    # step sizes, and so the route, are those of the frames to the last bit)
-    pts = np.array([oMf[f].translation for f in susp.hardpoints.values()])
-    return pts, kin.placements()[0][1:].copy()
+    frames = susp._support_cache.get("hardpoint_frames")
+    if frames is None:
+        frames = susp._support_cache["hardpoint_frames"] = np.array(list(susp.hardpoints.values()), dtype=np.intp)
+    # from the joint placements in one batch (Pinocchio's frame placements to round-off; the
+    # step limits read the positions from here)
+    return kin.frame_points(frames), kin.placements()[0][1:].copy()
 
 
 def _pose_of(eq, kin):
