@@ -232,6 +232,18 @@ def test_undo_restores_the_rate(page):
     assert page.input_value(_sel(RATE)) == "840"
 
 
+def test_model_warning_shows_above_the_numbers(page):
+    """A spring seat moved 40 mm off its link: the page shows the loader's model warning
+    above the numbers (as ``kcsusp solve`` prints it on stderr); undo takes it away."""
+    hp = "f-hardpoints.spring_lower.2"
+    _enter(page, hp, "-160")
+    page.wait_for_function(f"document.querySelector('{_sel('warnings')}').innerText"
+                           ".includes(\"model warning: spring 'spring': its lower seat is 54.7 mm\")")
+    page.click(_sel("undo"))
+    page.wait_for_function(f"document.querySelector('{_sel('warnings')}').innerText.trim() === ''")
+    assert page.input_value(_sel(hp)) == "-120"
+
+
 def test_sensitivity_tab_ranks_as_kcsusp_sensitivity(page, server, capsys):
     """The sensitivity tab at the page's equilibrium (the saved model, Fy = 2 kN on the design
     load): the ranked table's top parameter for toe, its derivative and normalised value (4

@@ -170,3 +170,25 @@ def test_kc_job_progress_total_is_the_points_it_solves(stem, steers):
     results = jobs.run_kc([s], ["bounce", "steer", "axle_steer", "roll"], job)
     assert job.total > 0 and job.done == job.total
     assert any(name.startswith("steer") for name in results[0].tests) == steers
+
+
+def test_warning_lines_are_the_models_and_the_results(session, tmp_path):
+    """The page's warning lines: none on the shipped five-link at its design load; a spring
+    seat moved 40 mm off its link gives the warning the written file gives when loaded; a
+    load that turns bushings past 10 deg adds the result's warnings, as a direct solve of
+    the same file gives them; undo takes the model warning back."""
+    from kcsusp.app.session import warning_lines
+
+    assert warning_lines(session, session.solve()) == []
+    assert session.edit(("hardpoints", "spring_lower", 2), "-160") is None
+    path = session.save(tmp_path / "moved.toml")
+    want = load_model(path).warnings
+    assert len(want) == 1 and "spring 'spring'" in want[0] and "54.7 mm" in want[0]
+    assert warning_lines(session, session.solve()) == [f"model warning: {w}" for w in want]
+    session.undo()
+    for name, value in (("fz", "8000"), ("fy", "4000")):
+        assert session.set_input(name, value) is None
+    eq = session.solve()
+    direct = solve(load_model(FIVE_LINK_TOML), load=WheelLoad.from_engineering(fz=8000.0, fy=4000.0))
+    assert eq.converged and direct.converged and len(direct.warnings) >= 1
+    assert warning_lines(session, eq) == [f"warning: {w}" for w in direct.warnings]

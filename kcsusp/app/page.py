@@ -29,7 +29,7 @@ from starlette.responses import HTMLResponse, Response
 from .. import schema
 from ..errors import KcsuspError
 from . import jobs
-from .session import INPUTS, ModelSession, format_number
+from .session import INPUTS, ModelSession, format_number, warning_lines
 
 SCENES: dict = {}  # key -> standalone Meshcat page
 MAX_SCENES = 24
@@ -219,6 +219,9 @@ class Page:
                     self.status_msg = ui.label("").props("data-testid=solve-message").classes("text-sm")
                     self.edit_time = ui.label("").props("data-testid=edit-time").classes("text-xs text-gray-600")
                     self.scene_note = ui.label("").classes("text-sm text-red-700")
+                    # the model's own warnings and the result's (what the CLI prints on stderr)
+                    self.warn_label = ui.label("").props("data-testid=warnings") \
+                        .classes("text-sm text-amber-900 bg-amber-100 px-2 whitespace-pre-line")
                 with _boundary():
                     self.scene = ui.element("iframe").props("data-testid=scene sandbox=allow-scripts") \
                         .classes("w-full border").style("height: 430px")
@@ -456,6 +459,8 @@ class Page:
         else:
             self._show_status(False, f"NOT CONVERGED ({eq.status})", eq.message)
         self.eq = eq if eq is not None and eq.converged else None
+        self.warn_label.text = "\n".join(warning_lines(s, eq))
+        self.warn_label.set_visibility(bool(self.warn_label.text))
         self._fill_outputs(self.eq, eq, elapsed)
         self.file_view.text = s.text()
         t_all = time.perf_counter() - t0

@@ -286,6 +286,21 @@ class ModelSession:
         return {m: self.suspension(m) for m in modes}
 
 
+def warning_lines(session, eq=None) -> list:
+    """The lines the page shows above the numbers: the model's warnings (as ``kcsusp solve``
+    prints them on stderr) and, for a converged equilibrium ``eq``, its own (bushings
+    rotated beyond the small-angle limit, the solver's notes). A model that does not build
+    has none: its error is shown instead."""
+    try:
+        model = list(session.suspension().warnings)
+    except KcsuspError:
+        model = []
+    lines = [f"model warning: {w}" for w in model]
+    if eq is not None and not isinstance(eq, KcsuspError) and eq.converged:
+        lines += [f"warning: {w}" for w in eq.warnings]
+    return lines
+
+
 def _build(spec, mode: str, source: str):
     from ..model import suspension_from_urdf
     from ..topologies import build_urdf
