@@ -221,3 +221,32 @@ def assembly_bushing_rows(A, row, J, R, t, parent, local_R, local_t, fi, fj, ja,
                 A[row + s, c] = acc
         row += nsel[k]
     return row
+
+
+@njit(cache=True)
+def rate_limits(J, tv, idx, p):
+    """(largest speed of the points ``p`` [k, 3] on joints ``idx + 1``, largest angular speed
+    of any body) along the tangent ``tv`` [nv] (as kcsusp.path._rate_limits): J [njoints, 6,
+    nv] WORLD joint Jacobians, joint 0 the chassis."""
+    nj, nv = J.shape[0], J.shape[2]
+    tw = np.zeros((nj, 6))
+    wmax = 0.0
+    for j in range(1, nj):
+        for r in range(6):
+            acc = 0.0
+            for c in range(nv):
+                acc += J[j, r, c] * tv[c]
+            tw[j, r] = acc
+        w2 = tw[j, 3] ** 2 + tw[j, 4] ** 2 + tw[j, 5] ** 2
+        if w2 > wmax:
+            wmax = w2
+    vmax = 0.0
+    for k in range(idx.shape[0]):
+        j = idx[k] + 1
+        v0 = tw[j, 0] + tw[j, 4] * p[k, 2] - tw[j, 5] * p[k, 1]
+        v1 = tw[j, 1] + tw[j, 5] * p[k, 0] - tw[j, 3] * p[k, 2]
+        v2 = tw[j, 2] + tw[j, 3] * p[k, 1] - tw[j, 4] * p[k, 0]
+        v = v0 * v0 + v1 * v1 + v2 * v2
+        if v > vmax:
+            vmax = v
+    return np.sqrt(vmax), np.sqrt(wmax)

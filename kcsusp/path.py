@@ -158,6 +158,13 @@ def _rate_limits(susp, kin, tv, pose=None):
     """(largest hardpoint speed [m per unit s], largest body angular speed [rad per unit s])
     along a tangent ``tv``; ``pose``: the configuration's :func:`_pose`, when at hand (its
     hardpoint positions are read from it)."""
+    from .batched import kernels
+
+    K = kernels()
+    if K is not None and pose is not None:  # compiled (the numpy lines below are the reference)
+        idx, frames, rows = _hardpoint_joints(susp)
+        v, w = K.rate_limits(kin._J, np.ascontiguousarray(tv, dtype=float), idx, pose[0][rows])
+        return (float(v) if len(frames) else 0.0), float(w)
     tw = kin._J[1:] @ tv  # [njoints - 1, 6]: WORLD velocity of the origin point, angular velocity
     u, w = tw[:, :3], tw[:, 3:]
     wmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w), initial=0.0)))

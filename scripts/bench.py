@@ -165,8 +165,10 @@ def goals(rounds: int, cli_rounds: int):
         print(f"  {name:48s} {value:10.2f} {unit:4s} goal {goal}")
     shares, per = path_overhead(comp, base, W(fz=4250.0))
     parts = ", ".join(f"{k} {100 * v:.1f} %" for k, v in shares.items())
-    print(f"  path_overhead: the path's checks take {100 * sum(shares.values()):.1f} % of a warm 250 N solve "
-          f"({per * 1e3:.2f} ms thread CPU; goal < 10 %): {parts}")
+    branch = sum(v for k, v in shares.items() if k != "stability and rank")
+    print(f"  path_overhead: the branch check and step control take {100 * branch:.1f} % of a warm 250 N solve "
+          f"({per * 1e3:.2f} ms thread CPU; goal < 10 %), {100 * sum(shares.values()):.1f} % with the stability "
+          f"and lock-up verdict: {parts}")
 
 
 def kc_figure(rounds: int = 3) -> dict:

@@ -141,3 +141,23 @@ def test_kinematics_snapshot_equals_pinocchio(path):
     J_before = kin._J.copy()
     susp.kinematics(susp.neutral(), data)
     assert np.array_equal(kin._J, J_before)
+
+
+@pytest.mark.parametrize("path", _models(), ids=lambda p: p.stem)
+def test_compiled_step_limits_equal_numpy(path):
+    """The path's step limits (largest hardpoint speed and body angular speed along a
+    tangent) from the compiled kernel and from the numpy reference agree to round-off."""
+    from kcsusp import path as P
+
+    for mode in ("kinematic", "compliant"):
+        susp = kcsusp.load_model(path, mode=mode)
+        rng = np.random.default_rng(7)
+        kin = susp.kinematics(pin.integrate(susp.model, susp.neutral(), rng.normal(size=susp.nv) * 0.05))
+        pose = P._pose(susp, kin)
+        for _ in range(3):
+            tv = rng.normal(size=susp.nv)
+            fast = P._rate_limits(susp, kin, tv, pose)
+            with B.numpy_path():
+                ref = P._rate_limits(susp, kin, tv, pose)
+            assert fast[1] > 0.0
+            np.testing.assert_allclose(fast, ref, rtol=1e-13, atol=0.0)
