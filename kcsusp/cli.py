@@ -568,6 +568,7 @@ def _cmd_study(args) -> int:
     res = run_study(args.study, args.out, scheduler=args.scheduler, workers=args.workers, resume=args.resume,
                     small_signal=args.small_signal)
     s = res.summary
+    print_model_warnings(s.get("model_warnings", []))
     if args.json:
         print(json.dumps(s, default=str))
         return EXIT_OK

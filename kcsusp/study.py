@@ -229,6 +229,15 @@ class StudyResult:
         return self.results[self.results["status"] != "ok"]
 
 
+def _nominal_warnings(study) -> list:
+    """The warnings of the study's nominal model (``Suspension.warnings``: a spring seat off
+    its body, ...), as ``kcsusp solve`` prints them for the model file."""
+    from .model import suspension_from_urdf
+    from .topologies import build_urdf
+
+    return list(suspension_from_urdf(build_urdf(study.spec), mode="kinematic", source=study.spec.source).warnings)
+
+
 def _job(study, params) -> _Job:
     token = f"{study.digest()}:{','.join(study.modes)}"
     return _Job(token, study.spec, tuple(params), study.modes, tuple(study.tests), tuple(study.metrics),
@@ -308,6 +317,7 @@ def run_study(study, out_dir, *, scheduler: str | None = None, workers: int = 2,
     nominal = evaluate_variant(job, nominal_x)
     if nominal["status"] != "ok":
         raise InputError(f"the nominal design fails: {nominal['reason']}")
+    model_warnings = _nominal_warnings(study)
     cols = _Columns(study, params, nominal)
     if not cols.metrics:
         raise InputError(f"[record].metrics {list(study.metrics)} match no metric of the recorded tests "
@@ -324,6 +334,7 @@ def run_study(study, out_dir, *, scheduler: str | None = None, workers: int = 2,
 
             res = run_small_signal(study, job, params, X, cols, nominal, out, client=client,
                                    execute=_execute, values_by_id=values_by_id)
+            res.summary["model_warnings"] = model_warnings
             res.wall_s = time.perf_counter() - t0
             if report:
                 from .study_report import write_report
@@ -365,7 +376,8 @@ def run_study(study, out_dir, *, scheduler: str | None = None, workers: int = 2,
     if len(df) != len(X):
         raise InputError(f"{out}: {len(X) - len(df)} variants have no result")
     _write_parquet_atomic(df, out / RESULTS)
-    res = StudyResult(out, df, counter["computed"], wall, _per_worker(df, computed_ids=set(missing)))
+    res = StudyResult(out, df, counter["computed"], wall, _per_worker(df, computed_ids=set(missing)),
+                      summary={"model_warnings": model_warnings})
     if report:
         from .study_report import write_report
 

@@ -189,6 +189,9 @@ def _html(study, df, ok, cols, sobol, viol, failed, figures, summary) -> str:
              f"<p>Model {e(str(study.model))}; sampler {e(study.sampler)} (seed {study.seed}); "
              f"{summary['variants']} variants: {summary['ok']} ok, {summary['failed']} failed; "
              f"modes {e(', '.join(study.modes))}; tests {e(', '.join(study.tests))}.</p>"]
+    if summary.get("model_warnings"):
+        parts.append("<p><b>Model warnings</b> (the nominal model):</p><ul>"
+                     + "".join(f"<li>{e(w)}</li>" for w in summary["model_warnings"]) + "</ul>")
     if summary.get("per_worker"):
         pw = pd.DataFrame(summary["per_worker"])
         parts += ["<h2>Throughput</h2>", f"<p>{summary['computed_this_run']} variants computed in this run, "

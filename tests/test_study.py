@@ -18,6 +18,7 @@ import pandas as pd
 import pinocchio as pin
 import pytest
 
+import kcsusp
 from kcsusp import rig
 from kcsusp.cli import main
 from kcsusp.errors import KcsuspError, ModelFileError
@@ -381,3 +382,31 @@ def test_sobol_estimators_on_a_known_function():
     assert np.allclose(S, [0.9, 0.1, 0.0], atol=0.03)
     y2 = X[:, 0] * X[:, 1]  # an interaction: the first-order indices sum below 1
     assert first_order_indices(X, y2).sum() < 0.95
+
+
+def test_nominal_model_warnings_reach_the_summary_and_stderr(tmp_path, capsys):
+    """A study of a model whose spring seat sits 40 mm off its link: ``kcsusp study --json``
+    prints the loader's model warning on stderr and carries it as ``model_warnings`` in the
+    summary (summary.json and summary.html too); the shipped five-link has none."""
+    import json
+    import re
+
+    text = FIVE_LINK.read_text()
+    moved, n = re.subn(r"(?m)^spring_lower\s*=\s*\[-160\.0, 545\.0, -120\.0\]", "spring_lower = [-160.0, 545.0, -160.0]",
+                       text)
+    assert n == 1
+    model = tmp_path / "moved.toml"
+    model.write_text(moved)
+    want = kcsusp.load_model(model).warnings
+    assert len(want) == 1 and "spring 'spring'" in want[0]
+    study = TINY.replace(FIVE_LINK.as_posix(), model.as_posix()).replace("n = 10", "n = 2")
+    assert main(["study", str(_write(tmp_path, study)), "--out", str(tmp_path / "out"), "--workers", "0",
+                 "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["model_warnings"] == want
+    assert f"kcsusp: warning: {want[0]}" in cap.err
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["model_warnings"] == want
+    assert "Model warnings" in (tmp_path / "out" / "summary.html").read_text()
+    res = run_study(_write(tmp_path, TINY.replace("n = 10", "n = 2"), "plain.toml"), tmp_path / "plain", workers=0,
+                    report=False)
+    assert res.summary["model_warnings"] == []
