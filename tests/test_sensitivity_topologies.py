@@ -16,8 +16,14 @@ with the parameter moved by +/- h and +/- h/2, Richardson-extrapolated (truncati
 h = 1 % of a rate or factor, 25 um of a hardpoint, a gap or the wheel radius, 0.4 mrad of an
 angle. The steps are small because outputs bend on a millimetre scale where a link is held in
 torsion by a soft bushing (on the four-link, 0.1 mm steps leave 2e-5 of truncation even after
-the extrapolation, 25 um leave 7e-8); they are large enough that the re-solves' round-off
-(about 1e-13 of the output's scale below) stays below 1e-7 of a checked difference.
+the extrapolation, 25 um leave 7e-8). Their round-off (about 1e-13 of the output's scale
+below, and a few times that) is below 1e-7 of most checked differences, but not of an entry
+near the negligible threshold: a toe derivative of 7.6e-5 deg/mm on the double pivot (1.3e-6
+rad per mm of a 1 rad scale) moved by 1.4e-5 between two solver routes of the same
+equilibria at 25 um, while the step pairs 0.1/0.05 mm and 0.4/0.2 mm agree with the KKT value
+to 1e-6 and 3e-8. So an entry off by more than the tolerance is checked again against the
+step pair four times larger (less round-off, more truncation), and passes if it agrees with
+either reference.
 
 Negligible: an entry is checked (relative error <= 1e-5) when the effect of a typical change
 of its parameter (1 % of a rate or factor; 1 mm of a hardpoint, gap or the wheel radius; 1 deg
@@ -106,7 +112,7 @@ def _sample(susp, spec, index: int, side: str, mode: str, engaged=()) -> list:
     return out
 
 
-def _reference(susp, spec, eq, p, names) -> np.ndarray:
+def _reference(susp, spec, eq, p, names, h=None) -> np.ndarray:
     def central(h):
         vals = []
         for s in (1.0, -1.0):
@@ -117,7 +123,7 @@ def _reference(susp, spec, eq, p, names) -> np.ndarray:
             vals.append(S.evaluate_outputs(e, names))
         return (vals[0] - vals[1]) / (2 * h) * p.si_per_unit
 
-    h = _step(p)
+    h = _step(p) if h is None else h
     d1, d2 = central(h), central(h / 2)
     return (4 * d2 - d1) / 3
 
@@ -153,6 +159,11 @@ def test_every_shipped_model_matches_resolves(path: Path, mode: str, side: str):
         got = sens.derivatives[:, j]
         big = np.abs(ref) * _change(p) >= NEGLIGIBLE * scale
         err = np.abs(got - ref)[big] / np.abs(ref)[big]
+        if err.size and err.max() > TOL:
+            # an entry near the negligible threshold can be drowned in the re-solves' round-off
+            # at the small step: its entries are checked against the 4x larger step pair too
+            wide = _reference(susp, spec, eq, p, names, h=4 * _step(p))
+            err = np.minimum(err, np.abs(got - wide)[big] / np.abs(wide)[big])
         if err.size:
             i = int(np.argmax(err))
             assert err[i] <= TOL, (p.name, np.array(names)[big][i], got[big][i], ref[big][i], err[i])
