@@ -20,8 +20,9 @@ The partials ``dr/dp``, ``dphi/dp``:
 - hardpoint coordinates, bushing orientation angles and the wheel radius change the model's
   frame placements: those partials are a central difference of the residual at FIXED
   ``q`` and ``lambda`` on the model rebuilt from its hardpoint table with the value moved
-  by +/- ``h`` and +/- ``h/2``, Richardson-extrapolated (four rebuilds per parameter, no
-  re-solve; ``h`` = ``GEOMETRY_STEP`` = 50 um or 50 urad). A plain central difference is
+  by +/- ``h`` and +/- ``h/2``, Richardson-extrapolated (four variants per parameter, no
+  re-solve; ``h`` = ``GEOMETRY_STEP`` = 50 um or 50 urad; with two or more such parameters
+  the variants are one built model varied in place, a third of a rebuild each). A plain central difference is
   not enough: where a link is held in torsion by a soft bushing the residual bends on a
   millimetre scale, and its O(h^2) error (1e-6 of a partial at 10 um on the integral link)
   reaches 2e-5 of a small output derivative after the cancellation in the KKT solve; a
@@ -67,7 +68,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .errors import InputError
+from .errors import InputError, KcsuspError
 from .solve import Equilibrium, _Problem
 from .variants import (KINDS, Parameter, _AXES, _design_spring_length, model_spec, parameters,  # noqa: F401
                        spring_scale_free_length_rate, spring_sizing, variant, with_geometry, with_rates)
@@ -341,7 +342,8 @@ def _geometry_partials(eq, params, spec, rebuild=None):
     ``rebuild(p, value_si)``: the model with ``p`` at ``value_si`` (default: rebuilt from
     ``spec``)."""
     if rebuild is None:
-        rebuild = lambda p, v: with_geometry(eq.suspension, spec, p, v)  # noqa: E731
+        rebuild = _in_place_builder(eq.suspension, spec, params) \
+            or (lambda p, v: with_geometry(eq.suspension, spec, p, v))
         _check_spec_is_the_model(eq, rebuild(params[0], params[0].si_value)) if params else None
     H, A = _constraint_rows(eq)
     out = np.zeros((H.shape[0] + A.shape[0], len(params)))
@@ -356,6 +358,37 @@ def _geometry_partials(eq, params, spec, rebuild=None):
         out[:, j] = _richardson([(residual(a, eq) - residual(b, eq)) / (2 * h) for a, b, h in levels])
         models.append(levels)
     return out, models
+
+
+#: geometric parameters from this many on are taken on one model varied in place (building
+#: it costs about two rebuilds; each variant then costs a third of a rebuild)
+IN_PLACE_FROM = 2
+
+
+def _in_place_builder(susp, spec, params):
+    """``rebuild(p, value_si)`` on one built model varied in place
+    (:class:`kcsusp.study_model.VariantModel`: the frames, bushing axes, spring sizing and
+    wheel of a model built from the varied hardpoint table), each result with its own copy
+    of the Pinocchio model, so the models kept for the output derivatives stay apart. None
+    for a single parameter or a layout that cannot be varied in place (stops, tables, an
+    anti-roll bar, an axle): those are rebuilt from the table."""
+    if len(params) < IN_PLACE_FROM or susp.is_axle:
+        return None
+    from .study_model import VariantModel
+
+    try:
+        vm = VariantModel(spec, modes=(susp.mode,))
+    except KcsuspError:
+        return None
+    if not vm.in_place:
+        return None
+
+    def rebuild(p, value_si):
+        with vm.lock:
+            out = vm.apply([p], [value_si / p.si_per_unit])[susp.mode]
+            return dataclasses.replace(out, model=out.model.copy(), _support_cache={})
+
+    return rebuild
 
 
 def _check_spec_is_the_model(eq, rebuilt):

@@ -436,3 +436,32 @@ def test_cli_test_flag_differentiates_that_tests_metrics_at_the_reference_state(
         i = [n for n, _ in full.outputs].index(o["name"])
         assert o["value"] == pytest.approx(full.values[i], rel=1e-12)
         assert row[0] == pytest.approx(full.derivatives[i, 0], rel=1e-9)
+
+
+@pytest.mark.parametrize("stem, mode", [("five_link", "compliant"), ("macpherson", "kinematic")])
+def test_geometric_partials_on_the_model_varied_in_place_equal_rebuilt_models(stem, mode):
+    """Hardpoint, bushing-angle and wheel-radius derivatives taken on one built model varied in
+    place (several geometric parameters) equal those on models rebuilt from the varied
+    hardpoint table (one at a time), to 1e-9 of the largest derivative of the same unit (the
+    rebuilt models carry the URDF text's round-off); the in-place models stay apart (each
+    parameter's kept models give its own explicit output derivatives)."""
+    susp = kcsusp.load_model(ROOT / "models" / f"{stem}.toml", mode=mode)
+    eq = solve(susp, load=kcsusp.WheelLoad.from_engineering(fz=4000.0, fy=1500.0))
+    spec = S.model_spec(susp)
+    geo = [p for p in S.parameters(susp, spec=spec) if p.kind in ("hardpoints", "orientation", "wheel")]
+    params = geo[::5] + [geo[-1]]
+    assert {p.kind for p in params} >= {"hardpoints", "orientation", "wheel"}
+    assert S._in_place_builder(susp, spec, params) is not None
+    fast = S.sensitivity(eq, params=params, spec=spec)
+    was, S.IN_PLACE_FROM = S.IN_PLACE_FROM, 10 ** 9
+    try:
+        assert S._in_place_builder(susp, spec, params) is None
+        ref = S.sensitivity(eq, params=params, spec=spec)
+    finally:
+        S.IN_PLACE_FROM = was
+    units = np.array([u for _, u in ref.outputs])
+    for u in set(units):
+        rows = units == u
+        scale = np.abs(ref.derivatives[rows]).max()
+        assert scale > 0.0
+        np.testing.assert_allclose(fast.derivatives[rows], ref.derivatives[rows], rtol=0.0, atol=1e-9 * scale)
