@@ -640,6 +640,10 @@ def _evaluate(susp_by_mode, params, values, targets, cases, metric_names, units,
                 moved = list(values)
                 moved[index[p.name]] = v
                 return _with_nonlinear(builder.model(mode, moved), nonlinear)
+
+            if not nonlinear:  # the iterate's spec is the whole model: vary it in place
+                geometric = [params[j] for j in own if params[j].kind in GEOMETRIC]
+                rebuild = sens_mod._in_place_builder(susp, spec, geometric) or rebuild
         else:
             rated = [j for j in own if params[j].kind in ("bushings", "spring")]
             rates = _rates_dict(base, [params[j] for j in rated], [values[j] for j in rated])

@@ -149,3 +149,37 @@ def test_an_angle_bound_holds_and_the_miss_is_stated(compliant, geometry_targets
     (v,) = res.variables
     assert v["optimised"] == pytest.approx(5.0, abs=1e-6) and v["at_bound"]
     assert not res.converged and "targets not met" in res.message and "off by" in res.message
+
+
+def test_hardpoint_gradients_on_the_iterate_varied_in_place(monkeypatch):
+    """With two hardpoint coordinates and a bushing rate as variables (no stops or tables),
+    the geometric partials are taken on the iterate's model varied in place; at an iterate
+    away from the file (rate x 1.5, both points moved 2 mm) the optimiser's gradient matches
+    central differences of its own target values (1 um and 0.1 % steps) to 1e-4."""
+    susp = kcsusp.load_model(FIVE_LINK_TOML, mode="compliant")
+    raw = {"target": [{"output": o, "goal": 0.0, "weight": 1.0, "load": {"fz": 4000.0, "fy": 1500.0}}
+                      for o in ("toe_deg", "camber_deg", "wheel_centre_mm.y")],
+           "variables": {"include": ["hardpoints.lower_rear_inner.y", "hardpoints.upper_front_outer.z",
+                                     "bushings.lower_rear_inner.k_trans.y"]}}
+    prob = O.targets_from_dict(raw)
+    spec = S.model_spec(susp)
+    params, *_ = O._variables(susp, prob.variables, spec)
+    builder = O._Builder({"compliant": susp}, spec, params)
+    cases = {prob.targets[0].case(): [0, 1, 2]}
+    used = []
+    real = S._in_place_builder
+    monkeypatch.setattr(S, "_in_place_builder", lambda *a: used.append(real(*a)) or used[-1])
+
+    def evaluate(values):
+        return O._evaluate({"compliant": susp}, params, values, prob.targets, cases, set(), {}, None, builder)
+
+    values = [p.si_value * 1.5 if p.kind == "bushings" else p.si_value + 2e-3 for p in params]
+    F, G = evaluate(values)
+    assert used and used[0] is not None
+    for j, p in enumerate(params):
+        h = 1e-6 if p.kind == "hardpoints" else 1e-3 * values[j]
+        up, down = list(values), list(values)
+        up[j] += h
+        down[j] -= h
+        fd = (evaluate(up)[0] - evaluate(down)[0]) / (2 * h)
+        assert G[:, j] == pytest.approx(fd, rel=1e-4), p.name
