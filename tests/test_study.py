@@ -392,8 +392,8 @@ def test_nominal_model_warnings_reach_the_summary_and_stderr(tmp_path, capsys):
     import re
 
     text = FIVE_LINK.read_text()
-    moved, n = re.subn(r"(?m)^spring_lower\s*=\s*\[-160\.0, 545\.0, -120\.0\]", "spring_lower = [-160.0, 545.0, -160.0]",
-                       text)
+    moved, n = re.subn(r"(?m)^spring_lower\s*=\s*\[-160\.0, 545\.0, -120\.0\]",
+                       "spring_lower = [-160.0, 545.0, -160.0]", text)
     assert n == 1
     model = tmp_path / "moved.toml"
     model.write_text(moved)
