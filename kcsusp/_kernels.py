@@ -225,9 +225,10 @@ def assembly_bushing_rows(A, row, J, R, t, parent, local_R, local_t, fi, fj, ja,
 
 @njit(cache=True)
 def rate_limits(J, tv, idx, p):
-    """(largest speed of the points ``p`` [k, 3] on joints ``idx + 1``, largest angular speed
-    of any body) along the tangent ``tv`` [nv] (as kcsusp.path._rate_limits): J [njoints, 6,
-    nv] WORLD joint Jacobians, joint 0 the chassis."""
+    """(largest speed of the points ``p`` [k, 3, m] on joints ``idx + 1`` [m per unit of the
+    path parameter], largest angular speed of any body [rad per unit]) along the tangent
+    ``tv`` [nv] (as kcsusp.path._rate_limits): J [njoints, 6, nv] WORLD joint Jacobians,
+    joint 0 the chassis."""
     nj, nv = J.shape[0], J.shape[2]
     tw = np.zeros((nj, 6))
     wmax = 0.0

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import stability
+from .batched import kernels
 from .loads import WheelLoad
 from .solve import (Equilibrium, Inputs, SolveOptions, _constraint_rows, _describe_inputs, _design_spring_length,
                     _finish, _Iterate, _input_vector, _kkt_step, _lockup_text, _newton, _Problem,
@@ -158,8 +159,6 @@ def _rate_limits(susp, kin, tv, pose=None):
     """(largest hardpoint speed [m per unit s], largest body angular speed [rad per unit s])
     along a tangent ``tv``; ``pose``: the configuration's :func:`_pose`, when at hand (its
     hardpoint positions are read from it)."""
-    from .batched import kernels
-
     K = kernels()
     if K is not None and pose is not None:  # compiled (the numpy lines below are the reference)
         idx, frames, rows = _hardpoint_joints(susp)

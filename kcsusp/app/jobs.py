@@ -54,7 +54,6 @@ def run_kc(sessions, tests, job: Job) -> list:
     """The K&C suite (``tests``, both modes) of each open model, as written by its tables;
     returns one :class:`~kcsusp.rig.KCResult` per session."""
     from .. import kc, rig
-    from ..axle import load_axle
 
     tests = tuple(tests)
     results = []
@@ -65,11 +64,14 @@ def run_kc(sessions, tests, job: Job) -> list:
             p.write_text(s.text())
             paths.append(p)
         total = 0
+        axle_tests = any(t in rig.AXLE_TESTS for t in tests)
         for s, p in zip(sessions, paths):
+            vehicle = kc._vehicle(p)
             for mode in kc.MODES:
                 corner = s.suspension(mode)
-                axle = load_axle(p, mode=mode) if any(t in rig.AXLE_TESTS for t in tests) else None
-                total += rig.points_in(tests, corner, axle, vehicle=kc._vehicle(p))
+                # the count needs only whether there is an axle and a rack: the corner stands
+                # in for the axle (as kcsusp kc counts), which is not built twice
+                total += rig.points_in(tests, corner, corner if axle_tests else None, vehicle=vehicle)
         job.total = total
         for s, p in zip(sessions, paths):
             job.status = f"K&C of {s.name}"
