@@ -251,3 +251,435 @@ def rate_limits(J, tv, idx, p):
         if v > vmax:
             vmax = v
     return np.sqrt(vmax), np.sqrt(wmax)
+
+
+# ---------------------------------------------------------------------------------------------
+# The fused assembly (kcsusp.fused): every chassis bushing, ball joint, coil spring and wheel
+# load of a problem in one call, each on the tangent columns of its own bodies, read from the
+# joint placements and the stacked WORLD joint Jacobians and written into the full arrays.
+
+LOG3_PREC = np.finfo(np.float64).eps ** (1.0 / 3.0)  # pinocchio's TaylorSeriesExpansion precision<2>
+
+
+@njit(cache=True)
+def _frame_placement(R, t, parent, local_R, local_t, f, Rf, pf):
+    """World rotation ``Rf`` and origin ``pf`` of frame ``f``: its joint's placement times
+    the frame's fixed placement on the joint."""
+    j = parent[f]
+    for r in range(3):
+        pf[r] = t[j, r] + R[j, r, 0] * local_t[f, 0] + R[j, r, 1] * local_t[f, 1] + R[j, r, 2] * local_t[f, 2]
+        for c in range(3):
+            Rf[r, c] = R[j, r, 0] * local_R[f, 0, c] + R[j, r, 1] * local_R[f, 1, c] + R[j, r, 2] * local_R[f, 2, c]
+
+
+@njit(cache=True)
+def _log3(R, out):
+    """pinocchio's log3 of the rotation ``R`` into ``out`` [3] (the same steps: renormalised
+    columns, the angle from the trace, ``theta / sin(theta)`` times the skew part, its series
+    below the same precision). False near a half turn, where pinocchio switches to another
+    formula (the caller then takes the reference path)."""
+    c0 = R[:, 0] / np.sqrt(R[0, 0] ** 2 + R[1, 0] ** 2 + R[2, 0] ** 2)
+    c1 = R[:, 1] / np.sqrt(R[0, 1] ** 2 + R[1, 1] ** 2 + R[2, 1] ** 2)
+    c2 = np.empty(3)
+    c2[0] = c0[1] * c1[2] - c0[2] * c1[1]
+    c2[1] = c0[2] * c1[0] - c0[0] * c1[2]
+    c2[2] = c0[0] * c1[1] - c0[1] * c1[0]
+    n0 = np.empty(3)
+    n0[0] = c1[1] * c2[2] - c1[2] * c2[1]
+    n0[1] = c1[2] * c2[0] - c1[0] * c2[2]
+    n0[2] = c1[0] * c2[1] - c1[1] * c2[0]
+    # Rn = [n0 c1 c2]
+    tr = n0[0] + c1[1] + c2[2]
+    cos_value = (tr - 1.0) / 2.0
+    if not cos_value >= -1.0 + LOG3_PREC:
+        return False
+    eps = np.finfo(np.float64).eps
+    a0 = 0.5 * (c1[2] - c2[1])  # unSkew(Rn): 0.5 (Rn(2,1) - Rn(1,2)), ...
+    a1 = 0.5 * (c2[0] - n0[2])
+    a2 = 0.5 * (n0[1] - c1[0])
+    if tr <= 3.0 - LOG3_PREC:
+        theta = np.arccos(cos_value)
+    else:
+        theta = np.sqrt(2.0 * (1.0 - cos_value) + eps * eps)
+    if theta >= LOG3_PREC:
+        k = theta / np.sin(theta)
+    else:
+        n2 = a0 * a0 + a1 * a1 + a2 * a2
+        k = 1.0 + n2 / 6.0 + n2 * n2 * 3.0 / 40.0
+    out[0], out[1], out[2] = k * a0, k * a1, k * a2
+    return True
+
+
+@njit(cache=True)
+def _gather(J, joint, cols, w, U, W):
+    """The WORLD twist columns ``U, W`` [3, w] of the body on ``joint`` at the tangent
+    columns ``cols[:w]`` (zero for the chassis, joint 0)."""
+    for c in range(w):
+        col = cols[c]
+        for r in range(3):
+            U[r, c] = J[joint, r, col]
+            W[r, c] = J[joint, 3 + r, col]
+
+
+@njit(cache=True)
+def _scatter(g, H, cols, w, ge, He, hessian, sign):
+    for a in range(w):
+        g[cols[a]] += sign * ge[a]
+        if hessian:
+            for b in range(w):
+                H[cols[a], cols[b]] += sign * He[a, b]
+
+
+@njit(cache=True)
+def _skew_mul(v, W, w, out):
+    """``out[:, :w] = skew(v) @ W[:, :w]``."""
+    for c in range(w):
+        out[0, c] = v[1] * W[2, c] - v[2] * W[1, c]
+        out[1, c] = v[2] * W[0, c] - v[0] * W[2, c]
+        out[2, c] = v[0] * W[1, c] - v[1] * W[0, c]
+
+
+@njit(cache=True)
+def _point_cols(U, W, p, w, out):
+    """``out[:, :w] = U - skew(p) @ W``: the columns of a material point at ``p``."""
+    for c in range(w):
+        out[0, c] = U[0, c] - (p[1] * W[2, c] - p[2] * W[1, c])
+        out[1, c] = U[1, c] - (p[2] * W[0, c] - p[0] * W[2, c])
+        out[2, c] = U[2, c] - (p[0] * W[1, c] - p[1] * W[0, c])
+
+
+@njit(cache=True)
+def _add_AtB(A, B, w, scale, out):
+    """``out[:w, :w] += scale * A[:, :w]^T B[:, :w]``."""
+    for a in range(w):
+        a0, a1, a2 = A[0, a] * scale, A[1, a] * scale, A[2, a] * scale
+        for b in range(w):
+            out[a, b] += a0 * B[0, b] + a1 * B[1, b] + a2 * B[2, b]
+
+
+@njit(cache=True)
+def _rot_T_cols(Rm, A, w, out):
+    """``out[:, :w] = Rm^T @ A[:, :w]``."""
+    for c in range(w):
+        x0, x1, x2 = A[0, c], A[1, c], A[2, c]
+        for r in range(3):
+            out[r, c] = Rm[0, r] * x0 + Rm[1, r] * x1 + Rm[2, r] * x2
+
+
+@njit(cache=True)
+def _sym_order(A, Osub, w, out):
+    """``out[:w, :w] += O*A + (O*A)^T`` (elementwise with the order matrix)."""
+    for a in range(w):
+        for b in range(w):
+            out[a, b] += Osub[a, b] * A[a, b] + Osub[b, a] * A[b, a]
+
+
+@njit(cache=True)
+def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb, ic, lam, isp, fsp, iw, fw,
+                   g, H, phi, Jc, hessian):
+    """Energy of the fused elements, added into ``g`` [nv] and ``H`` [nv, nv], and the ball
+    joints' rows written into ``phi`` [m] and ``Jc`` [m, nv]; returns (V, ok). ``R, t``: joint
+    placements [njoints, 3, 3], [njoints, 3]; ``J``: [njoints, 6, nv] WORLD joint Jacobians
+    (row 0 the chassis, zero); ``O``: the order matrix [nv, nv]; frames by ``parent``,
+    ``local_R``, ``local_t``. Each element works on the columns ``sup_cols[s, :sup_w[s]]`` of
+    its support set ``s``, with the formulas of :func:`chassis_bushings`,
+    :func:`ball_residual`, :func:`ball_hessian`, :func:`coil_spring` and :func:`wheel_load`
+    written out as loops on those columns:
+
+    - chassis bushings ``ib[k] = (frame_i, frame_j, joint_b, s)``, ``fb[k] = (k_trans, k_rot)``;
+    - ball joints ``ic[k] = (frame1, frame2, joint_a, joint_b, s, first row)``, multipliers
+      ``lam`` [m];
+    - coil springs ``isp[k] = (frame1, frame2, joint_a, joint_b, s)``, ``fsp[k] = (rate,
+      free_length)``;
+    - wheel loads ``iw[k] = (knuckle joint, centre frame, s, moving)``, ``fw[k] = (spin axis
+      [3], design contact point [3] in the knuckle frame, radius, F [3], M [3], wheel-centre
+      force [3])``.
+
+    ``ok`` is False when a bushing is turned near a half turn (the caller then uses the
+    reference path)."""
+    maxw = sup_cols.shape[1]
+    V = 0.0
+    Ua = np.zeros((3, maxw))
+    Wa = np.zeros((3, maxw))
+    Ub = np.zeros((3, maxw))
+    Wb = np.zeros((3, maxw))
+    Pa = np.zeros((3, maxw))
+    Pb = np.zeros((3, maxw))
+    X = np.zeros((3, maxw))
+    Y = np.zeros((3, maxw))
+    A = np.zeros((maxw, maxw))
+    He = np.zeros((maxw, maxw))
+    ge = np.zeros(maxw)
+    Osub = np.zeros((maxw, maxw))
+    Ri = np.empty((3, 3))
+    Rj = np.empty((3, 3))
+    Rrel = np.empty((3, 3))
+    pi = np.empty(3)
+    pj = np.empty(3)
+    th = np.empty(3)
+    d = np.empty(3)
+    f = np.empty(3)
+    mm = np.empty(3)
+    tau = np.empty(3)
+    Jl = np.empty((3, 3))
+    Nm = np.empty((3, 3))
+    NJ = np.empty((3, 3))
+    eye = np.eye(3)
+    for k in range(ib.shape[0]):  # chassis bushings
+        s = ib[k, 3]
+        w = sup_w[s]
+        cols = sup_cols[s]
+        _frame_placement(R, t, parent, local_R, local_t, ib[k, 0], Ri, pi)
+        _frame_placement(R, t, parent, local_R, local_t, ib[k, 1], Rj, pj)
+        for r in range(3):
+            for c in range(3):
+                Rrel[r, c] = Ri[0, r] * Rj[0, c] + Ri[1, r] * Rj[1, c] + Ri[2, r] * Rj[2, c]
+        if not _log3(Rrel, th):
+            return V, False
+        kt = fb[k, 0:3]
+        kr = fb[k, 3:6]
+        for r in range(3):
+            d[r] = Ri[0, r] * (pj[0] - pi[0]) + Ri[1, r] * (pj[1] - pi[1]) + Ri[2, r] * (pj[2] - pi[2])
+        tn = np.sqrt(th[0] ** 2 + th[1] ** 2 + th[2] ** 2)
+        cc, dct = _c_coeff(tn)
+        S = _skew(th)
+        SS = S @ S
+        for r in range(3):
+            for c in range(3):
+                Jl[r, c] = eye[r, c] + 0.5 * S[r, c] + cc * SS[r, c]
+            tau[r] = kr[r] * th[r]
+        for r in range(3):
+            f[r] = -(Ri[r, 0] * kt[0] * d[0] + Ri[r, 1] * kt[1] * d[1] + Ri[r, 2] * kt[2] * d[2])
+        for r in range(3):  # m = -Rj Jl^T tau
+            acc = 0.0
+            for a in range(3):
+                acc += Rj[r, a] * (Jl[0, a] * tau[0] + Jl[1, a] * tau[1] + Jl[2, a] * tau[2])
+            mm[r] = -acc
+        V += 0.5 * (d[0] * kt[0] * d[0] + d[1] * kt[1] * d[1] + d[2] * kt[2] * d[2]) \
+            + 0.5 * (th[0] * tau[0] + th[1] * tau[1] + th[2] * tau[2])
+        _gather(J, ib[k, 2], cols, w, Ub, Wb)
+        _point_cols(Ub, Wb, pj, w, Pb)  # Gp
+        for c in range(w):
+            ge[c] = -((Pb[0, c] * f[0] + Pb[1, c] * f[1] + Pb[2, c] * f[2])
+                      + (Wb[0, c] * mm[0] + Wb[1, c] * mm[1] + Wb[2, c] * mm[2]))
+            g[cols[c]] += ge[c]
+        if not hessian:
+            continue
+        for a in range(w):
+            for b in range(w):
+                Osub[a, b] = O[cols[a], cols[b]]
+                A[a, b] = 0.0
+                He[a, b] = 0.0
+        _skew_mul(f, Wb, w, X)
+        _add_AtB(Pb, X, w, 1.0, A)  # B1 = Gp^T skew(f) Gw
+        _skew_mul(mm, Wb, w, Y)
+        for a in range(w):  # He = -(O^T*(B1 - B1^T) + B1^T) + (1 - O^T)*Wm, Wm = Gw^T skew(m) Gw
+            for b in range(w):
+                He[a, b] = -(Osub[b, a] * (A[a, b] - A[b, a]) + A[b, a])
+        for a in range(w):
+            for b in range(w):
+                A[a, b] = 0.0
+        _add_AtB(Wb, Y, w, 1.0, A)
+        for a in range(w):
+            for b in range(w):
+                He[a, b] += A[a, b] - Osub[b, a] * A[a, b]
+        _rot_T_cols(Ri, Pb, w, X)  # R_I^T Gp
+        for r in range(3):
+            for c in range(w):
+                Y[r, c] = kt[r] * X[r, c]
+        _add_AtB(X, Y, w, 1.0, He)
+        td = th[0] * tau[0] + th[1] * tau[1] + th[2] * tau[2]
+        tt = th[0] * th[0] + th[1] * th[1] + th[2] * th[2]
+        St = _skew(tau)
+        for r in range(3):
+            wr = th[r] * td - tau[r] * tt
+            for c in range(3):
+                Nm[r, c] = Jl[c, r] * kr[c] + (0.5 * St[r, c] + dct * wr * th[c]
+                                               + cc * (td * eye[r, c] + th[r] * tau[c] - 2.0 * tau[r] * th[c]))
+        for r in range(3):
+            for c in range(3):
+                NJ[r, c] = Nm[r, 0] * Jl[0, c] + Nm[r, 1] * Jl[1, c] + Nm[r, 2] * Jl[2, c]
+        _rot_T_cols(Rj, Wb, w, X)  # R_J^T W
+        for c in range(w):
+            for r in range(3):
+                Y[r, c] = NJ[r, 0] * X[0, c] + NJ[r, 1] * X[1, c] + NJ[r, 2] * X[2, c]
+        _add_AtB(X, Y, w, 1.0, He)  # RtW^T (N Jl) RtW
+        for a in range(w):
+            for b in range(w):
+                H[cols[a], cols[b]] += He[a, b]
+    for k in range(ic.shape[0]):  # ball joints
+        s = ic[k, 4]
+        w = sup_w[s]
+        cols = sup_cols[s]
+        row = ic[k, 5]
+        _frame_placement(R, t, parent, local_R, local_t, ic[k, 0], Ri, pi)
+        _frame_placement(R, t, parent, local_R, local_t, ic[k, 1], Rj, pj)
+        for r in range(3):
+            for c in range(w):
+                Ua[r, c] = 0.0
+                Wa[r, c] = 0.0
+                Ub[r, c] = 0.0
+                Wb[r, c] = 0.0
+        if ic[k, 2] != 0:
+            _gather(J, ic[k, 2], cols, w, Ua, Wa)
+        if ic[k, 3] != 0:
+            _gather(J, ic[k, 3], cols, w, Ub, Wb)
+        _point_cols(Ua, Wa, pi, w, Pa)
+        _point_cols(Ub, Wb, pj, w, Pb)
+        for r in range(3):
+            phi[row + r] = pj[r] - pi[r]
+            for c in range(w):
+                Jc[row + r, cols[c]] = Pb[r, c] - Pa[r, c]
+        if not hessian:
+            continue
+        for r in range(3):
+            f[r] = lam[row + r]
+        for a in range(w):
+            for b in range(w):
+                Osub[a, b] = O[cols[a], cols[b]]
+                A[a, b] = 0.0
+        _skew_mul(f, Wb, w, X)
+        _add_AtB(X, Pb, w, 1.0, A)
+        _skew_mul(f, Wa, w, Y)
+        _add_AtB(Y, Pa, w, -1.0, A)
+        for a in range(w):
+            for b in range(w):
+                H[cols[a], cols[b]] += Osub[a, b] * A[a, b] + Osub[b, a] * A[b, a]
+    for k in range(isp.shape[0]):  # coil springs
+        s = isp[k, 4]
+        w = sup_w[s]
+        cols = sup_cols[s]
+        rate, L0 = fsp[k, 0], fsp[k, 1]
+        _frame_placement(R, t, parent, local_R, local_t, isp[k, 0], Ri, pi)
+        _frame_placement(R, t, parent, local_R, local_t, isp[k, 1], Rj, pj)
+        for r in range(3):
+            for c in range(w):
+                Ua[r, c] = 0.0
+                Wa[r, c] = 0.0
+                Ub[r, c] = 0.0
+                Wb[r, c] = 0.0
+        if isp[k, 2] != 0:
+            _gather(J, isp[k, 2], cols, w, Ua, Wa)
+        if isp[k, 3] != 0:
+            _gather(J, isp[k, 3], cols, w, Ub, Wb)
+        for r in range(3):
+            d[r] = pj[r] - pi[r]
+        L = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        for r in range(3):
+            d[r] = d[r] / L  # e
+        Sten = rate * (L - L0)
+        for r in range(3):
+            f[r] = Sten * d[r]  # t
+        _point_cols(Ua, Wa, pi, w, Pa)
+        _point_cols(Ub, Wb, pj, w, Pb)
+        for r in range(3):
+            for c in range(w):
+                X[r, c] = Pb[r, c] - Pa[r, c]  # G
+        for c in range(w):
+            g[cols[c]] += X[0, c] * f[0] + X[1, c] * f[1] + X[2, c] * f[2]
+        V += 0.5 * rate * (L - L0) ** 2
+        if not hessian:
+            continue
+        for c in range(w):
+            ge[c] = d[0] * X[0, c] + d[1] * X[1, c] + d[2] * X[2, c]  # Ge
+        for r in range(3):
+            for c in range(w):
+                Y[r, c] = X[r, c] - d[r] * ge[c]  # Gperp
+        for a in range(w):
+            for b in range(w):
+                Osub[a, b] = O[cols[a], cols[b]]
+                He[a, b] = rate * ge[a] * ge[b]
+                A[a, b] = 0.0
+        _add_AtB(Y, Y, w, Sten / L, He)
+        _skew_mul(f, Wb, w, X)
+        _add_AtB(X, Pb, w, 1.0, A)
+        _skew_mul(f, Wa, w, Y)
+        _add_AtB(Y, Pa, w, -1.0, A)
+        _sym_order(A, Osub, w, He)
+        for a in range(w):
+            for b in range(w):
+                H[cols[a], cols[b]] += He[a, b]
+    for k in range(iw.shape[0]):  # wheel loads
+        s = iw[k, 2]
+        w = sup_w[s]
+        cols = sup_cols[s]
+        jk = iw[k, 0]
+        moving = iw[k, 3] != 0
+        radius = fw[k, 6]
+        F = fw[k, 7:10]
+        Mo = fw[k, 10:13]
+        ft = fw[k, 13:16]
+        _frame_placement(R, t, parent, local_R, local_t, iw[k, 1], Ri, pi)  # pi: the wheel centre
+        ax = np.empty(3)
+        cpt = np.empty(3)
+        for r in range(3):
+            ax[r] = R[jk, r, 0] * fw[k, 0] + R[jk, r, 1] * fw[k, 1] + R[jk, r, 2] * fw[k, 2]
+        gz = np.empty(3)
+        for r in range(3):
+            gz[r] = -ax[2] * ax[r]
+        gz[2] += 1.0
+        ng = np.sqrt(gz[0] * gz[0] + gz[1] * gz[1] + gz[2] * gz[2])
+        if moving:  # the lowest point of the wheel circle
+            for r in range(3):
+                cpt[r] = pi[r] - radius * (gz[r] / ng)
+        else:
+            for r in range(3):
+                cpt[r] = (R[jk, r, 0] * fw[k, 3] + R[jk, r, 1] * fw[k, 4] + R[jk, r, 2] * fw[k, 5]) + t[jk, r]
+        _gather(J, jk, cols, w, Ub, Wb)
+        _point_cols(Ub, Wb, cpt, w, Pa)  # Jc
+        _point_cols(Ub, Wb, pi, w, Pb)  # Jwc
+        for c in range(w):
+            g[cols[c]] -= ((Pa[0, c] * F[0] + Pa[1, c] * F[1] + Pa[2, c] * F[2])
+                           + (Wb[0, c] * Mo[0] + Wb[1, c] * Mo[1] + Wb[2, c] * Mo[2])
+                           + (Pb[0, c] * ft[0] + Pb[1, c] * ft[1] + Pb[2, c] * ft[2]))
+        if not hessian:
+            continue
+        if moving:  # Vc = Jwc + Jcp (-(skew(a) W)), Jcp = -radius dn/dg dg/da
+            nn = gz / ng
+            Jcp = np.empty((3, 3))
+            for r in range(3):
+                for c in range(3):
+                    acc = 0.0
+                    for q in range(3):
+                        dn = (eye[r, q] - nn[r] * nn[q]) / ng
+                        dga = -(ax[q] * (1.0 if c == 2 else 0.0) + ax[2] * eye[q, c])
+                        acc += dn * dga
+                    Jcp[r, c] = -radius * acc
+            _skew_mul(ax, Wb, w, X)
+            for c in range(w):
+                for r in range(3):
+                    Y[r, c] = Pb[r, c] - (Jcp[r, 0] * X[0, c] + Jcp[r, 1] * X[1, c] + Jcp[r, 2] * X[2, c])
+        else:
+            for r in range(3):
+                for c in range(w):
+                    Y[r, c] = Pa[r, c]
+        for a in range(w):
+            for b in range(w):
+                Osub[a, b] = O[cols[a], cols[b]]
+                A[a, b] = 0.0
+                He[a, b] = 0.0
+        _skew_mul(F, Wb, w, X)  # Sm
+        _add_AtB(Pa, X, w, 1.0, A)  # B1 = Jc^T Sm
+        for a in range(w):
+            for b in range(w):
+                He[a, b] = Osub[b, a] * (A[a, b] - A[b, a])
+        _add_AtB(X, Y, w, 1.0, He)  # Sm^T Vc
+        for a in range(w):
+            for b in range(w):
+                A[a, b] = 0.0
+        _skew_mul(Mo, Wb, w, X)
+        _add_AtB(Wb, X, w, 1.0, A)  # W^T skew(M) W
+        for a in range(w):
+            for b in range(w):
+                He[a, b] += Osub[b, a] * A[a, b]
+        if ft[0] != 0.0 or ft[1] != 0.0 or ft[2] != 0.0:
+            for a in range(w):
+                for b in range(w):
+                    A[a, b] = 0.0
+            _skew_mul(ft, Wb, w, X)
+            _add_AtB(X, Pb, w, 1.0, A)
+            _sym_order(A, Osub, w, He)
+        for a in range(w):
+            for b in range(w):
+                H[cols[a], cols[b]] -= He[a, b]
+    return V, True

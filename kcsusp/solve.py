@@ -32,7 +32,7 @@ from .elements import JointSpring
 from .errors import InputError, NoEquilibrium
 from .kinematics import cross3
 from .loads import WheelLoad, generalized_force, load_wrench
-from . import stability
+from . import fused, stability
 from .model import L_REF, Suspension
 from .nonlinear_io import stops_report
 
@@ -317,18 +317,33 @@ class _Problem:
                 rows = (np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx
                         else np.zeros(0, int))
                 self._constraint_eval.append((c, rows, _support_of(c)))
+        self._fused = fused.split(self) if batched else None
         scale = susp.coordinate_scale
         self.r_weight = 1.0 / (self.f_ref * scale)
         self.phi_weight = 1.0 / L_REF
         self.rotational = scale != 1.0
 
     def assemble(self, kin, lam, *, hessian=True):
+        """``(V, g, H, phi, J)`` at the snapshot ``kin``: energy, its gradient [nv] and Hessian
+        [nv, nv] (with the loads' generalised forces and the constraint rows' curvature under
+        ``lam``), the constraint residual [m] and Jacobian [m, nv]. The common elements go
+        through one compiled call when it is there (:mod:`kcsusp.fused`), the rest one
+        evaluator at a time."""
+        core = self._fused
+        if core is not None:
+            start = core[0].evaluate(kin, lam, hessian)
+            if start is not None:
+                return self._add_terms(kin, lam, hessian, *start, core[1], core[2], loads=False)
         nv = kin.nv
-        g = np.zeros(nv)
-        H = np.zeros((nv, nv)) if hessian else None
+        return self._add_terms(kin, lam, hessian, 0.0, np.zeros(nv), np.zeros((nv, nv)) if hessian else None,
+                               np.empty(self.m), np.zeros((self.m, nv)), self._element_eval,
+                               self._constraint_eval, loads=True)
+
+    def _add_terms(self, kin, lam, hessian, V, g, H, phi, J, element_eval, constraint_eval, *, loads):
+        """Add the terms of ``element_eval`` and ``constraint_eval`` (and the wheel loads
+        with ``loads``) to ``V, g, H`` and write their rows of ``phi`` and ``J``."""
         Hf = H.reshape(-1) if hessian else None
-        V = 0.0
-        for e, sj in self._element_eval:
+        for e, sj in element_eval:
             if sj is None:
                 ve, ge, he = e.evaluate(kin, hessian=hessian)
                 g += ge
@@ -341,15 +356,13 @@ class _Problem:
                 if hessian:
                     Hf[rk.flat] += he.reshape(-1)
             V += ve
-        for corner, load in zip(self.susp.corners, self.inputs.loads):
+        for corner, load in zip(self.susp.corners, self.inputs.loads) if loads else ():
             rk = kin.restricted((corner.wheel.joint,))
             Q, dQ = generalized_force(self.susp, rk, load, hessian=hessian, wheel=corner.wheel)
             g[rk.idx] -= Q
             if hessian:
                 Hf[rk.flat] -= dQ.reshape(-1)
-        phi = np.empty(self.m)
-        J = np.zeros((self.m, nv))
-        for c, rows, sj in self._constraint_eval:
+        for c, rows, sj in constraint_eval:
             if sj is None:
                 phi[rows], J[rows] = c.evaluate(kin)
                 if hessian:

@@ -32,7 +32,7 @@ def warm_up() -> tuple[list[KernelStatus], float, str]:
     (the numpy path is then the only one)."""
     import numpy as np
 
-    from . import batched
+    from . import batched, fused
     from .loads import WheelLoad
     from .model import load_model
     from .shipped import model_path
@@ -54,6 +54,15 @@ def warm_up() -> tuple[list[KernelStatus], float, str]:
                       rack_travel=2e-3)
             solve(susp, load=WheelLoad.from_engineering(fz=4000.0), wheel_travel=0.01)
             sweep_wheel_travel(susp, np.linspace(-0.01, 0.01, 3))
+            # the group-by-group kernels, which the assembly falls back to where the fused
+            # call declines (a bushing near a half turn)
+            fused_was, fused.ENABLED = fused.ENABLED, False
+            try:
+                for point in ("moving", "fixed"):
+                    solve(load_model(path, mode=mode), load=WheelLoad.from_engineering(
+                        fz=4500.0, fy=1500.0, traction=300.0, load_point=point))
+            finally:
+                fused.ENABLED = fused_was
     finally:
         batched.USE_KERNELS = was
     out = []
