@@ -683,3 +683,71 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
             for b in range(w):
                 H[cols[a], cols[b]] -= He[a, b]
     return V, True
+
+
+@njit(cache=True)
+def _quat_matrix(x, y, z, w, Rm):
+    """Eigen's ``Quaternion::toRotationMatrix`` (what pinocchio's free-flyer and spherical
+    joints use), into ``Rm``."""
+    tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+    twx, twy, twz = tx * w, ty * w, tz * w
+    txx, txy, txz = tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    Rm[0, 0], Rm[0, 1], Rm[0, 2] = 1.0 - (tyy + tzz), txy - twz, txz + twy
+    Rm[1, 0], Rm[1, 1], Rm[1, 2] = txy + twz, 1.0 - (txx + tzz), tyz - twx
+    Rm[2, 0], Rm[2, 1], Rm[2, 2] = txz - twy, tyz + twx, 1.0 - (txx + tyy)
+
+
+@njit(cache=True)
+def joint_placements(q, parents, kinds, idx_q, axes, jR, jt):
+    """World placements ``(R [njoints, 3, 3], t [njoints, 3])`` of every joint at ``q``, as
+    pinocchio's forward kinematics composes them: ``oMi = oMi[parent] * jointPlacement *
+    M_joint(q)``, for the joint kinds of ``kcsusp.model.FK_JOINT_KINDS`` (``axes``: the unit
+    axis of an unaligned joint; joint 0 the universe)."""
+    nj = parents.shape[0]
+    R = np.zeros((nj, 3, 3))
+    t = np.zeros((nj, 3))
+    R[0, 0, 0] = R[0, 1, 1] = R[0, 2, 2] = 1.0
+    Mr = np.empty((3, 3))
+    mt = np.empty(3)
+    Lr = np.empty((3, 3))
+    lt = np.empty(3)
+    for i in range(1, nj):
+        kind = kinds[i]
+        iq = idx_q[i]
+        for r in range(3):
+            mt[r] = 0.0
+            for c in range(3):
+                Mr[r, c] = 1.0 if r == c else 0.0
+        if kind == 1 or kind == 10:  # free flyer (x y z qx qy qz qw), spherical (qx qy qz qw)
+            o = 3 if kind == 1 else 0
+            if kind == 1:
+                mt[0], mt[1], mt[2] = q[iq], q[iq + 1], q[iq + 2]
+            _quat_matrix(q[iq + o], q[iq + o + 1], q[iq + o + 2], q[iq + o + 3], Mr)
+        elif kind >= 2 and kind <= 4:  # revolute about x, y or z
+            s, c = np.sin(q[iq]), np.cos(q[iq])
+            a = kind - 2
+            b, d = (a + 1) % 3, (a + 2) % 3
+            Mr[b, b], Mr[b, d], Mr[d, b], Mr[d, d] = c, -s, s, c
+        elif kind >= 5 and kind <= 7:  # prismatic along x, y or z
+            mt[kind - 5] = q[iq]
+        elif kind == 8:  # revolute about a unit axis
+            s, c = np.sin(q[iq]), np.cos(q[iq])
+            x, y, z = axes[i, 0], axes[i, 1], axes[i, 2]
+            c1 = 1.0 - c
+            Mr[0, 0], Mr[0, 1], Mr[0, 2] = c1 * x * x + c, c1 * x * y - s * z, c1 * x * z + s * y
+            Mr[1, 0], Mr[1, 1], Mr[1, 2] = c1 * x * y + s * z, c1 * y * y + c, c1 * y * z - s * x
+            Mr[2, 0], Mr[2, 1], Mr[2, 2] = c1 * x * z - s * y, c1 * y * z + s * x, c1 * z * z + c
+        elif kind == 9:  # prismatic along a unit axis
+            for r in range(3):
+                mt[r] = axes[i, r] * q[iq]
+        for r in range(3):  # liMi = jointPlacement * M_joint
+            lt[r] = jt[i, r] + jR[i, r, 0] * mt[0] + jR[i, r, 1] * mt[1] + jR[i, r, 2] * mt[2]
+            for c in range(3):
+                Lr[r, c] = jR[i, r, 0] * Mr[0, c] + jR[i, r, 1] * Mr[1, c] + jR[i, r, 2] * Mr[2, c]
+        p = parents[i]
+        for r in range(3):  # oMi = oMi[parent] * liMi
+            t[i, r] = t[p, r] + R[p, r, 0] * lt[0] + R[p, r, 1] * lt[1] + R[p, r, 2] * lt[2]
+            for c in range(3):
+                R[i, r, c] = R[p, r, 0] * Lr[0, c] + R[p, r, 1] * Lr[1, c] + R[p, r, 2] * Lr[2, c]
+    return R, t

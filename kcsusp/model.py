@@ -229,6 +229,32 @@ class Suspension:
             out = self._support_cache["__frame_locals__"] = (parent, M[:, :3, :3].copy(), M[:, :3, 3].copy())
         return out
 
+    def fk_tables(self):
+        """The joint tables of the compiled forward kinematics (``_kernels.joint_placements``):
+        parents, kind codes, first configuration index, unit axes and joint placements; None
+        when a joint is of a kind it does not know (cached)."""
+        out = self._support_cache.get("__fk__")
+        if out is None:
+            model = self.model
+            nj = model.njoints
+            kinds = np.zeros(nj, dtype=np.int64)
+            axes = np.zeros((nj, 3))
+            out = False
+            for i in range(1, nj):
+                j = model.joints[i]
+                kinds[i] = FK_JOINT_KINDS.get(j.shortname(), -1)
+                if kinds[i] < 0:
+                    break
+                if kinds[i] in (8, 9):
+                    axes[i] = np.asarray(j.extract().axis, float)
+            else:
+                M = np.array([m.homogeneous for m in model.jointPlacements])
+                out = (np.array(model.parents, dtype=np.int64), kinds,
+                       np.array([max(j.idx_q, 0) for j in model.joints], dtype=np.int64), axes,
+                       np.ascontiguousarray(M[:, :3, :3]), np.ascontiguousarray(M[:, :3, 3]))
+            self._support_cache["__fk__"] = out
+        return out or None
+
     def support_mask(self) -> np.ndarray:
         """[njoints, 1, nv]: 1 where a tangent coordinate belongs to a joint's ancestors
         (itself included), 0 elsewhere; row 0 (the chassis) is zero (cached)."""
@@ -343,8 +369,15 @@ class Kinematics:
         [njoints, 3])``: copies, read from the Data at the first call (make that call before
         the Data is reused for another configuration, as ``oMf`` / ``oMi`` are its views)."""
         if self._placements is None:
-            M = np.array([m.homogeneous for m in self.oMi])
-            self._placements = (M[:, :3, :3], M[:, :3, 3])
+            from .batched import kernels
+
+            K = kernels()
+            fk = self._susp.fk_tables() if K is not None else None
+            if fk is not None:  # the same composition as pinocchio's, compiled (equal to round-off)
+                self._placements = K.joint_placements(np.ascontiguousarray(self.q, dtype=float), *fk)
+            else:
+                M = np.array([m.homogeneous for m in self.oMi])
+                self._placements = (M[:, :3, :3], M[:, :3, 3])
         return self._placements
 
     def frame_points(self, frames) -> np.ndarray:
@@ -409,6 +442,11 @@ class RestrictedKinematics:
             self._cache[joint] = out
         return out
 
+
+#: pinocchio joint kinds the compiled forward kinematics composes (``_kernels.joint_placements``)
+FK_JOINT_KINDS = {"JointModelFreeFlyer": 1, "JointModelRX": 2, "JointModelRY": 3, "JointModelRZ": 4,
+                  "JointModelPX": 5, "JointModelPY": 6, "JointModelPZ": 7, "JointModelRevoluteUnaligned": 8,
+                  "JointModelPrismaticUnaligned": 9, "JointModelSpherical": 10}
 
 L_REF = 0.3  # [m] length that makes rotational residuals comparable to forces
 

@@ -134,3 +134,59 @@ def test_solves_agree_with_the_reference_path(stem):
         assert fast.converged and ref.converged, (fast.message, ref.message)
         assert np.max(np.abs(fast.q - ref.q) / np.maximum(np.abs(ref.q), 1.0)) < 1e-10
         assert np.max(np.abs(fast.multipliers - ref.multipliers)) < 1e-10 * max(1.0, np.max(np.abs(ref.multipliers)))
+
+
+def _fk_against_pinocchio(model, tables, q):
+    from kcsusp._kernels import joint_placements
+
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    R, t = joint_placements(np.ascontiguousarray(q), *tables)
+    for i in range(model.njoints):
+        assert np.max(np.abs(R[i] - data.oMi[i].rotation)) <= 1e-15
+        assert np.max(np.abs(t[i] - data.oMi[i].translation)) <= 1e-15 * max(1.0, np.max(np.abs(t[i])))
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "compliant"])
+@pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
+def test_compiled_joint_placements_are_pinocchios(path, mode):
+    """The compiled forward kinematics (the snapshot's stacked joint placements) equals
+    pinocchio's ``oMi`` at random configurations, and a snapshot's placements come from it."""
+    susp = kcsusp.load_model(path, mode=mode)
+    tables = susp.fk_tables()
+    assert tables is not None
+    for seed in range(3):
+        _fk_against_pinocchio(susp.model, tables, random_state(susp, seed, 0.3))
+    kin = susp.kinematics(random_state(susp, 7, 0.1))
+    R, t = kin.placements()
+    assert np.max(np.abs(t[susp.wheel.joint] - kin.oMi[susp.wheel.joint].translation)) <= 1e-15
+
+
+def test_compiled_joint_placements_of_every_joint_kind():
+    """Every kind the compiled forward kinematics knows, chained, against pinocchio; a kind it
+    does not know gives no tables (the snapshot then reads pinocchio's placements)."""
+    from types import SimpleNamespace
+
+    from kcsusp.model import Suspension
+
+    model = pin.Model()
+    rng = np.random.default_rng(4)
+
+    def placement():
+        return pin.SE3(pin.exp3(rng.standard_normal(3)), rng.standard_normal(3))
+
+    parent = 0
+    joints = [pin.JointModelFreeFlyer(), pin.JointModelRX(), pin.JointModelRY(), pin.JointModelRZ(),
+              pin.JointModelPX(), pin.JointModelPY(), pin.JointModelPZ(),
+              pin.JointModelRevoluteUnaligned(*(np.array([1.0, 2.0, -0.5]) / np.linalg.norm([1.0, 2.0, -0.5]))),
+              pin.JointModelPrismaticUnaligned(*(np.array([-0.3, 0.4, 1.2]) / np.linalg.norm([-0.3, 0.4, 1.2]))),
+              pin.JointModelSpherical()]
+    for k, j in enumerate(joints):
+        parent = model.addJoint(parent if k % 3 else 0, j, placement(), f"j{k}")
+    tables = Suspension.fk_tables(SimpleNamespace(model=model, _support_cache={}))
+    assert tables is not None
+    for _ in range(4):
+        _fk_against_pinocchio(model, tables, pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq)))
+    other = pin.Model()
+    other.addJoint(0, pin.JointModelRUBX(), placement(), "unbounded")
+    assert Suspension.fk_tables(SimpleNamespace(model=other, _support_cache={})) is None
