@@ -751,3 +751,39 @@ def joint_placements(q, parents, kinds, idx_q, axes, jR, jt):
             for c in range(3):
                 R[i, r, c] = R[p, r, 0] * Lr[0, c] + R[p, r, 1] * Lr[1, c] + R[p, r, 2] * Lr[2, c]
     return R, t
+
+
+@njit(cache=True)
+def det_sign(A):
+    """The sign of ``det A`` (+1 / -1) from an LU factorisation with partial pivoting (the
+    pivots LAPACK's ``dgetrf`` picks: the first largest magnitude in each column); 0 for an
+    exact zero pivot or a matrix that is not finite (as kcsusp.stability._det_sign)."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            if not np.isfinite(A[i, j]):
+                return 0
+    M = A.copy()
+    sign = 1
+    for k in range(n):
+        p = k
+        big = abs(M[k, k])
+        for i in range(k + 1, n):
+            v = abs(M[i, k])
+            if v > big:
+                big, p = v, i
+        if big == 0.0:
+            return 0
+        if p != k:
+            for j in range(k, n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            sign = -sign
+        piv = M[k, k]
+        if piv < 0.0:
+            sign = -sign
+        for i in range(k + 1, n):
+            f = M[i, k] / piv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    M[i, j] -= f * M[k, j]
+    return sign

@@ -219,8 +219,10 @@ def design_sign(susp) -> int:
 
 
 def _sign_of(susp, kin, prob, J) -> int:
-    nclos = sum(c.size for c in susp.closures)
-    return stability.assembly_sign(susp, kin, J[:nclos])
+    hit = susp._support_cache.get("closure_rows")  # (the closures, their row count)
+    if hit is None or hit[0] is not susp.closures:
+        hit = susp._support_cache["closure_rows"] = (susp.closures, sum(c.size for c in susp.closures))
+    return stability.assembly_sign(susp, kin, J[:hit[1]])
 
 
 def design_state(susp, start: Inputs, opts: SolveOptions) -> Equilibrium:

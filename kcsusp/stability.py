@@ -400,6 +400,11 @@ def assembly_sign(susp, kin, closure_rows) -> int:
     A = _AssemblyPlan.of(susp).matrix(susp, kin, closure_rows)
     if A is None:
         return 0
+    from .batched import kernels
+
+    K = kernels()
+    if K is not None:  # compiled (the LAPACK sign below is the reference)
+        return int(K.det_sign(A))
     return _det_sign(A)
 
 

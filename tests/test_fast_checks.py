@@ -119,6 +119,25 @@ def test_det_sign_matches_slogdet():
         assert S._det_sign(-np.eye(3)[perm]) == -sign
 
 
+def test_compiled_det_sign_matches_lapack():
+    """The compiled sign (what the branch check uses with numba) equals the LAPACK one on
+    random, permuted, singular and non-finite matrices, and leaves its input alone."""
+    from kcsusp import batched
+
+    K = batched._K
+    if K is None:
+        pytest.skip("numba is not installed: the LAPACK sign is the only one")
+    rng = np.random.default_rng(9)
+    cases = [rng.normal(size=(n, n)) for n in (1, 2, 5, 21, 33, 49) for _ in range(40)]
+    cases += [np.ones((3, 3)), np.zeros((4, 4)), np.full((2, 2), np.nan), np.array([[1.0, np.inf], [0.0, 1.0]]),
+              np.array([[0.0, 1.0], [1.0, 0.0]]), np.diag([1.0, -2.0, 3.0])]
+    cases += [s * np.eye(3)[perm] for perm in ([1, 0, 2], [1, 2, 0], [2, 1, 0]) for s in (1.0, -1.0)]
+    for A in cases:
+        before = A.copy()
+        assert int(K.det_sign(A)) == S._det_sign(A)
+        np.testing.assert_array_equal(A, before)
+
+
 @pytest.mark.parametrize("path", _models(), ids=lambda p: p.stem)
 def test_kinematics_snapshot_equals_pinocchio(path):
     susp = kcsusp.load_model(path, mode="compliant")

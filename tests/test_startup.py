@@ -90,10 +90,10 @@ def test_warmup_reports_every_kernel():
     kernels, seconds, folder = warm_up()
     names = {k.name for k in kernels}
     assert names == {"assembly_bushing_rows", "ball_hessian", "ball_residual", "chassis_bushings", "coil_spring",
-                     "fused_assembly", "joint_placements", "rate_limits", "wheel_load"}
+                     "det_sign", "fused_assembly", "joint_placements", "rate_limits", "wheel_load"}
     for k in kernels:
         assert k.signatures >= 1
     assert seconds > 0.0 and folder
     text = format_status(kernels, seconds, folder)
-    assert "9 compiled kernels" in text and folder in text
+    assert "10 compiled kernels" in text and folder in text
     assert main(["warmup"]) == 0
