@@ -236,6 +236,9 @@ def _plan(susp: Suspension, batched: bool) -> _Plan:
     return plan
 
 
+_UNSPLIT = object()  # a problem's fused core before its first assembly
+
+
 class _Problem:
     """The elements, constraint rows and bounds of one solve."""
 
@@ -317,7 +320,7 @@ class _Problem:
                 rows = (np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in idx]) if idx
                         else np.zeros(0, int))
                 self._constraint_eval.append((c, rows, _support_of(c)))
-        self._fused = fused.split(self) if batched else None
+        self._fused = _UNSPLIT if batched else None  # split at the first assembly (a probe may never assemble)
         scale = susp.coordinate_scale
         self.r_weight = 1.0 / (self.f_ref * scale)
         self.phi_weight = 1.0 / L_REF
@@ -329,7 +332,7 @@ class _Problem:
         ``lam``), the constraint residual [m] and Jacobian [m, nv]. The common elements go
         through one compiled call when it is there (:mod:`kcsusp.fused`), the rest one
         evaluator at a time."""
-        core = self._fused
+        core = self.fused_core()
         if core is not None:
             start = core[0].evaluate(kin, lam, hessian)
             if start is not None:
@@ -338,6 +341,13 @@ class _Problem:
         return self._add_terms(kin, lam, hessian, 0.0, np.zeros(nv), np.zeros((nv, nv)) if hessian else None,
                                np.empty(self.m), np.zeros((self.m, nv)), self._element_eval,
                                self._constraint_eval, loads=True)
+
+    def fused_core(self):
+        """``(FusedCore, other element evaluators, other constraint evaluators)`` of this
+        problem (:func:`kcsusp.fused.split`, made at the first call), or None."""
+        if self._fused is _UNSPLIT:
+            self._fused = fused.split(self)
+        return self._fused
 
     def _add_terms(self, kin, lam, hessian, V, g, H, phi, J, element_eval, constraint_eval, *, loads):
         """Add the terms of ``element_eval`` and ``constraint_eval`` (and the wheel loads

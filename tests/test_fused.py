@@ -25,7 +25,7 @@ pytestmark = pytest.mark.skipif(batched._K is None, reason="numba is not install
 
 
 def _without_fused(prob, kin, lam, hessian=True):
-    core, prob._fused = prob._fused, None
+    core, prob._fused = prob.fused_core(), None
     try:
         return prob.assemble(kin, lam, hessian=hessian)
     finally:
@@ -52,7 +52,7 @@ def test_fused_equals_groups_and_numpy(path, mode, load_point):
                                             traction=600.0, load_point=load_point)
     inputs = S.make_inputs(susp, load, rack, 0.01)
     prob = S._Problem(susp, inputs)
-    assert prob._fused is not None  # every shipped layout has fused elements
+    assert prob.fused_core() is not None  # every shipped layout has fused elements
     q = random_state(susp, 11, 0.05)
     lam = np.random.default_rng(3).standard_normal(prob.m) * 800.0
     kin = susp.kinematics(q)
@@ -60,7 +60,7 @@ def test_fused_equals_groups_and_numpy(path, mode, load_point):
     groups = _without_fused(prob, kin, lam)
     _close(fast, groups)
     with batched.numpy_path():
-        assert prob._fused[0].evaluate(kin, lam, True) is None  # kernels off: the reference path
+        assert prob.fused_core()[0].evaluate(kin, lam, True) is None  # kernels off: the reference path
         ref = S._Problem(susp, inputs, batched=False).assemble(kin, lam)
     _close(fast, ref)
     _close(prob.assemble(kin, lam, hessian=False), _without_fused(prob, kin, lam, hessian=False))
@@ -116,7 +116,7 @@ def test_a_bushing_turned_half_round_takes_the_reference_path():
     q[j.idx_q + 3:j.idx_q + 7] = pin.Quaternion(pin.exp3(np.array([0.0, 0.0, np.pi - 1e-6]))).coeffs()
     kin = susp.kinematics(q)
     lam = np.zeros(prob.m)
-    assert prob._fused[0].evaluate(kin, lam, True) is None
+    assert prob.fused_core()[0].evaluate(kin, lam, True) is None
     _close(prob.assemble(kin, lam), S._Problem(susp, inputs, batched=False).assemble(kin, lam))
 
 
