@@ -387,7 +387,7 @@ class Kinematics:
         R, t = self.placements()
         parent, _, local_t = self._susp.frame_locals()
         j = parent[frames]
-        return t[j] + np.einsum("kij,kj->ki", R[j], local_t[frames])
+        return t[j] + (R[j] @ local_t[frames][:, :, None])[:, :, 0]
 
     def frame_rotations(self, frames) -> np.ndarray:
         """[k, 3, 3] world rotations of the frames ``frames`` (as :meth:`frame_points`)."""

@@ -137,8 +137,9 @@ def _pose_of(eq, kin):
 def _motion(pose_a, pose_b):
     """(largest hardpoint displacement [m], largest body rotation [rad]) between two poses."""
     dp = pose_a[0] - pose_b[0]
-    d = math.sqrt(float(np.max(np.einsum("ij,ij->i", dp, dp), initial=0.0)))
-    c = (float(np.min(np.einsum("kij,kij->k", pose_a[1], pose_b[1]), initial=3.0)) - 1.0) * 0.5  # cos, smallest
+    d = math.sqrt(float((dp * dp).sum(axis=1).max(initial=0.0)))
+    # trace(Ra^T Rb) = 1 + 2 cos(angle) per body; the smallest cosine
+    c = (float((pose_a[1] * pose_b[1]).sum(axis=(1, 2)).min(initial=3.0)) - 1.0) * 0.5
     return d, math.acos(min(1.0, max(-1.0, c)))
 
 
