@@ -375,20 +375,23 @@ def _sym_order(A, Osub, w, out):
 
 
 @njit(cache=True)
-def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb, ic, lam, isp, fsp, iw, fw,
+def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb, ic, ipl, lam, isp, fsp, iw, fw,
                    g, H, phi, Jc, hessian):
     """Energy of the fused elements, added into ``g`` [nv] and ``H`` [nv, nv], and the ball
     joints' rows written into ``phi`` [m] and ``Jc`` [m, nv]; returns (V, ok). ``R, t``: joint
     placements [njoints, 3, 3], [njoints, 3]; ``J``: [njoints, 6, nv] WORLD joint Jacobians
     (row 0 the chassis, zero); ``O``: the order matrix [nv, nv]; frames by ``parent``,
     ``local_R``, ``local_t``. Each element works on the columns ``sup_cols[s, :sup_w[s]]`` of
-    its support set ``s``, with the formulas of :func:`chassis_bushings`,
+    its support set ``s``, with the formulas of :class:`kcsusp.elements.Bushing`,
     :func:`ball_residual`, :func:`ball_hessian`, :func:`coil_spring` and :func:`wheel_load`
     written out as loops on those columns:
 
-    - chassis bushings ``ib[k] = (frame_i, frame_j, joint_b, s)``, ``fb[k] = (k_trans, k_rot)``;
+    - bushings ``ib[k] = (frame_i, frame_j, joint_a, joint_b, s)``, ``fb[k] = (k_trans, k_rot)``
+      (as :class:`kcsusp.elements.Bushing`; body A may be the chassis, joint 0);
     - ball joints ``ic[k] = (frame1, frame2, joint_a, joint_b, s, first row)``, multipliers
       ``lam`` [m];
+    - point-on-line rows ``ipl[k] = (point frame, line frame, joint_a, joint_b, s, first row)``
+      (as :class:`kcsusp.constraints.PointOnLine`);
     - coil springs ``isp[k] = (frame1, frame2, joint_a, joint_b, s)``, ``fsp[k] = (rate,
       free_length)``;
     - wheel loads ``iw[k] = (knuckle joint, centre frame, s, moving)``, ``fw[k] = (spin axis
@@ -405,6 +408,9 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
     Wb = np.zeros((3, maxw))
     Pa = np.zeros((3, maxw))
     Pb = np.zeros((3, maxw))
+    Gp = np.zeros((3, maxw))
+    Gw = np.zeros((3, maxw))
+    Z = np.zeros((3, maxw))
     X = np.zeros((3, maxw))
     Y = np.zeros((3, maxw))
     A = np.zeros((maxw, maxw))
@@ -425,8 +431,8 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
     Nm = np.empty((3, 3))
     NJ = np.empty((3, 3))
     eye = np.eye(3)
-    for k in range(ib.shape[0]):  # chassis bushings
-        s = ib[k, 3]
+    for k in range(ib.shape[0]):  # bushings
+        ja, jb, s = ib[k, 2], ib[k, 3], ib[k, 4]
         w = sup_w[s]
         cols = sup_cols[s]
         _frame_placement(R, t, parent, local_R, local_t, ib[k, 0], Ri, pi)
@@ -457,11 +463,23 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
             mm[r] = -acc
         V += 0.5 * (d[0] * kt[0] * d[0] + d[1] * kt[1] * d[1] + d[2] * kt[2] * d[2]) \
             + 0.5 * (th[0] * tau[0] + th[1] * tau[1] + th[2] * tau[2])
-        _gather(J, ib[k, 2], cols, w, Ub, Wb)
-        _point_cols(Ub, Wb, pj, w, Pb)  # Gp
+        _gather(J, jb, cols, w, Ub, Wb)
+        _point_cols(Ub, Wb, pj, w, Pb)  # JpB: body B's point at p_J
+        if ja != 0:  # body A's material point at p_J; relative columns Gp, Gw
+            _gather(J, ja, cols, w, Ua, Wa)
+            _point_cols(Ua, Wa, pj, w, Pa)
+            for r in range(3):
+                for c in range(w):
+                    Gp[r, c] = Pb[r, c] - Pa[r, c]
+                    Gw[r, c] = Wb[r, c] - Wa[r, c]
+        else:
+            for r in range(3):
+                for c in range(w):
+                    Gp[r, c] = Pb[r, c]
+                    Gw[r, c] = Wb[r, c]
         for c in range(w):
-            ge[c] = -((Pb[0, c] * f[0] + Pb[1, c] * f[1] + Pb[2, c] * f[2])
-                      + (Wb[0, c] * mm[0] + Wb[1, c] * mm[1] + Wb[2, c] * mm[2]))
+            ge[c] = -((Gp[0, c] * f[0] + Gp[1, c] * f[1] + Gp[2, c] * f[2])
+                      + (Gw[0, c] * mm[0] + Gw[1, c] * mm[1] + Gw[2, c] * mm[2]))
             g[cols[c]] += ge[c]
         if not hessian:
             continue
@@ -469,21 +487,41 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
             for b in range(w):
                 Osub[a, b] = O[cols[a], cols[b]]
                 A[a, b] = 0.0
-                He[a, b] = 0.0
-        _skew_mul(f, Wb, w, X)
-        _add_AtB(Pb, X, w, 1.0, A)  # B1 = Gp^T skew(f) Gw
-        _skew_mul(mm, Wb, w, Y)
-        for a in range(w):  # He = -(O^T*(B1 - B1^T) + B1^T) + (1 - O^T)*Wm, Wm = Gw^T skew(m) Gw
+        # -(column_derivative(Ub, Wb, pj, JpB, f) + angular_column_derivative(Wb, m))
+        _skew_mul(f, Wb, w, X)  # Sb
+        _add_AtB(Pb, X, w, 1.0, A)  # B1b = JpB^T Sb (and Sb^T JpB = B1b^T)
+        for a in range(w):
             for b in range(w):
                 He[a, b] = -(Osub[b, a] * (A[a, b] - A[b, a]) + A[b, a])
         for a in range(w):
             for b in range(w):
                 A[a, b] = 0.0
-        _add_AtB(Wb, Y, w, 1.0, A)
+        _skew_mul(mm, Wb, w, Z)  # skew(m) Wb
+        _add_AtB(Wb, Z, w, 1.0, A)
         for a in range(w):
             for b in range(w):
-                He[a, b] += A[a, b] - Osub[b, a] * A[a, b]
-        _rot_T_cols(Ri, Pb, w, X)  # R_I^T Gp
+                He[a, b] -= Osub[b, a] * A[a, b]
+        if ja != 0:  # + column_derivative(Ua, Wa, pj, JpB, f) + angular_column_derivative(Wa, m) + Gp^T Sa
+            for a in range(w):
+                for b in range(w):
+                    A[a, b] = 0.0
+            _skew_mul(f, Wa, w, Y)  # Sa
+            _add_AtB(Pa, Y, w, 1.0, A)  # B1a
+            for a in range(w):
+                for b in range(w):
+                    He[a, b] += Osub[b, a] * (A[a, b] - A[b, a])
+            _add_AtB(Y, Pb, w, 1.0, He)  # Sa^T JpB
+            _add_AtB(Gp, Y, w, 1.0, He)  # Gp^T Sa
+            for a in range(w):
+                for b in range(w):
+                    A[a, b] = 0.0
+            _skew_mul(mm, Wa, w, Y)
+            _add_AtB(Wa, Y, w, 1.0, A)
+            for a in range(w):
+                for b in range(w):
+                    He[a, b] += Osub[b, a] * A[a, b]
+        _add_AtB(Gw, Z, w, 1.0, He)  # Gw^T skew(m) Wb
+        _rot_T_cols(Ri, Gp, w, X)  # R_I^T Gp
         for r in range(3):
             for c in range(w):
                 Y[r, c] = kt[r] * X[r, c]
@@ -499,7 +537,7 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
         for r in range(3):
             for c in range(3):
                 NJ[r, c] = Nm[r, 0] * Jl[0, c] + Nm[r, 1] * Jl[1, c] + Nm[r, 2] * Jl[2, c]
-        _rot_T_cols(Rj, Wb, w, X)  # R_J^T W
+        _rot_T_cols(Rj, Gw, w, X)  # R_J^T Gw
         for c in range(w):
             for r in range(3):
                 Y[r, c] = NJ[r, 0] * X[0, c] + NJ[r, 1] * X[1, c] + NJ[r, 2] * X[2, c]
@@ -545,6 +583,74 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
         for a in range(w):
             for b in range(w):
                 H[cols[a], cols[b]] += Osub[a, b] * A[a, b] + Osub[b, a] * A[b, a]
+    for k in range(ipl.shape[0]):  # point on line: phi_i = n_i . (p - c)
+        ja, jb, s = ipl[k, 2], ipl[k, 3], ipl[k, 4]
+        w = sup_w[s]
+        cols = sup_cols[s]
+        row = ipl[k, 5]
+        _frame_placement(R, t, parent, local_R, local_t, ipl[k, 0], Ri, pi)  # pi: the point p
+        _frame_placement(R, t, parent, local_R, local_t, ipl[k, 1], Rj, pj)  # pj: the line origin c
+        for r in range(3):
+            d[r] = pi[r] - pj[r]  # r = p - c
+            for c in range(w):
+                Ua[r, c] = 0.0
+                Wa[r, c] = 0.0
+                Ub[r, c] = 0.0
+                Wb[r, c] = 0.0
+        if ja != 0:
+            _gather(J, ja, cols, w, Ua, Wa)
+        if jb != 0:
+            _gather(J, jb, cols, w, Ub, Wb)
+        _point_cols(Ua, Wa, pi, w, Pa)  # Jp_A(p)
+        _point_cols(Ub, Wb, pj, w, Pb)  # Jp_B(c)
+        for r in range(3):
+            for c in range(w):
+                Gp[r, c] = Pa[r, c] - Pb[r, c]  # Dr
+        for i in range(2):
+            n0, n1, n2 = Rj[0, i], Rj[1, i], Rj[2, i]
+            phi[row + i] = n0 * d[0] + n1 * d[1] + n2 * d[2]
+            x0 = n1 * d[2] - n2 * d[1]  # n x r
+            x1 = n2 * d[0] - n0 * d[2]
+            x2 = n0 * d[1] - n1 * d[0]
+            for c in range(w):
+                Jc[row + i, cols[c]] = (n0 * Gp[0, c] + n1 * Gp[1, c] + n2 * Gp[2, c]
+                                        + x0 * Wb[0, c] + x1 * Wb[1, c] + x2 * Wb[2, c])
+        if not hessian:
+            continue
+        for r in range(3):
+            f[r] = lam[row] * Rj[r, 0] + lam[row + 1] * Rj[r, 1]
+        for a in range(w):
+            for b in range(w):
+                Osub[a, b] = O[cols[a], cols[b]]
+                He[a, b] = 0.0
+                A[a, b] = 0.0
+        _skew_mul(f, Gp, w, X)
+        _add_AtB(Wb, X, w, 1.0, A)  # X[a, b] = (w_a x f) . dr_b
+        for a in range(w):
+            for b in range(w):
+                He[a, b] = A[a, b] + A[b, a]
+        for a in range(w):  # - point_hessian(Ub, Wb, c, f)
+            for b in range(w):
+                A[a, b] = 0.0
+        _skew_mul(f, Wb, w, X)
+        _add_AtB(X, Pb, w, -1.0, A)
+        _sym_order(A, Osub, w, He)
+        for a in range(w):  # + point_hessian(0, Wb, f, r): Jp = -skew(f) Wb, A = (skew(r) Wb)^T Jp
+            for b in range(w):
+                A[a, b] = 0.0
+        _skew_mul(d, Wb, w, Y)
+        _add_AtB(Y, X, w, -1.0, A)
+        _sym_order(A, Osub, w, He)
+        if ja != 0:  # + point_hessian(Ua, Wa, p, f)
+            for a in range(w):
+                for b in range(w):
+                    A[a, b] = 0.0
+            _skew_mul(f, Wa, w, X)
+            _add_AtB(X, Pa, w, 1.0, A)
+            _sym_order(A, Osub, w, He)
+        for a in range(w):
+            for b in range(w):
+                H[cols[a], cols[b]] += He[a, b]
     for k in range(isp.shape[0]):  # coil springs
         s = isp[k, 4]
         w = sup_w[s]

@@ -2,16 +2,16 @@
 
 A problem's tangent is the sum of its elements' terms. Evaluated one group at a time, most of
 an assembly's time goes to the interpreter: reading each frame's placement from Pinocchio,
-gathering Jacobian columns, scattering blocks. :class:`FusedCore` takes the chassis bushings,
-ball joints, coil springs and wheel loads of a problem (the elements every shipped layout is
-made of) and evaluates all of them in one call of a compiled kernel
+gathering Jacobian columns, scattering blocks. :class:`FusedCore` takes the linear bushings,
+ball joints, point-on-line rows, coil springs and wheel loads of a problem (the elements most
+shipped layouts are made of) and evaluates all of them in one call of a compiled kernel
 (:func:`kcsusp._kernels.fused_assembly`), each on the tangent columns of its own bodies, from
 the joint placements and the stacked WORLD joint Jacobians of the
 :class:`~kcsusp.model.Kinematics` snapshot. The other elements and rows (stops, tables, rig
 and rack rows, ...) are added by the assembler as before.
 
-The formulas are those of the element classes (:mod:`kcsusp.batched`'s kernels are called on
-each element's own columns), and the numpy element-by-element assembly stays the reference:
+The formulas are those of the element classes, written out as loops on each element's own
+columns, and the numpy element-by-element assembly stays the reference:
 ``tests/test_fused.py`` checks the two against each other on every shipped model. Used only
 when the compiled kernels are there (:func:`kcsusp.batched.kernels`); set :data:`ENABLED`
 False to assemble without it.
@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import batched
-from .constraints import BallJoint
+from .constraints import BallJoint, PointOnLine
 from .elements import Bushing, CoilSpring
 
 #: set False to assemble without the fused call (tests compare the two)
@@ -39,23 +39,25 @@ def split(prob):
     for e, sj in prob._element_eval:
         if isinstance(e, batched.ChassisBushingBatch):
             bushings += e.items
-        elif type(e) is Bushing and e.joint_a == 0:
+        elif type(e) is Bushing:
             bushings.append(e)
         elif type(e) is CoilSpring:
             springs.append(e)
         else:
             rest_e.append((e, sj))
-    balls, rest_c = [], []
+    balls, lines, rest_c = [], [], []
     for c, rows, sj in prob._constraint_eval:
         if isinstance(c, batched.BallJointBatch):
             balls += [(b, int(r)) for b, r in zip(c.items, rows[0::3])]
         elif type(c) is BallJoint:
             balls.append((c, int(rows[0])))
+        elif type(c) is PointOnLine:
+            lines.append((c, int(rows[0])))
         else:
             rest_c.append((c, rows, sj))
-    if not (bushings or balls or springs):
+    if not (bushings or balls or lines or springs):
         return None
-    static = _static(prob.susp, bushings, balls, springs)
+    static = _static(prob.susp, bushings, balls, lines, springs)
     fsp = np.array([[s.rate, s.free_length] for s in springs], dtype=float).reshape(-1, 2)
     iw = static.iw.copy()
     fw = np.zeros((len(prob.susp.corners), 16))
@@ -74,12 +76,12 @@ def split(prob):
 class _Static:
     """The integer tables and support sets of the fused elements (cached on the suspension)."""
 
-    __slots__ = ("sup_cols", "sup_w", "ib", "fb", "ic", "isp", "iw", "O", "parent", "local_R", "local_t")
+    __slots__ = ("sup_cols", "sup_w", "ib", "fb", "ic", "ipl", "isp", "iw", "O", "parent", "local_R", "local_t")
 
 
-def _static(susp, bushings, balls, springs) -> _Static:
+def _static(susp, bushings, balls, lines, springs) -> _Static:
     key = ("fused", tuple(id(b) for b in bushings), tuple((id(b), r) for b, r in balls),
-           tuple((s.frame1, s.frame2, s.joint_a, s.joint_b) for s in springs))
+           tuple((id(c), r) for c, r in lines), tuple((s.frame1, s.frame2, s.joint_a, s.joint_b) for s in springs))
     cache = susp._support_cache
     hit = cache.get(key)
     if hit is not None:
@@ -94,11 +96,13 @@ def _static(susp, bushings, balls, springs) -> _Static:
         return sets[joints]
 
     st = _Static()
-    st.ib = np.array([[b.frame_i, b.frame_j, b.joint_b, set_of((b.joint_b,))] for b in bushings],
-                     dtype=np.int64).reshape(-1, 4)
+    st.ib = np.array([[b.frame_i, b.frame_j, b.joint_a, b.joint_b, set_of((b.joint_a, b.joint_b))]
+                      for b in bushings], dtype=np.int64).reshape(-1, 5)
     st.fb = np.array([list(b.k_trans) + list(b.k_rot) for b in bushings], dtype=float).reshape(-1, 6)
     st.ic = np.array([[b.frame1, b.frame2, b.joint_a, b.joint_b, set_of((b.joint_a, b.joint_b)), r]
                       for b, r in balls], dtype=np.int64).reshape(-1, 6)
+    st.ipl = np.array([[c.point_frame, c.line_frame, c.joint_a, c.joint_b, set_of((c.joint_a, c.joint_b)), r]
+                       for c, r in lines], dtype=np.int64).reshape(-1, 6)
     st.isp = np.array([[s.frame1, s.frame2, s.joint_a, s.joint_b, set_of((s.joint_a, s.joint_b))]
                        for s in springs], dtype=np.int64).reshape(-1, 5)
     st.iw = np.array([[c.wheel.joint, c.wheel.centre_frame, set_of((c.wheel.joint,)), 0] for c in susp.corners],
@@ -113,7 +117,7 @@ def _static(susp, bushings, balls, springs) -> _Static:
     parent, local_R, local_t = susp.frame_locals()
     st.parent = np.ascontiguousarray(parent, dtype=np.int64)
     st.local_R, st.local_t = np.ascontiguousarray(local_R), np.ascontiguousarray(local_t)
-    cache[key] = (st, list(bushings), [b for b, _ in balls])  # keep the members alive with their ids
+    cache[key] = (st, list(bushings), [b for b, _ in balls], [c for c, _ in lines])  # the members kept alive with their ids
     return st
 
 
@@ -142,7 +146,7 @@ class FusedCore:
         J = np.zeros((self.m, nv))
         lam = np.zeros(self.m) if lam is None else np.ascontiguousarray(lam, dtype=float)
         V, ok = K.fused_assembly(np.ascontiguousarray(R), np.ascontiguousarray(t), kin._J, st.O, st.parent,
-                                 st.local_R, st.local_t, st.sup_cols, st.sup_w, st.ib, st.fb, st.ic, lam, st.isp,
+                                 st.local_R, st.local_t, st.sup_cols, st.sup_w, st.ib, st.fb, st.ic, st.ipl, lam, st.isp,
                                  self.fsp, self.iw, self.fw, g, H, phi, J, hessian)
         if not ok:
             return None

@@ -1,5 +1,5 @@
-"""The fused assembly (kcsusp.fused: chassis bushings, ball joints, coil springs and wheel
-loads in one compiled call, each on its own columns) gives what the group-by-group compiled
+"""The fused assembly (kcsusp.fused: linear bushings, ball joints, point-on-line rows, coil
+springs and wheel loads in one compiled call, each on its own columns) gives what the group-by-group compiled
 assembly and the numpy element-by-element assembly give, at random states, for every shipped
 model in both modes, both load points, with rack and rig rows, on an axle, without the
 Hessian; its log3 is pinocchio's; a bushing near a half turn takes the reference path; and
@@ -64,6 +64,25 @@ def test_fused_equals_groups_and_numpy(path, mode, load_point):
         ref = S._Problem(susp, inputs, batched=False).assemble(kin, lam)
     _close(fast, ref)
     _close(prob.assemble(kin, lam, hessian=False), _without_fused(prob, kin, lam, hessian=False))
+
+
+@pytest.mark.parametrize("stem", ["five_link", "four_link", "integral_link", "macpherson", "double_wishbone",
+                                  "generic_double_pivot", "generic_semi_trailing", "double_wishbone_chrono"])
+def test_fused_call_takes_every_element_of_the_linear_layouts(stem):
+    """On the layouts built of linear bushings, ball joints, point-on-line rows and a coil
+    spring, nothing is left to the one-at-a-time loop (no rig, no rack row); on a layout with
+    stops and a table bushing, those (and only those) are."""
+    for mode in ("kinematic", "compliant"):
+        susp = kcsusp.load_model(ROOT / "models" / f"{stem}.toml", mode=mode)
+        prob = S._Problem(susp, S.make_inputs(susp, kcsusp.WheelLoad.from_engineering(fz=4000.0), 0.0, None))
+        core, rest_e, rest_c = prob.fused_core()
+        left = [type(e).__name__ for e, _ in rest_e] + [type(c).__name__ for c, _, _ in rest_c]
+        assert left == [] or (susp.rack is not None and left == ["JointDriver"]), left
+    susp = kcsusp.load_model(ROOT / "models" / "five_link_stops.toml", mode="compliant")
+    prob = S._Problem(susp, S.make_inputs(susp, kcsusp.WheelLoad.from_engineering(fz=4000.0), 0.0, None))
+    _, rest_e, rest_c = prob.fused_core()
+    assert sorted(type(e).__name__ for e, _ in rest_e) == ["Stop", "Stop", "TableBushing"]
+    assert [type(c).__name__ for c, _, _ in rest_c] == (["JointDriver"] if susp.rack is not None else [])
 
 
 @pytest.mark.parametrize("mode", ["kinematic", "compliant"])
