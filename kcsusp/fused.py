@@ -37,8 +37,8 @@ def split(prob):
         return None
     bushings, springs, rest_e = [], [], []
     for e, sj in prob._element_eval:
-        if isinstance(e, batched.ChassisBushingBatch):
-            bushings += e.items
+        if isinstance(e, batched.ChassisBushingBatch) and all(type(b) is Bushing for b in e.items):
+            bushings += e.items  # linear bushings only: a subclass (a table bushing) has its own law
         elif type(e) is Bushing:
             bushings.append(e)
         elif type(e) is CoilSpring:
@@ -47,7 +47,7 @@ def split(prob):
             rest_e.append((e, sj))
     balls, lines, rest_c = [], [], []
     for c, rows, sj in prob._constraint_eval:
-        if isinstance(c, batched.BallJointBatch):
+        if isinstance(c, batched.BallJointBatch) and all(type(b) is BallJoint for b in c.items):
             balls += [(b, int(r)) for b, r in zip(c.items, rows[0::3])]
         elif type(c) is BallJoint:
             balls.append((c, int(rows[0])))
