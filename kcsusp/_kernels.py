@@ -322,12 +322,19 @@ def _gather(J, joint, cols, w, U, W):
 
 
 @njit(cache=True)
-def _scatter(g, H, cols, w, ge, He, hessian, sign):
-    for a in range(w):
-        g[cols[a]] += sign * ge[a]
-        if hessian:
-            for b in range(w):
-                H[cols[a], cols[b]] += sign * He[a, b]
+def _gather_pair(J, ja, jb, cols, w, Ua, Wa, Ub, Wb):
+    """The twist columns of bodies A and B (joints ``ja``, ``jb``) at ``cols[:w]``, zero for
+    the chassis (joint 0)."""
+    for r in range(3):
+        for c in range(w):
+            Ua[r, c] = 0.0
+            Wa[r, c] = 0.0
+            Ub[r, c] = 0.0
+            Wb[r, c] = 0.0
+    if ja != 0:
+        _gather(J, ja, cols, w, Ua, Wa)
+    if jb != 0:
+        _gather(J, jb, cols, w, Ub, Wb)
 
 
 @njit(cache=True)
@@ -552,16 +559,7 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
         row = ic[k, 5]
         _frame_placement(R, t, parent, local_R, local_t, ic[k, 0], Ri, pi)
         _frame_placement(R, t, parent, local_R, local_t, ic[k, 1], Rj, pj)
-        for r in range(3):
-            for c in range(w):
-                Ua[r, c] = 0.0
-                Wa[r, c] = 0.0
-                Ub[r, c] = 0.0
-                Wb[r, c] = 0.0
-        if ic[k, 2] != 0:
-            _gather(J, ic[k, 2], cols, w, Ua, Wa)
-        if ic[k, 3] != 0:
-            _gather(J, ic[k, 3], cols, w, Ub, Wb)
+        _gather_pair(J, ic[k, 2], ic[k, 3], cols, w, Ua, Wa, Ub, Wb)
         _point_cols(Ua, Wa, pi, w, Pa)
         _point_cols(Ub, Wb, pj, w, Pb)
         for r in range(3):
@@ -592,15 +590,7 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
         _frame_placement(R, t, parent, local_R, local_t, ipl[k, 1], Rj, pj)  # pj: the line origin c
         for r in range(3):
             d[r] = pi[r] - pj[r]  # r = p - c
-            for c in range(w):
-                Ua[r, c] = 0.0
-                Wa[r, c] = 0.0
-                Ub[r, c] = 0.0
-                Wb[r, c] = 0.0
-        if ja != 0:
-            _gather(J, ja, cols, w, Ua, Wa)
-        if jb != 0:
-            _gather(J, jb, cols, w, Ub, Wb)
+        _gather_pair(J, ja, jb, cols, w, Ua, Wa, Ub, Wb)
         _point_cols(Ua, Wa, pi, w, Pa)  # Jp_A(p)
         _point_cols(Ub, Wb, pj, w, Pb)  # Jp_B(c)
         for r in range(3):
@@ -658,16 +648,7 @@ def fused_assembly(R, t, J, O, parent, local_R, local_t, sup_cols, sup_w, ib, fb
         rate, L0 = fsp[k, 0], fsp[k, 1]
         _frame_placement(R, t, parent, local_R, local_t, isp[k, 0], Ri, pi)
         _frame_placement(R, t, parent, local_R, local_t, isp[k, 1], Rj, pj)
-        for r in range(3):
-            for c in range(w):
-                Ua[r, c] = 0.0
-                Wa[r, c] = 0.0
-                Ub[r, c] = 0.0
-                Wb[r, c] = 0.0
-        if isp[k, 2] != 0:
-            _gather(J, isp[k, 2], cols, w, Ua, Wa)
-        if isp[k, 3] != 0:
-            _gather(J, isp[k, 3], cols, w, Ub, Wb)
+        _gather_pair(J, isp[k, 2], isp[k, 3], cols, w, Ua, Wa, Ub, Wb)
         for r in range(3):
             d[r] = pj[r] - pi[r]
         L = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

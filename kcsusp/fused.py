@@ -130,7 +130,8 @@ class FusedCore:
         self.st, self.fsp, self.iw, self.fw, self.m = st, fsp, iw, fw, m
 
     def evaluate(self, kin, lam, hessian: bool):
-        """``(V, g, H, phi, J)`` of the fused elements at the snapshot ``kin`` (the other rows
+        """``(V, g, H, phi, J)`` of the fused elements at the snapshot ``kin``, SI (J, N or
+        N*m per tangent coordinate, m for the constraint rows), global axes (the other rows
         of ``phi`` and ``J`` zero, ``H`` None without ``hessian``), or None when the kernels
         are switched off or a bushing is turned near a half turn (then the caller assembles
         on the reference path)."""
